@@ -1,0 +1,32 @@
+//! gannet-schema: every message that crosses the bus, every key expression, and the wire format.
+//!
+//! Every service of the loop (plant, vision, controller, learner, experiment) and every monitor
+//! speaks through the types here. Nothing else in gannet builds a key or encodes a message.
+//!
+//! # Wire format
+//!
+//! A payload is one [postcard](https://docs.rs/postcard) encoding of one message struct, with
+//! no framing and no trailing bytes. Field order and enum variant order are the protocol:
+//! fields are appended, never reordered. Every message starts with a [`Header`]
+//! (`version: u16`, `seq: u64`, `stamp_ns: u64`, as postcard varints), so a decoder reads the
+//! header first and rejects an unknown version before it reads anything else
+//! ([`wire::decode`]). Each Zenoh put carries the encoding
+//! `application/octet-stream;gannet.<Type>.v<version>` ([`Message::encoding_schema`]), so a generic
+//! tool can tell which type it sees. In postcard, integers other than `u8` are LEB128 varints
+//! (signed ones zig-zag encoded), `f64` is 8 little-endian bytes, `bool` one byte, a `Vec` or
+//! `String` is a varint length followed by its items, an `Option` is a `0`/`1` byte followed by
+//! the value, and an enum is a varint variant index followed by its fields.
+//!
+//! The golden-byte tests in `wire.rs` pin the format: a change that breaks them is a protocol
+//! change and must bump [`SCHEMA_VERSION`].
+
+pub mod keys;
+pub mod messages;
+pub mod wire;
+
+pub use keys::{KeyError, Keys, SERVICES};
+pub use messages::*;
+pub use wire::{decode, encode, DecodeError, Message};
+
+/// The version written in every [`Header`]; decoders reject any other.
+pub const SCHEMA_VERSION: u16 = 1;

@@ -1,0 +1,407 @@
+//! Encoding and decoding: postcard, a header first, typed errors, golden bytes.
+
+use serde::{de::DeserializeOwned, Serialize};
+use thiserror::Error;
+
+use crate::messages::*;
+use crate::SCHEMA_VERSION;
+
+/// Why a payload is not a valid message.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum DecodeError {
+    #[error("{ty}: payload ends early ({len} bytes)")]
+    Truncated { ty: &'static str, len: usize },
+    #[error("{ty}: {extra} trailing bytes after the message")]
+    TrailingBytes { ty: &'static str, extra: usize },
+    #[error("{ty}: schema version {found}, this build speaks {expected}")]
+    UnknownVersion {
+        ty: &'static str,
+        found: u16,
+        expected: u16,
+    },
+    #[error("{ty}: field `{field}` out of range: {detail}")]
+    OutOfRange {
+        ty: &'static str,
+        field: &'static str,
+        detail: String,
+    },
+    #[error("{ty}: malformed payload: {detail}")]
+    Malformed { ty: &'static str, detail: String },
+}
+
+/// A message type of the loop.
+pub trait Message: Serialize + DeserializeOwned {
+    /// The type's name, as written in the Zenoh encoding.
+    const TYPE: &'static str;
+    fn header(&self) -> &Header;
+    /// Checks the decoded values; the default accepts everything.
+    fn validate(&self) -> Result<(), DecodeError> {
+        Ok(())
+    }
+    /// The schema part of the Zenoh encoding of every put: `gannet.<Type>.v<version>`.
+    fn encoding_schema() -> String {
+        format!("gannet.{}.v{}", Self::TYPE, SCHEMA_VERSION)
+    }
+}
+
+/// Encodes a message. Encoding a plain struct into a Vec cannot fail.
+pub fn encode<M: Message>(msg: &M) -> Vec<u8> {
+    postcard::to_stdvec(msg).unwrap_or_default()
+}
+
+fn map_err(ty: &'static str, len: usize, e: postcard::Error) -> DecodeError {
+    match e {
+        postcard::Error::DeserializeUnexpectedEnd => DecodeError::Truncated { ty, len },
+        other => DecodeError::Malformed {
+            ty,
+            detail: other.to_string(),
+        },
+    }
+}
+
+/// Decodes a message: header first (version checked before anything else is read), then the
+/// whole message, which must use every byte, then [`Message::validate`].
+pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
+    let (header, _) =
+        postcard::take_from_bytes::<Header>(bytes).map_err(|e| map_err(M::TYPE, bytes.len(), e))?;
+    if header.version != SCHEMA_VERSION {
+        return Err(DecodeError::UnknownVersion {
+            ty: M::TYPE,
+            found: header.version,
+            expected: SCHEMA_VERSION,
+        });
+    }
+    let (msg, rest) =
+        postcard::take_from_bytes::<M>(bytes).map_err(|e| map_err(M::TYPE, bytes.len(), e))?;
+    if !rest.is_empty() {
+        return Err(DecodeError::TrailingBytes {
+            ty: M::TYPE,
+            extra: rest.len(),
+        });
+    }
+    msg.validate()?;
+    Ok(msg)
+}
+
+fn out_of_range(ty: &'static str, field: &'static str, detail: String) -> DecodeError {
+    DecodeError::OutOfRange { ty, field, detail }
+}
+
+fn finite(ty: &'static str, field: &'static str, v: &[f64]) -> Result<(), DecodeError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(out_of_range(
+            ty,
+            field,
+            format!("value {i} is {}", v[i]),
+        )),
+        None => Ok(()),
+    }
+}
+
+macro_rules! message {
+    ($t:ident, |$m:ident| $body:block) => {
+        impl Message for $t {
+            const TYPE: &'static str = stringify!($t);
+            fn header(&self) -> &Header {
+                &self.header
+            }
+            fn validate(&self) -> Result<(), DecodeError> {
+                let $m = self;
+                $body
+            }
+        }
+    };
+}
+
+message!(Goal, |m| {
+    finite("Goal", "desired", &m.desired.to_array())?;
+    if m.desired.area_px <= 0.0 {
+        return Err(out_of_range("Goal", "desired.area_px", "must be > 0".into()));
+    }
+    if let Some(s) = &m.scene {
+        finite("Goal", "scene.start_joints_rad", &s.start_joints_rad)?;
+        if !(s.target.radius_m > 0.0) {
+            return Err(out_of_range("Goal", "scene.target.radius_m", "must be > 0".into()));
+        }
+    }
+    Ok(())
+});
+message!(JointState, |m| {
+    finite("JointState", "position_rad", &m.position_rad)
+});
+message!(CameraFrame, |m| {
+    let want = CameraFrame::packed_len(m.width, m.height);
+    if m.bits.len() != want {
+        return Err(out_of_range(
+            "CameraFrame",
+            "bits",
+            format!("{} bytes for {}x{} pixels, want {want}", m.bits.len(), m.width, m.height),
+        ));
+    }
+    finite("CameraFrame", "joints_rad", &m.joints_rad)
+});
+message!(GroundTruth, |m| {
+    finite("GroundTruth", "hand_in_world_m", &m.hand_in_world_m)
+});
+message!(Observation, |m| {
+    finite("Observation", "xi", &m.xi.to_array())?;
+    finite("Observation", "joints_rad", &m.joints_rad)
+});
+message!(JointCommand, |m| {
+    finite("JointCommand", "values", &m.values)
+});
+message!(Weights, |m| {
+    if let Some(n) = &m.net {
+        let sizes: Vec<usize> = n.layer_sizes.iter().map(|&s| s as usize).collect();
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return Err(out_of_range("Weights", "net.layer_sizes", format!("{sizes:?}")));
+        }
+        let want: usize = sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum();
+        if n.params.len() != want {
+            return Err(out_of_range(
+                "Weights",
+                "net.params",
+                format!("{} values for layers {sizes:?}, want {want}", n.params.len()),
+            ));
+        }
+        let (i, o) = (sizes[0], sizes[sizes.len() - 1]);
+        if n.input_mean.len() != i || n.input_scale.len() != i {
+            return Err(out_of_range("Weights", "net.input_mean", format!("want {i} values")));
+        }
+        if n.output_mean.len() != o || n.output_scale.len() != o {
+            return Err(out_of_range("Weights", "net.output_mean", format!("want {o} values")));
+        }
+        finite("Weights", "net.params", &n.params)?;
+        finite("Weights", "net.input_scale", &n.input_scale)?;
+        finite("Weights", "net.output_scale", &n.output_scale)?;
+    }
+    finite("Weights", "step_limit_rad", &m.step_limit_rad)
+});
+message!(GoalResult, |m| {
+    finite("GoalResult", "errors_m", &m.errors_m)
+});
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn header() -> Header {
+        Header {
+            version: SCHEMA_VERSION,
+            seq: 300,
+            stamp_ns: 5,
+        }
+    }
+
+    fn command() -> JointCommand {
+        JointCommand {
+            header: header(),
+            goal: 2,
+            step: 1,
+            kind: CommandKind::DeltaPosition,
+            values: vec![0.5, -1.0],
+        }
+    }
+
+    #[test]
+    fn golden_bytes_of_a_command() {
+        let bytes = encode(&command());
+        let want: Vec<u8> = [
+            vec![1, 0xac, 0x02, 5], // header: version 1, seq 300 (varint), stamp 5
+            vec![2, 1, 0],          // goal, step, kind DeltaPosition
+            vec![2],                // two values
+            0.5f64.to_le_bytes().to_vec(),
+            (-1.0f64).to_le_bytes().to_vec(),
+        ]
+        .concat();
+        assert_eq!(bytes, want);
+    }
+
+    #[test]
+    fn golden_bytes_of_an_observation() {
+        let obs = Observation {
+            header: header(),
+            goal: 1,
+            step: 0,
+            frame: 3,
+            settled: true,
+            sim_time_s: 0.0,
+            joints_rad: vec![],
+            visible: true,
+            touches_border: false,
+            xi: Xi {
+                x_px: 1.0,
+                y_px: 0.0,
+                area_px: 2.0,
+            },
+        };
+        let want: Vec<u8> = [
+            vec![1, 0xac, 0x02, 5, 1, 0, 3, 1],
+            0.0f64.to_le_bytes().to_vec(),
+            vec![0, 1, 0],
+            1.0f64.to_le_bytes().to_vec(),
+            0.0f64.to_le_bytes().to_vec(),
+            2.0f64.to_le_bytes().to_vec(),
+        ]
+        .concat();
+        assert_eq!(encode(&obs), want);
+        assert_eq!(decode::<Observation>(&want).unwrap(), obs);
+    }
+
+    #[test]
+    fn round_trips() {
+        let c = command();
+        assert_eq!(decode::<JointCommand>(&encode(&c)).unwrap(), c);
+        let w = Weights {
+            header: header(),
+            version: 7,
+            trained_through_goal: Some(3),
+            samples: 10,
+            net: Some(NetParams {
+                layer_sizes: vec![2, 1],
+                input_mean: vec![0.0; 2],
+                input_scale: vec![1.0; 2],
+                output_mean: vec![0.0],
+                output_scale: vec![1.0],
+                params: vec![0.1, 0.2, 0.3],
+            }),
+            step_limit_rad: vec![0.1],
+            cost: 0.5,
+        };
+        assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);
+        let f = CameraFrame {
+            header: header(),
+            goal: 0,
+            step: 0,
+            frame: 0,
+            settled: false,
+            sim_time_s: 1.5,
+            joints_rad: vec![0.1; 6],
+            width: 3,
+            height: 3,
+            bits: vec![0b0000_0001, 1],
+        };
+        let back = decode::<CameraFrame>(&encode(&f)).unwrap();
+        assert!(back.pixel(0, 0) && back.pixel(2, 2) && !back.pixel(1, 0));
+    }
+
+    #[test]
+    fn truncated_and_trailing_bytes_are_rejected() {
+        let bytes = encode(&command());
+        for cut in 0..bytes.len() {
+            assert!(
+                matches!(
+                    decode::<JointCommand>(&bytes[..cut]),
+                    Err(DecodeError::Truncated { .. })
+                ),
+                "cut at {cut}"
+            );
+        }
+        let mut long = bytes.clone();
+        long.push(0);
+        assert_eq!(
+            decode::<JointCommand>(&long),
+            Err(DecodeError::TrailingBytes {
+                ty: "JointCommand",
+                extra: 1
+            })
+        );
+    }
+
+    #[test]
+    fn unknown_version_is_rejected_before_the_body() {
+        let mut bytes = encode(&command());
+        bytes[0] = 9;
+        bytes.truncate(4); // the header alone: the body is not even there
+        assert!(matches!(
+            decode::<JointCommand>(&bytes),
+            Err(DecodeError::UnknownVersion { found: 9, .. })
+        ));
+    }
+
+    #[test]
+    fn out_of_range_values_are_rejected() {
+        let mut c = command();
+        c.values[1] = f64::NAN;
+        assert!(matches!(
+            decode::<JointCommand>(&encode(&c)),
+            Err(DecodeError::OutOfRange { field: "values", .. })
+        ));
+        let f = CameraFrame {
+            header: header(),
+            goal: 0,
+            step: 0,
+            frame: 0,
+            settled: false,
+            sim_time_s: 0.0,
+            joints_rad: vec![],
+            width: 16,
+            height: 16,
+            bits: vec![0; 3],
+        };
+        assert!(matches!(
+            decode::<CameraFrame>(&encode(&f)),
+            Err(DecodeError::OutOfRange { field: "bits", .. })
+        ));
+    }
+
+    #[test]
+    fn garbage_never_panics() {
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        for len in 0..200 {
+            let bytes: Vec<u8> = (0..len)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x as u8
+                })
+                .collect();
+            let _ = decode::<Weights>(&bytes);
+            let _ = decode::<Goal>(&bytes);
+            let _ = decode::<CameraFrame>(&bytes);
+        }
+    }
+
+    #[test]
+    fn goal_verdict() {
+        let goal = Goal {
+            header: header(),
+            index: 0,
+            desired: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 1000.0,
+            },
+            tolerance: Tolerance {
+                centroid_px: 0.5,
+                area_frac: 0.01,
+            },
+            max_steps: 3,
+            scene: None,
+        };
+        let mut obs = Observation {
+            header: header(),
+            goal: 0,
+            step: 1,
+            frame: 0,
+            settled: true,
+            sim_time_s: 0.0,
+            joints_rad: vec![],
+            visible: true,
+            touches_border: false,
+            xi: Xi {
+                x_px: 0.4,
+                y_px: -0.4,
+                area_px: 1009.0,
+            },
+        };
+        assert_eq!(goal.verdict(&obs), Some(EndReason::Reached));
+        obs.xi.area_px = 1020.0;
+        assert_eq!(goal.verdict(&obs), None);
+        obs.step = 3;
+        assert_eq!(goal.verdict(&obs), Some(EndReason::MaxSteps));
+        obs.visible = false;
+        assert_eq!(goal.verdict(&obs), Some(EndReason::Lost));
+    }
+}

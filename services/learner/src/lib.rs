@@ -1,0 +1,1 @@
+//! gannet-learner
