@@ -1,0 +1,252 @@
+//! The whole simulated plant: arm, joint dynamics, wrist lock, camera, target and noise.
+//!
+//! Step mode: [`Simulator::execute_delta`] moves the hand joints by a commanded amount and runs
+//! until every joint has settled, grabbing a frame every camera period on the way and a last,
+//! settled one at the end.
+
+use nalgebra::Point3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use gannet_schema::{Disc, Scene};
+
+use crate::camera::{Camera, RenderNoise};
+use crate::dynamics::{JointGains, JointState, Limits, SUBSTEP_S};
+use crate::error::SimError;
+use crate::profile::Profile;
+use crate::robot::RobotModel;
+
+/// One grabbed image and what was true when it was grabbed.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    pub time_s: f64,
+    pub settled: bool,
+    pub joints_rad: Vec<f64>,
+    pub velocities_rad_s: Vec<f64>,
+    pub bits: Vec<u8>,
+    pub hand_in_world_m: [f64; 3],
+    pub tilt_rad: f64,
+}
+
+/// When a move counts as finished.
+#[derive(Debug, Clone, Copy)]
+pub struct Settle {
+    pub position_rad: f64,
+    pub velocity_rad_s: f64,
+    /// A move is cut off after this long.
+    pub max_move_s: f64,
+}
+
+impl Default for Settle {
+    fn default() -> Self {
+        Self {
+            position_rad: 2e-5,
+            velocity_rad_s: 2e-4,
+            max_move_s: 6.0,
+        }
+    }
+}
+
+#[derive(Debug)]
+struct Active {
+    target: Disc,
+    rotation_rad: f64,
+    noise_centroid_px: f64,
+    noise_area_frac: f64,
+    rng: ChaCha8Rng,
+}
+
+#[derive(Debug)]
+pub struct Simulator {
+    pub model: RobotModel,
+    pub camera: Camera,
+    pub gains: JointGains,
+    pub period_s: f64,
+    pub settle: Settle,
+    limits: Vec<Limits>,
+    joints: Vec<JointState>,
+    setpoint: Vec<f64>,
+    lock: Vec<f64>,
+    time_s: f64,
+    scene: Option<Active>,
+}
+
+impl Simulator {
+    pub fn new(model: RobotModel, profile: &Profile) -> Self {
+        let camera = Camera::new(
+            profile.camera.width_px,
+            profile.camera.height_px,
+            profile.camera.focal_px,
+        );
+        let limits = model
+            .chain
+            .joints
+            .iter()
+            .map(|j| Limits {
+                lower: j.lower,
+                upper: j.upper,
+                velocity: j.velocity_limit,
+            })
+            .collect();
+        let n = model.chain.dof();
+        Self {
+            model,
+            camera,
+            gains: profile.gains,
+            period_s: profile.camera.period_s,
+            settle: Settle::default(),
+            limits,
+            joints: vec![JointState::default(); n],
+            setpoint: vec![0.0; n],
+            lock: vec![0.0; n],
+            time_s: 0.0,
+            scene: None,
+        }
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    pub fn joints(&self) -> Vec<f64> {
+        self.joints.iter().map(|j| j.q).collect()
+    }
+
+    /// Places the arm at the scene's start pose, at rest, and the target on the table.
+    pub fn reset(&mut self, scene: &Scene) -> Result<(), SimError> {
+        let n = self.model.chain.dof();
+        if scene.start_joints_rad.len() != n {
+            return Err(SimError::Scene(format!(
+                "start_joints_rad has {} values, the arm has {n} joints",
+                scene.start_joints_rad.len()
+            )));
+        }
+        let mut q = scene.start_joints_rad.clone();
+        self.model.chain.clamp(&mut q);
+        self.joints = q.iter().map(|&v| JointState::at(v)).collect();
+        self.setpoint = q.clone();
+        self.lock = q;
+        self.scene = Some(Active {
+            target: scene.target,
+            rotation_rad: scene.camera_rotation_rad,
+            noise_centroid_px: scene.noise_centroid_px,
+            noise_area_frac: scene.noise_area_frac,
+            rng: ChaCha8Rng::seed_from_u64(scene.noise_seed),
+        });
+        Ok(())
+    }
+
+    /// The camera's optical centre in the world.
+    pub fn hand_in_world(&self) -> Point3<f64> {
+        let rot = self.scene.as_ref().map_or(0.0, |s| s.rotation_rad);
+        Point3::from(
+            self.model
+                .world_from_camera(&self.joints(), rot)
+                .translation
+                .vector,
+        )
+    }
+
+    pub fn target(&self) -> Option<Disc> {
+        self.scene.as_ref().map(|s| s.target)
+    }
+
+    /// Grabs a frame now.
+    pub fn grab(&mut self, settled: bool) -> Frame {
+        let q = self.joints();
+        let hand = self.hand_in_world();
+        let tilt_rad = self.model.tilt(&q);
+        let bits = match self.scene.as_mut() {
+            Some(s) => {
+                let noise = if s.noise_centroid_px > 0.0 || s.noise_area_frac > 0.0 {
+                    let mut g = || -> f64 { StandardNormal.sample(&mut s.rng) };
+                    let (a, b, c) = (g(), g(), g());
+                    RenderNoise {
+                        du_px: s.noise_centroid_px * a,
+                        dv_px: s.noise_centroid_px * b,
+                        radius_scale: (1.0 + s.noise_area_frac * c).max(0.0).sqrt(),
+                    }
+                } else {
+                    RenderNoise::default()
+                };
+                let pose = self.model.world_from_camera(&q, s.rotation_rad);
+                self.camera.render(&pose, &s.target, &noise)
+            }
+            None => vec![0; gannet_schema::CameraFrame::packed_len(self.camera.width, self.camera.height)],
+        };
+        Frame {
+            time_s: self.time_s,
+            settled,
+            joints_rad: q,
+            velocities_rad_s: self.joints.iter().map(|j| j.qd).collect(),
+            bits,
+            hand_in_world_m: hand.coords.into(),
+            tilt_rad,
+        }
+    }
+
+    fn substep(&mut self) {
+        for &h in &self.model.hand {
+            let (j, sp, lim) = (&mut self.joints[h], self.setpoint[h], &self.limits[h]);
+            j.step(&self.gains, sp, lim);
+        }
+        // Orientation lock, as an industrial controller's: the wrist joints follow the hand
+        // joints kinematically (within their velocity limits) so the optical axis stays down.
+        for &h in &self.model.hand {
+            self.lock[h] = self.joints[h].q;
+        }
+        for _ in 0..2 {
+            if self.model.wrist_lock_step(&mut self.lock) < 1e-12 {
+                break;
+            }
+        }
+        for &w in &self.model.wrist {
+            let lim = &self.limits[w];
+            let j = &mut self.joints[w];
+            let max = lim.velocity * SUBSTEP_S;
+            let q = (self.lock[w].clamp(lim.lower, lim.upper) - j.q).clamp(-max, max) + j.q;
+            let qd = (q - j.q) / SUBSTEP_S;
+            j.qdd = (qd - j.qd) / SUBSTEP_S;
+            j.qd = qd;
+            j.q = q;
+            self.lock[w] = q;
+            self.setpoint[w] = q;
+        }
+        self.time_s += SUBSTEP_S;
+    }
+
+    fn settled(&self) -> bool {
+        self.model.hand.iter().all(|&h| {
+            let (j, sp) = (&self.joints[h], self.setpoint[h]);
+            (j.q - sp).abs() < self.settle.position_rad && j.qd.abs() < self.settle.velocity_rad_s
+        }) && self.model.wrist.iter().all(|&w| self.joints[w].qd.abs() < self.settle.velocity_rad_s)
+    }
+
+    /// Moves the hand joints by `delta` (profile order) and runs until the arm settles,
+    /// handing every frame to `on_frame`; the last one is the settled frame. Returns how many
+    /// frames were grabbed.
+    pub fn execute_delta(&mut self, delta: &[f64], mut on_frame: impl FnMut(Frame)) -> u32 {
+        for (&h, &d) in self.model.hand.iter().zip(delta) {
+            let l = &self.limits[h];
+            self.setpoint[h] = (self.joints[h].q + d).clamp(l.lower, l.upper);
+        }
+        let per_frame = ((self.period_s / SUBSTEP_S).round() as u64).max(1);
+        let max_steps = (self.settle.max_move_s / SUBSTEP_S) as u64;
+        let mut frames = 0;
+        let mut k = 0u64;
+        loop {
+            self.substep();
+            k += 1;
+            if self.settled() || k >= max_steps {
+                break;
+            }
+            if k % per_frame == 0 {
+                on_frame(self.grab(false));
+                frames += 1;
+            }
+        }
+        on_frame(self.grab(true));
+        frames + 1
+    }
+}

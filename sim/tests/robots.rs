@@ -1,0 +1,102 @@
+//! The shipped robot and a real-world URDF load, lock the wrist and move as expected.
+
+use std::path::{Path, PathBuf};
+
+use gannet_schema::{Disc, Scene};
+use gannet_sim::profile::load_robot;
+use gannet_sim::Simulator;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn scene(sim: &Simulator, hand: &[f64], seed: &[f64]) -> Scene {
+    let mut start = vec![0.0; sim.model.chain.dof()];
+    for (&w, &s) in sim.model.wrist.iter().zip(seed) {
+        start[w] = s;
+    }
+    let (q, tilt) = sim.model.pose_with_hand(&start, hand);
+    assert!(tilt < 1e-8, "tilt {tilt}");
+    Scene {
+        start_joints_rad: q,
+        target: Disc {
+            centre_in_world_m: [0.6, 0.0, 0.0],
+            radius_m: 0.02,
+        },
+        camera_rotation_rad: 0.0,
+        noise_centroid_px: 0.0,
+        noise_area_frac: 0.0,
+        noise_seed: 0,
+    }
+}
+
+fn check(urdf: &Path, hand: [f64; 3], delta: [f64; 3]) {
+    let (model, prof) = load_robot(urdf, None, &root().join("deploy/robots")).unwrap();
+    let mut sim = Simulator::new(model, &prof);
+    let sc = scene(&sim, &hand, &prof.start.wrist_seed_rad);
+    sim.reset(&sc).unwrap();
+    let h0 = sim.hand_in_world();
+    assert!(h0.z > 0.1 && h0.z < 1.0, "camera height {}", h0.z);
+    let mut frames = Vec::new();
+    let n = sim.execute_delta(&delta, |f| frames.push(f));
+    assert_eq!(n as usize, frames.len());
+    let last = frames.last().unwrap();
+    assert!(last.settled);
+    assert!(frames[..frames.len() - 1].iter().all(|f| !f.settled));
+    // The move took time, frames came at the camera period, and the hand joints arrived.
+    assert!(frames.len() >= 5, "{} frames", frames.len());
+    for (&h, (&a, &d)) in sim.model.hand.iter().zip(hand.iter().zip(&delta)) {
+        assert!((last.joints_rad[h] - (a + d)).abs() < 1e-4, "joint {h}");
+    }
+    // The lock kept the optical axis down during the move and exactly at rest.
+    let worst = frames.iter().map(|f| f.tilt_rad).fold(0.0, f64::max);
+    assert!(worst < 0.02, "tilt during the move {worst}");
+    assert!(last.tilt_rad < 1e-4, "tilt at rest {}", last.tilt_rad);
+    eprintln!(
+        "{}: {} frames over {:.2} s, worst tilt {:.2e}, height {:.3} -> {:.3}",
+        urdf.display(),
+        frames.len(),
+        last.time_s,
+        worst,
+        h0.z,
+        last.hand_in_world_m[2]
+    );
+}
+
+#[test]
+fn oscar6_moves_with_the_camera_down() {
+    check(&root().join("deploy/robots/oscar6.urdf"), [0.1, 0.6, 1.5], [0.2, 0.15, 0.2]);
+}
+
+#[test]
+fn kuka_kr6_loads_as_published_and_moves() {
+    let urdf = root().join("../shared/robots/kuka_kr6.urdf");
+    if !urdf.exists() {
+        eprintln!("skipped: {} not found (shared/ sits beside the checkout)", urdf.display());
+        return;
+    }
+    check(&urdf, [0.1, 0.6, 0.5], [-0.2, 0.1, 0.1]);
+}
+
+#[test]
+fn missing_and_malformed_inputs_name_the_file() {
+    let dir = std::env::temp_dir().join(format!("gannet-sim-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let e = load_robot(&dir.join("none.urdf"), None, &dir).unwrap_err().to_string();
+    assert!(e.contains("none.urdf"), "{e}");
+    std::fs::write(dir.join("bad.urdf"), "<robot name=\"x\"><joint").unwrap();
+    let e = load_robot(&dir.join("bad.urdf"), None, &dir).unwrap_err().to_string();
+    assert!(e.contains("bad.urdf") && e.contains("not a valid URDF"), "{e}");
+    let good = std::fs::read_to_string(root().join("deploy/robots/oscar6.urdf")).unwrap();
+    std::fs::write(dir.join("arm.urdf"), &good).unwrap();
+    let e = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap_err().to_string();
+    assert!(e.contains("no robot profile") && e.contains("arm.toml"), "{e}");
+    std::fs::write(dir.join("arm.toml"), "robot = 3").unwrap();
+    let e = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap_err().to_string();
+    assert!(e.contains("arm.toml") && e.contains("not a valid robot profile"), "{e}");
+    let prof = std::fs::read_to_string(root().join("deploy/robots/oscar6.toml")).unwrap();
+    std::fs::write(dir.join("arm.toml"), prof.replace("\"elbow\"]", "\"knee\"]")).unwrap();
+    let e = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap_err().to_string();
+    assert!(e.contains("arm.toml") && e.contains("knee"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
