@@ -27,9 +27,9 @@ impl Default for JointGains {
         Self {
             natural_freq_rad_s: 14.0,
             damping_ratio: 1.0,
-            integral_rate_per_s: 2.0,
+            integral_rate_per_s: 8.0,
             viscous: 0.5,
-            coulomb: 0.05,
+            coulomb: 0.01,
         }
     }
 }

@@ -41,8 +41,8 @@ pub struct Settle {
 impl Default for Settle {
     fn default() -> Self {
         Self {
-            position_rad: 2e-5,
-            velocity_rad_s: 2e-4,
+            position_rad: 5e-5,
+            velocity_rad_s: 5e-4,
             max_move_s: 6.0,
         }
     }
