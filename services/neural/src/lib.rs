@@ -1,1 +1,17 @@
-//! gannet-neural
+//! gannet-neural: the learning machinery, pure and deterministic.
+//!
+//! - [`mlp`]: a feed-forward network (tanh hidden layers, linear outputs) with input and
+//!   output normalisation, batched forward pass and backpropagated gradients.
+//! - [`train`]: training by Polak–Ribière conjugate gradient with Powell restarts (argmin's
+//!   `NonlinearConjugateGradient` with a Moré–Thuente line search), warm-started.
+//! - [`bins`]: the hypercube of bins that decides which learning samples are kept.
+//!
+//! The learner service trains with it; the controller evaluates it.
+
+pub mod bins;
+pub mod mlp;
+pub mod train;
+
+pub use bins::{BinAxis, Bins, Sample};
+pub use mlp::{Mlp, NetError};
+pub use train::{train, TrainConfig, TrainReport};

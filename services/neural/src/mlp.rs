@@ -1,0 +1,295 @@
+//! A multilayer perceptron: tanh hidden layers, linear outputs, inputs and outputs normalised
+//! (x' = (x − mean) / scale on the way in, y = y' × scale + mean on the way out).
+
+use nalgebra::{DMatrix, DVector};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use thiserror::Error;
+
+use gannet_schema::NetParams;
+
+#[derive(Debug, Error, PartialEq)]
+pub enum NetError {
+    #[error("network needs at least an input and an output layer, got {0:?}")]
+    Layers(Vec<usize>),
+    #[error("{what}: expected {want} values, got {got}")]
+    Shape {
+        what: &'static str,
+        want: usize,
+        got: usize,
+    },
+    #[error("{what} holds a non-finite value")]
+    NonFinite { what: &'static str },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mlp {
+    pub sizes: Vec<usize>,
+    pub params: Vec<f64>,
+    pub input_mean: Vec<f64>,
+    pub input_scale: Vec<f64>,
+    pub output_mean: Vec<f64>,
+    pub output_scale: Vec<f64>,
+}
+
+/// Number of weights and biases of a network with these layer sizes.
+pub fn param_count(sizes: &[usize]) -> usize {
+    sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
+}
+
+impl Mlp {
+    /// A network with small random weights (scaled by fan-in) and identity normalisation.
+    pub fn new(sizes: &[usize], seed: u64) -> Result<Self, NetError> {
+        if sizes.len() < 2 || sizes.contains(&0) {
+            return Err(NetError::Layers(sizes.to_vec()));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut params = Vec::with_capacity(param_count(sizes));
+        for w in sizes.windows(2) {
+            let s = 1.0 / (w[0] as f64).sqrt();
+            for _ in 0..w[0] * w[1] {
+                params.push(rng.random_range(-s..s));
+            }
+            params.extend(std::iter::repeat_n(0.0, w[1]));
+        }
+        let (i, o) = (sizes[0], sizes[sizes.len() - 1]);
+        Ok(Self {
+            sizes: sizes.to_vec(),
+            params,
+            input_mean: vec![0.0; i],
+            input_scale: vec![1.0; i],
+            output_mean: vec![0.0; o],
+            output_scale: vec![1.0; o],
+        })
+    }
+
+    pub fn inputs(&self) -> usize {
+        self.sizes[0]
+    }
+    pub fn outputs(&self) -> usize {
+        self.sizes[self.sizes.len() - 1]
+    }
+
+    /// Checks shapes and values; a network that passes can be evaluated without panics.
+    pub fn check(&self) -> Result<(), NetError> {
+        if self.sizes.len() < 2 || self.sizes.contains(&0) {
+            return Err(NetError::Layers(self.sizes.clone()));
+        }
+        let shape = |what, want: usize, got: usize| {
+            if want == got {
+                Ok(())
+            } else {
+                Err(NetError::Shape { what, want, got })
+            }
+        };
+        shape("params", param_count(&self.sizes), self.params.len())?;
+        shape("input_mean", self.inputs(), self.input_mean.len())?;
+        shape("input_scale", self.inputs(), self.input_scale.len())?;
+        shape("output_mean", self.outputs(), self.output_mean.len())?;
+        shape("output_scale", self.outputs(), self.output_scale.len())?;
+        for (what, v) in [
+            ("params", &self.params),
+            ("input_mean", &self.input_mean),
+            ("input_scale", &self.input_scale),
+            ("output_mean", &self.output_mean),
+            ("output_scale", &self.output_scale),
+        ] {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(NetError::NonFinite { what });
+            }
+        }
+        if self.input_scale.iter().chain(&self.output_scale).any(|&s| s == 0.0) {
+            return Err(NetError::NonFinite { what: "scale (zero)" });
+        }
+        Ok(())
+    }
+
+    /// Sets the normalisation from data: per column mean and standard deviation.
+    pub fn fit_normalisation(&mut self, inputs: &[Vec<f64>], outputs: &[Vec<f64>]) {
+        let stats = |rows: &[Vec<f64>], n: usize| -> (Vec<f64>, Vec<f64>) {
+            let m = rows.len().max(1) as f64;
+            let mut mean = vec![0.0; n];
+            for r in rows {
+                for (a, b) in mean.iter_mut().zip(r) {
+                    *a += b / m;
+                }
+            }
+            let mut var = vec![0.0; n];
+            for r in rows {
+                for ((v, b), mu) in var.iter_mut().zip(r).zip(&mean) {
+                    *v += (b - mu).powi(2) / m;
+                }
+            }
+            let scale = var
+                .iter()
+                .map(|v| if v.sqrt() > 1e-12 { v.sqrt() } else { 1.0 })
+                .collect();
+            (mean, scale)
+        };
+        (self.input_mean, self.input_scale) = stats(inputs, self.inputs());
+        (self.output_mean, self.output_scale) = stats(outputs, self.outputs());
+    }
+
+    fn layer(&self, params: &[f64], l: usize) -> (DMatrix<f64>, DVector<f64>) {
+        let off: usize = param_count(&self.sizes[..=l]);
+        let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+        let w = DMatrix::from_row_slice(o, i, &params[off..off + i * o]);
+        let b = DVector::from_column_slice(&params[off + i * o..off + i * o + o]);
+        (w, b)
+    }
+
+    /// Normalised input matrix (inputs × samples) of raw rows.
+    pub fn normalise_inputs(&self, rows: &[Vec<f64>]) -> DMatrix<f64> {
+        let n = self.inputs();
+        DMatrix::from_fn(n, rows.len(), |r, c| {
+            (rows[c][r] - self.input_mean[r]) / self.input_scale[r]
+        })
+    }
+
+    /// Normalised target matrix (outputs × samples) of raw rows.
+    pub fn normalise_outputs(&self, rows: &[Vec<f64>]) -> DMatrix<f64> {
+        let n = self.outputs();
+        DMatrix::from_fn(n, rows.len(), |r, c| {
+            (rows[c][r] - self.output_mean[r]) / self.output_scale[r]
+        })
+    }
+
+    fn forward_all(&self, params: &[f64], x: &DMatrix<f64>) -> Vec<DMatrix<f64>> {
+        let layers = self.sizes.len() - 1;
+        let mut acts = vec![x.clone()];
+        for l in 0..layers {
+            let (w, b) = self.layer(params, l);
+            let mut z = w * &acts[l];
+            for mut col in z.column_iter_mut() {
+                col += &b;
+            }
+            if l + 1 < layers {
+                z.apply(|v| *v = v.tanh());
+            }
+            acts.push(z);
+        }
+        acts
+    }
+
+    /// Cost ½·mean‖y − t‖² over normalised samples, and its gradient in `params`.
+    pub fn cost_and_gradient(
+        &self,
+        params: &[f64],
+        x: &DMatrix<f64>,
+        t: &DMatrix<f64>,
+    ) -> (f64, Vec<f64>) {
+        let n = x.ncols().max(1) as f64;
+        let acts = self.forward_all(params, x);
+        let layers = self.sizes.len() - 1;
+        let mut delta = &acts[layers] - t;
+        let cost = 0.5 * delta.norm_squared() / n;
+        delta /= n;
+        let mut grad = vec![0.0; params.len()];
+        for l in (0..layers).rev() {
+            let off: usize = param_count(&self.sizes[..=l]);
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let gw = &delta * acts[l].transpose();
+            for r in 0..o {
+                for c in 0..i {
+                    grad[off + r * i + c] = gw[(r, c)];
+                }
+                grad[off + i * o + r] = delta.row(r).sum();
+            }
+            if l > 0 {
+                let (w, _) = self.layer(params, l);
+                let mut back = w.transpose() * &delta;
+                back.zip_apply(&acts[l], |d, a| *d *= 1.0 - a * a);
+                delta = back;
+            }
+        }
+        (cost, grad)
+    }
+
+    /// Evaluates the network on one raw input.
+    pub fn eval(&self, input: &[f64]) -> Vec<f64> {
+        let x = self.normalise_inputs(&[input.to_vec()]);
+        let acts = self.forward_all(&self.params, &x);
+        let y = &acts[acts.len() - 1];
+        (0..self.outputs())
+            .map(|r| y[(r, 0)] * self.output_scale[r] + self.output_mean[r])
+            .collect()
+    }
+
+    pub fn to_wire(&self) -> NetParams {
+        NetParams {
+            layer_sizes: self.sizes.iter().map(|&s| s as u32).collect(),
+            input_mean: self.input_mean.clone(),
+            input_scale: self.input_scale.clone(),
+            output_mean: self.output_mean.clone(),
+            output_scale: self.output_scale.clone(),
+            params: self.params.clone(),
+        }
+    }
+
+    /// A network from the wire, checked.
+    pub fn from_wire(p: &NetParams) -> Result<Self, NetError> {
+        let m = Self {
+            sizes: p.layer_sizes.iter().map(|&s| s as usize).collect(),
+            params: p.params.clone(),
+            input_mean: p.input_mean.clone(),
+            input_scale: p.input_scale.clone(),
+            output_mean: p.output_mean.clone(),
+            output_scale: p.output_scale.clone(),
+        };
+        m.check()?;
+        Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let mut net = Mlp::new(&[4, 6, 5, 3], 7).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for p in net.params.iter_mut() {
+            *p += rng.random_range(-0.3..0.3);
+        }
+        let x = DMatrix::from_fn(4, 9, |_, _| rng.random_range(-2.0..2.0));
+        let t = DMatrix::from_fn(3, 9, |_, _| rng.random_range(-1.0..1.0));
+        let (_, g) = net.cost_and_gradient(&net.params, &x, &t);
+        let h = 1e-6;
+        for k in 0..net.params.len() {
+            let mut p = net.params.clone();
+            p[k] += h;
+            let (cp, _) = net.cost_and_gradient(&p, &x, &t);
+            p[k] -= 2.0 * h;
+            let (cm, _) = net.cost_and_gradient(&p, &x, &t);
+            let fd = (cp - cm) / (2.0 * h);
+            assert!((fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()), "param {k}: {fd} vs {}", g[k]);
+        }
+    }
+
+    #[test]
+    fn normalisation_is_undone_on_output() {
+        let mut net = Mlp::new(&[2, 3, 1], 0).unwrap();
+        // Zero weights: the normalised output is 0, so the raw output is the output mean.
+        net.params.iter_mut().for_each(|p| *p = 0.0);
+        let ins = vec![vec![1.0, 10.0], vec![3.0, 30.0]];
+        let outs = vec![vec![5.0], vec![7.0]];
+        net.fit_normalisation(&ins, &outs);
+        assert_eq!(net.input_mean, vec![2.0, 20.0]);
+        assert_eq!(net.input_scale, vec![1.0, 10.0]);
+        assert_eq!(net.eval(&[100.0, -4.0]), vec![6.0]);
+    }
+
+    #[test]
+    fn wire_round_trip_and_rejections() {
+        let net = Mlp::new(&[3, 4, 2], 3).unwrap();
+        assert_eq!(Mlp::from_wire(&net.to_wire()).unwrap(), net);
+        let mut w = net.to_wire();
+        w.params.pop();
+        assert!(matches!(Mlp::from_wire(&w), Err(NetError::Shape { what: "params", .. })));
+        let mut w = net.to_wire();
+        w.params[0] = f64::INFINITY;
+        assert!(matches!(Mlp::from_wire(&w), Err(NetError::NonFinite { .. })));
+        assert!(Mlp::new(&[3], 0).is_err());
+    }
+}

@@ -1,0 +1,192 @@
+//! Training: Polak–Ribière conjugate gradient with Powell restarts, from argmin.
+//!
+//! argmin's `NonlinearConjugateGradient` asks for the cost and the gradient separately, and
+//! asks again at the point its line search just evaluated; one backward pass gives both, so
+//! the problem caches the last point.
+
+use std::cell::RefCell;
+
+use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
+use argmin::solver::conjugategradient::{beta::PolakRibiere, NonlinearConjugateGradient};
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use nalgebra::DMatrix;
+
+use crate::mlp::Mlp;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainConfig {
+    /// Conjugate-gradient iterations per call.
+    pub max_iters: u64,
+    /// Powell's restart: restart when |g_k+1 · g_k| ≥ this × |g_k+1|².
+    pub restart_orthogonality: f64,
+    /// Restart at least every this many iterations.
+    pub restart_iters: u64,
+    /// Stop when the cost falls below this.
+    pub target_cost: f64,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            max_iters: 40,
+            restart_orthogonality: 0.2,
+            restart_iters: 100,
+            target_cost: 0.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrainReport {
+    pub cost_before: f64,
+    pub cost_after: f64,
+    pub iterations: u64,
+    pub evaluations: u64,
+}
+
+struct Problem<'a> {
+    net: &'a Mlp,
+    x: &'a DMatrix<f64>,
+    t: &'a DMatrix<f64>,
+    cache: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
+    evaluations: RefCell<u64>,
+}
+
+impl Problem<'_> {
+    fn eval(&self, p: &[f64]) -> (f64, Vec<f64>) {
+        if let Some((q, c, g)) = self.cache.borrow().as_ref() {
+            if q.as_slice() == p {
+                return (*c, g.clone());
+            }
+        }
+        *self.evaluations.borrow_mut() += 1;
+        let (c, g) = self.net.cost_and_gradient(p, self.x, self.t);
+        *self.cache.borrow_mut() = Some((p.to_vec(), c, g.clone()));
+        (c, g)
+    }
+}
+
+impl CostFunction for Problem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, ArgminError> {
+        Ok(self.eval(p).0)
+    }
+}
+
+impl Gradient for Problem<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, p: &Vec<f64>) -> Result<Vec<f64>, ArgminError> {
+        Ok(self.eval(p).1)
+    }
+}
+
+/// Trains `net` in place on (normalised) inputs `x` and targets `t`, starting from its
+/// current weights. A failed line search ends training early with the best weights so far.
+pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfig) -> TrainReport {
+    let shape = net.clone();
+    let problem = Problem {
+        net: &shape,
+        x,
+        t,
+        cache: RefCell::new(None),
+        evaluations: RefCell::new(0),
+    };
+    let (cost_before, _) = problem.eval(&net.params);
+    let mut best = (cost_before, net.params.clone());
+    let mut iterations = 0;
+    while iterations < cfg.max_iters && best.0 > cfg.target_cost {
+        let chunk = (cfg.max_iters - iterations).min(cfg.restart_iters.max(1));
+        let Ok(ls) = MoreThuenteLineSearch::new().with_c(1e-4, 0.1) else {
+            break;
+        };
+        let solver = NonlinearConjugateGradient::new(ls, PolakRibiere::new())
+            .restart_orthogonality(cfg.restart_orthogonality);
+        let start = best.1.clone();
+        let res = Executor::new(&problem, solver)
+            .configure(|s| s.param(start).max_iters(chunk).target_cost(cfg.target_cost))
+            .timer(false)
+            .run();
+        let Ok(res) = res else { break };
+        let st = res.state();
+        iterations += st.get_iter().max(1);
+        let improved = match (st.get_best_param(), st.get_best_cost()) {
+            (Some(p), c) if c < best.0 => {
+                best = (c, p.clone());
+                true
+            }
+            _ => false,
+        };
+        if !improved || st.get_iter() < chunk {
+            break;
+        }
+    }
+    net.params = best.1;
+    let evaluations = *problem.evaluations.borrow();
+    TrainReport {
+        cost_before,
+        cost_after: best.0,
+        iterations,
+        evaluations,
+    }
+}
+
+impl<'a> CostFunction for &Problem<'a> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, ArgminError> {
+        (*self).cost(p)
+    }
+}
+
+impl<'a> Gradient for &Problem<'a> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, p: &Vec<f64>) -> Result<Vec<f64>, ArgminError> {
+        (*self).gradient(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn cg_fits_a_known_function() {
+        // y = sin(x0) + x1², on [-1, 1]²: a 2-12-1 network fits it closely.
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let ins: Vec<Vec<f64>> = (0..300)
+            .map(|_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)])
+            .collect();
+        let outs: Vec<Vec<f64>> = ins.iter().map(|v| vec![v[0].sin() + v[1] * v[1]]).collect();
+        let mut net = Mlp::new(&[2, 12, 1], 1).unwrap();
+        net.fit_normalisation(&ins, &outs);
+        let x = net.normalise_inputs(&ins);
+        let t = net.normalise_outputs(&outs);
+        let cfg = TrainConfig {
+            max_iters: 400,
+            ..TrainConfig::default()
+        };
+        let r = train(&mut net, &x, &t, &cfg);
+        assert!(r.cost_after < r.cost_before * 1e-3, "{r:?}");
+        let y = net.eval(&[0.5, -0.5])[0];
+        assert!((y - (0.5f64.sin() + 0.25)).abs() < 0.02, "{y}");
+    }
+
+    #[test]
+    fn cg_minimises_a_quadratic_exactly() {
+        // A linear network on a linear target is a convex quadratic: CG gets to zero.
+        let ins: Vec<Vec<f64>> = (0..20).map(|i| vec![i as f64, (i * i % 7) as f64]).collect();
+        let outs: Vec<Vec<f64>> = ins.iter().map(|v| vec![3.0 * v[0] - 2.0 * v[1] + 1.0]).collect();
+        let mut net = Mlp::new(&[2, 1], 0).unwrap();
+        net.fit_normalisation(&ins, &outs);
+        let x = net.normalise_inputs(&ins);
+        let t = net.normalise_outputs(&outs);
+        let r = train(&mut net, &x, &t, &TrainConfig::default());
+        assert!(r.cost_after < 1e-12, "{r:?}");
+        assert!((net.eval(&[2.0, 3.0])[0] - 1.0).abs() < 1e-5);
+    }
+}
