@@ -1,1 +1,268 @@
-//! gannet-bus
+//! gannet-bus: the only crate that touches Zenoh directly for the services.
+//!
+//! - [`ZenohOptions`]: a Zenoh `Config` from the usual options (config file, mode, connect,
+//!   listen, multicast scouting), and the loopback configurations `gannet up` and tests use.
+//! - [`Bus`]: one service's Zenoh session with its robot's [`Keys`]: typed publishers that
+//!   stamp a header and an encoding on every put, typed subscribers that decode, count and log
+//!   bad payloads and go on, and the service's liveliness token.
+//! - [`Shutdown`]: the signal every service's `run` loop selects on.
+
+use std::marker::PhantomData;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+use thiserror::Error;
+use tokio::sync::{mpsc, watch};
+use zenoh::bytes::Encoding;
+use zenoh::qos::CongestionControl;
+
+use gannet_schema::{decode, encode, Header, KeyError, Keys, Message};
+
+#[derive(Debug, Error)]
+pub enum BusError {
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    #[error("zenoh config: {0}")]
+    Config(String),
+    #[error(transparent)]
+    Key(#[from] KeyError),
+}
+
+fn zerr(e: impl std::fmt::Display) -> BusError {
+    BusError::Zenoh(e.to_string())
+}
+
+/// Zenoh's usual options, as the Zenoh examples take them.
+#[derive(Debug, Clone, Default)]
+pub struct ZenohOptions {
+    /// A Zenoh configuration file (json5); `ZENOH_CONFIG` is read when unset.
+    pub config: Option<PathBuf>,
+    /// `peer`, `client` or `router`.
+    pub mode: Option<String>,
+    pub connect: Vec<String>,
+    pub listen: Vec<String>,
+    pub no_multicast_scouting: bool,
+}
+
+impl ZenohOptions {
+    /// A client of a router on this machine at `port`, no scouting.
+    pub fn loopback_client(port: u16) -> Self {
+        Self {
+            mode: Some("client".into()),
+            connect: vec![format!("tcp/127.0.0.1:{port}")],
+            no_multicast_scouting: true,
+            ..Self::default()
+        }
+    }
+
+    /// A router listening on this machine at `port`, no scouting.
+    pub fn loopback_router(port: u16) -> Self {
+        Self {
+            mode: Some("router".into()),
+            listen: vec![format!("tcp/127.0.0.1:{port}")],
+            no_multicast_scouting: true,
+            ..Self::default()
+        }
+    }
+
+    pub fn to_config(&self) -> Result<zenoh::Config, BusError> {
+        let cfgerr = |what: &str, e: &dyn std::fmt::Display| BusError::Config(format!("{what}: {e}"));
+        let mut c = match &self.config {
+            Some(p) => zenoh::Config::from_file(p).map_err(|e| cfgerr(&p.display().to_string(), &e))?,
+            None => match std::env::var_os("ZENOH_CONFIG") {
+                Some(p) => zenoh::Config::from_file(&p)
+                    .map_err(|e| cfgerr(&format!("ZENOH_CONFIG={}", p.to_string_lossy()), &e))?,
+                None => zenoh::Config::default(),
+            },
+        };
+        if let Some(m) = &self.mode {
+            if !["peer", "client", "router"].contains(&m.as_str()) {
+                return Err(BusError::Config(format!(
+                    "mode {m:?}: want peer, client or router"
+                )));
+            }
+            c.insert_json5("mode", &format!("{m:?}"))
+                .map_err(|e| cfgerr("mode", &e))?;
+        }
+        let list = |v: &[String]| format!("[{}]", v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(","));
+        if !self.connect.is_empty() {
+            c.insert_json5("connect/endpoints", &list(&self.connect))
+                .map_err(|e| cfgerr("connect", &e))?;
+        }
+        if !self.listen.is_empty() {
+            c.insert_json5("listen/endpoints", &list(&self.listen))
+                .map_err(|e| cfgerr("listen", &e))?;
+        }
+        if self.no_multicast_scouting {
+            c.insert_json5("scouting/multicast/enabled", "false")
+                .map_err(|e| cfgerr("scouting", &e))?;
+        }
+        // Services stamp their own headers; keep Zenoh's timestamps off.
+        Ok(c)
+    }
+}
+
+/// A free TCP port on 127.0.0.1 (bound and released at once).
+pub fn free_port() -> std::io::Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
+/// One service's session on the bus.
+#[derive(Debug, Clone)]
+pub struct Bus {
+    session: zenoh::Session,
+    keys: Keys,
+    service: &'static str,
+    seq: Arc<AtomicU64>,
+}
+
+impl Bus {
+    /// Opens a session for `service` of `robot`.
+    pub async fn open(opts: &ZenohOptions, robot: &str, service: &'static str) -> Result<Self, BusError> {
+        let keys = Keys::new(robot)?;
+        let session = zenoh::open(opts.to_config()?).await.map_err(zerr)?;
+        Ok(Self {
+            session,
+            keys,
+            service,
+            seq: Arc::new(AtomicU64::new(0)),
+        })
+    }
+
+    pub fn keys(&self) -> &Keys {
+        &self.keys
+    }
+    pub fn service(&self) -> &'static str {
+        self.service
+    }
+    pub fn session(&self) -> &zenoh::Session {
+        &self.session
+    }
+
+    /// The next header of this service.
+    pub fn header(&self) -> Header {
+        Header::now(self.seq.fetch_add(1, Ordering::Relaxed))
+    }
+
+    /// A reliable, blocking publisher of `M` on `key`.
+    pub async fn publisher<M: Message>(&self, key: &str) -> Result<Publisher<M>, BusError> {
+        let p = self
+            .session
+            .declare_publisher(key.to_string())
+            .congestion_control(CongestionControl::Block)
+            .encoding(Encoding::APPLICATION_OCTET_STREAM.with_schema(M::encoding_schema()))
+            .await
+            .map_err(zerr)?;
+        Ok(Publisher {
+            inner: p,
+            _m: PhantomData,
+        })
+    }
+
+    /// A subscriber of `M` on `key`. Payloads that do not decode are counted, logged and
+    /// dropped; the subscriber goes on.
+    pub async fn subscribe<M: Message + Send + 'static>(&self, key: &str) -> Result<Subscriber<M>, BusError> {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let bad = Arc::new(AtomicU64::new(0));
+        let bad2 = bad.clone();
+        let service = self.service;
+        let sub = self
+            .session
+            .declare_subscriber(key.to_string())
+            .callback(move |sample| {
+                let bytes = sample.payload().to_bytes();
+                match decode::<M>(&bytes) {
+                    Ok(m) => {
+                        let _ = tx.send(m);
+                    }
+                    Err(e) => {
+                        let n = bad2.fetch_add(1, Ordering::Relaxed) + 1;
+                        tracing::warn!(service, key = %sample.key_expr(), bad = n, "dropped a payload: {e}");
+                    }
+                }
+            })
+            .await
+            .map_err(zerr)?;
+        Ok(Subscriber {
+            rx,
+            bad,
+            _sub: sub,
+        })
+    }
+
+    /// Declares `gannet/<robot>/alive/<service>`; dropped when the returned token is.
+    pub async fn alive(&self) -> Result<zenoh::liveliness::LivelinessToken, BusError> {
+        self.session
+            .liveliness()
+            .declare_token(self.keys.alive(self.service))
+            .await
+            .map_err(zerr)
+    }
+
+    pub async fn close(self) -> Result<(), BusError> {
+        self.session.close().await.map_err(zerr)
+    }
+}
+
+/// Publishes messages of one type.
+#[derive(Debug)]
+pub struct Publisher<M> {
+    inner: zenoh::pubsub::Publisher<'static>,
+    _m: PhantomData<fn(M)>,
+}
+
+impl<M: Message> Publisher<M> {
+    pub async fn put(&self, msg: &M) -> Result<(), BusError> {
+        self.inner.put(encode(msg)).await.map_err(zerr)
+    }
+}
+
+/// Receives decoded messages of one type.
+#[derive(Debug)]
+pub struct Subscriber<M> {
+    rx: mpsc::UnboundedReceiver<M>,
+    bad: Arc<AtomicU64>,
+    _sub: zenoh::pubsub::Subscriber<()>,
+}
+
+impl<M> Subscriber<M> {
+    /// The next message; `None` when the session closed.
+    pub async fn recv(&mut self) -> Option<M> {
+        self.rx.recv().await
+    }
+    /// Payloads on this key that did not decode.
+    pub fn undecodable(&self) -> u64 {
+        self.bad.load(Ordering::Relaxed)
+    }
+}
+
+/// The stop signal of a set of services.
+#[derive(Debug, Clone)]
+pub struct Shutdown(watch::Receiver<bool>);
+
+/// Fires a [`Shutdown`].
+#[derive(Debug)]
+pub struct ShutdownTrigger(watch::Sender<bool>);
+
+impl ShutdownTrigger {
+    pub fn fire(&self) {
+        let _ = self.0.send(true);
+    }
+}
+
+/// A new stop signal and its trigger.
+pub fn shutdown() -> (ShutdownTrigger, Shutdown) {
+    let (tx, rx) = watch::channel(false);
+    (ShutdownTrigger(tx), Shutdown(rx))
+}
+
+impl Shutdown {
+    /// Resolves once the trigger fires (or is dropped).
+    pub async fn wait(&mut self) {
+        let _ = self.0.wait_for(|v| *v).await;
+    }
+    pub fn fired(&self) -> bool {
+        *self.0.borrow()
+    }
+}

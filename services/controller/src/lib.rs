@@ -1,1 +1,48 @@
-//! gannet-controller
+//! gannet-controller: maps (ξ[i], ξd, θ[i]) to a joint command with the current network.
+//!
+//! The logic ([`policy`]) is pure: a [`Controller`] takes goals, weights and observations and
+//! returns commands. Before any weights exist it makes the paper's small random move; it swaps
+//! in new weights between steps and refuses weights of the wrong shape or with non-finite
+//! values, keeping the old. In lockstep, goal k runs on the weights trained through goal
+//! k − 2, so the run is deterministic while training overlaps the next goal. It never trains
+//! and never reads ground truth. The service ([`run`]) wires it to the bus.
+
+pub mod policy;
+
+pub use policy::{Controller, ControllerConfig, Policy, Rejected};
+
+use gannet_bus::{Bus, BusError, Shutdown};
+use gannet_schema::{Goal, JointCommand, Observation, Weights};
+
+/// Runs the controller service until `shutdown` fires.
+pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Result<(), BusError> {
+    let keys = bus.keys().clone();
+    let mut goals = bus.subscribe::<Goal>(&keys.goal()).await?;
+    let mut weights = bus.subscribe::<Weights>(&keys.weights()).await?;
+    let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
+    let out = bus.publisher::<JointCommand>(&keys.command()).await?;
+    let _alive = bus.alive().await?;
+    let mut ctl = Controller::new(cfg);
+    loop {
+        let cmds = tokio::select! {
+            _ = shutdown.wait() => break,
+            g = goals.recv() => match g { Some(g) => ctl.on_goal(g), None => break },
+            w = weights.recv() => match w {
+                Some(w) => {
+                    let v = w.version;
+                    ctl.on_weights(w).unwrap_or_else(|e| {
+                        tracing::warn!(version = v, "controller refused weights: {e:?}; keeping the old ones");
+                        Vec::new()
+                    })
+                }
+                None => break,
+            },
+            o = obs.recv() => match o { Some(o) => ctl.on_observation(o), None => break },
+        };
+        for mut c in cmds {
+            c.header = bus.header();
+            out.put(&c).await?;
+        }
+    }
+    Ok(())
+}

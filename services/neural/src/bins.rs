@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-/// One binned dimension: input `input` of the sample, `parts` equal parts of [lo, hi]
+/// One binned dimension: entry `input` of the sample's bin key, `parts` equal parts of [lo, hi]
 /// (of ln(value) when `log`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BinAxis {
@@ -57,17 +57,18 @@ impl Bins {
         }
     }
 
-    /// The bin of an input vector.
-    pub fn cell(&self, input: &[f64]) -> u64 {
+    /// The bin of a key vector.
+    pub fn cell(&self, key: &[f64]) -> u64 {
         self.axes.iter().fold(0u64, |acc, a| {
-            acc * a.parts as u64 + a.index(input.get(a.input).copied().unwrap_or(0.0))
+            acc * a.parts as u64 + a.index(key.get(a.input).copied().unwrap_or(0.0))
         })
     }
 
-    /// Puts `s` in its bin, replacing what was there. Returns true if the bin was empty.
-    pub fn insert(&mut self, s: Sample) -> bool {
+    /// Puts `s` in the bin of `key`, replacing what was there. Returns true if the bin was
+    /// empty.
+    pub fn insert(&mut self, key: &[f64], s: Sample) -> bool {
         self.inserted += 1;
-        self.cells.insert(self.cell(&s.input), s).is_none()
+        self.cells.insert(self.cell(key), s).is_none()
     }
 
     pub fn len(&self) -> usize {
@@ -94,12 +95,13 @@ impl Bins {
 mod tests {
     use super::*;
 
-    fn s(x: f64, y: f64, out: f64) -> Sample {
-        Sample {
+    fn s(x: f64, y: f64, out: f64) -> (Vec<f64>, Sample) {
+        let s = Sample {
             input: vec![x, y],
             output: vec![out],
             goal: 0,
-        }
+        };
+        (vec![x, y], s)
     }
 
     #[test]
@@ -108,11 +110,11 @@ mod tests {
             BinAxis { input: 0, lo: 0.0, hi: 1.0, parts: 2, log: false },
             BinAxis { input: 1, lo: 1.0, hi: 100.0, parts: 2, log: true },
         ]);
-        assert!(b.insert(s(0.1, 2.0, 1.0)));
-        assert!(!b.insert(s(0.2, 3.0, 2.0))); // same bin: replaces
-        assert!(b.insert(s(0.9, 3.0, 3.0)));
-        assert!(b.insert(s(0.1, 50.0, 4.0))); // log axis: 50 is in the upper half
-        assert!(!b.insert(s(-5.0, 1e9, 5.0))); // clamped into the end bins: (0, 1)
+        assert!({ let (k, v) = s(0.1, 2.0, 1.0); b.insert(&k, v) });
+        assert!(!{ let (k, v) = s(0.2, 3.0, 2.0); b.insert(&k, v) }); // same bin: replaces
+        assert!({ let (k, v) = s(0.9, 3.0, 3.0); b.insert(&k, v) });
+        assert!({ let (k, v) = s(0.1, 50.0, 4.0); b.insert(&k, v) }); // log axis: 50 is in the upper half
+        assert!(!{ let (k, v) = s(-5.0, 1e9, 5.0); b.insert(&k, v) }); // clamped into the end bins: (0, 1)
         assert_eq!(b.len(), 3);
         let outs: Vec<f64> = b.samples().map(|s| s.output[0]).collect();
         assert_eq!(outs, vec![2.0, 5.0, 3.0]);

@@ -5,13 +5,16 @@
 //! - [`train`]: training by Polak–Ribière conjugate gradient with Powell restarts (argmin's
 //!   `NonlinearConjugateGradient` with a Moré–Thuente line search), warm-started.
 //! - [`bins`]: the hypercube of bins that decides which learning samples are kept.
+//! - [`reach`]: Setup I's inputs and outputs, shared by the learner and the controller.
 //!
 //! The learner service trains with it; the controller evaluates it.
 
 pub mod bins;
 pub mod mlp;
+pub mod reach;
 pub mod train;
 
 pub use bins::{BinAxis, Bins, Sample};
 pub use mlp::{Mlp, NetError};
+pub use reach::{AreaFeature, Reach};
 pub use train::{train, TrainConfig, TrainReport};

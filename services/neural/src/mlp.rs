@@ -104,7 +104,8 @@ impl Mlp {
         Ok(())
     }
 
-    /// Sets the normalisation from data: per column mean and standard deviation.
+    /// Sets the normalisation from data (per column mean and standard deviation), keeping the
+    /// function the network computes ([`Mlp::renormalise`]).
     pub fn fit_normalisation(&mut self, inputs: &[Vec<f64>], outputs: &[Vec<f64>]) {
         let stats = |rows: &[Vec<f64>], n: usize| -> (Vec<f64>, Vec<f64>) {
             let m = rows.len().max(1) as f64;
@@ -126,8 +127,48 @@ impl Mlp {
                 .collect();
             (mean, scale)
         };
-        (self.input_mean, self.input_scale) = stats(inputs, self.inputs());
-        (self.output_mean, self.output_scale) = stats(outputs, self.outputs());
+        let (im, is) = stats(inputs, self.inputs());
+        let (om, os) = stats(outputs, self.outputs());
+        self.renormalise(im, is, om, os);
+    }
+
+    /// Changes the normalisation to new statistics while leaving the function the network
+    /// computes unchanged (the first and last layers absorb the change), so training can
+    /// warm-start from the old weights.
+    pub fn renormalise(
+        &mut self,
+        input_mean: Vec<f64>,
+        input_scale: Vec<f64>,
+        output_mean: Vec<f64>,
+        output_scale: Vec<f64>,
+    ) {
+        let (n_in, n_h) = (self.sizes[0], self.sizes[1]);
+        // First layer: x_old = (x_new * s_new + m_new - m_old) / s_old.
+        for r in 0..n_h {
+            let mut shift = 0.0;
+            for c in 0..n_in {
+                let w = self.params[r * n_in + c];
+                shift += w * (input_mean[c] - self.input_mean[c]) / self.input_scale[c];
+                self.params[r * n_in + c] = w * input_scale[c] / self.input_scale[c];
+            }
+            self.params[n_in * n_h + r] += shift;
+        }
+        // Last layer: y_new = (y_old * so_old + mo_old - mo_new) / so_new.
+        let l = self.sizes.len() - 2;
+        let off = param_count(&self.sizes[..=l]);
+        let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+        for r in 0..o {
+            let k = self.output_scale[r] / output_scale[r];
+            for c in 0..i {
+                self.params[off + r * i + c] *= k;
+            }
+            let b = &mut self.params[off + i * o + r];
+            *b = (*b * self.output_scale[r] + self.output_mean[r] - output_mean[r]) / output_scale[r];
+        }
+        self.input_mean = input_mean;
+        self.input_scale = input_scale;
+        self.output_mean = output_mean;
+        self.output_scale = output_scale;
     }
 
     fn layer(&self, params: &[f64], l: usize) -> (DMatrix<f64>, DVector<f64>) {
@@ -268,13 +309,25 @@ mod tests {
     }
 
     #[test]
+    fn renormalising_keeps_the_function() {
+        let mut net = Mlp::new(&[3, 5, 2], 4).unwrap();
+        let x = [0.3, -1.0, 2.0];
+        let before = net.eval(&x);
+        net.renormalise(vec![1.0, 2.0, -3.0], vec![0.5, 4.0, 2.0], vec![7.0, -1.0], vec![3.0, 0.1]);
+        let after = net.eval(&x);
+        for (a, b) in before.iter().zip(&after) {
+            assert!((a - b).abs() < 1e-12, "{before:?} {after:?}");
+        }
+    }
+
+    #[test]
     fn normalisation_is_undone_on_output() {
         let mut net = Mlp::new(&[2, 3, 1], 0).unwrap();
-        // Zero weights: the normalised output is 0, so the raw output is the output mean.
-        net.params.iter_mut().for_each(|p| *p = 0.0);
         let ins = vec![vec![1.0, 10.0], vec![3.0, 30.0]];
         let outs = vec![vec![5.0], vec![7.0]];
         net.fit_normalisation(&ins, &outs);
+        // Zero weights: the normalised output is 0, so the raw output is the output mean.
+        net.params.iter_mut().for_each(|p| *p = 0.0);
         assert_eq!(net.input_mean, vec![2.0, 20.0]);
         assert_eq!(net.input_scale, vec![1.0, 10.0]);
         assert_eq!(net.eval(&[100.0, -4.0]), vec![6.0]);

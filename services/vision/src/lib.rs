@@ -1,1 +1,32 @@
-//! gannet-vision
+//! gannet-vision: turns a camera frame into the observation ξ = (ξx, ξy, ξA).
+//!
+//! The logic ([`blob`]) is pure: the largest 8-connected blob of white pixels, its centroid
+//! relative to the image centre and its area, both in pixels, and whether it touches the
+//! border. The service ([`run`]) subscribes to `plant/frame` and publishes
+//! `vision/observation`; it knows nothing about robots.
+
+pub mod blob;
+
+pub use blob::{find_blob, observe, Blob};
+
+use gannet_bus::{Bus, BusError, Shutdown};
+use gannet_schema::{CameraFrame, Observation};
+
+/// Runs the vision service until `shutdown` fires or its input closes.
+pub async fn run(bus: Bus, mut shutdown: Shutdown) -> Result<(), BusError> {
+    let keys = bus.keys().clone();
+    let mut frames = bus.subscribe::<CameraFrame>(&keys.frame()).await?;
+    let out = bus.publisher::<Observation>(&keys.observation()).await?;
+    let _alive = bus.alive().await?;
+    loop {
+        tokio::select! {
+            _ = shutdown.wait() => break,
+            f = frames.recv() => {
+                let Some(frame) = f else { break };
+                let obs = observe(&frame, bus.header());
+                out.put(&obs).await?;
+            }
+        }
+    }
+    Ok(())
+}

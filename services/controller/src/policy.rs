@@ -1,0 +1,364 @@
+//! The controller's logic, pure: which command a settled observation gets.
+
+use std::collections::{BTreeMap, VecDeque};
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use gannet_neural::{Mlp, Reach};
+use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Weights};
+use gannet_sim::oracle::Oracle;
+use gannet_sim::RobotModel;
+
+/// How commands are made.
+#[derive(Debug, Clone)]
+pub enum Policy {
+    /// The learned network (the product).
+    Learned,
+    /// True kinematics and camera model on the measured observation: the floor.
+    Oracle { model: RobotModel, focal_px: f64 },
+}
+
+#[derive(Debug, Clone)]
+pub struct ControllerConfig {
+    pub reach: Reach,
+    pub policy: Policy,
+    /// Size of the random moves made before any weights exist (radians per joint).
+    pub explore_rad: f64,
+    pub seed: u64,
+    /// Lockstep: goal k runs on the weights trained on goals up to k − lag.
+    pub weights_lag: u32,
+}
+
+/// Why weights were refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rejected {
+    Shape(String),
+    Older { have: u64, got: u64 },
+}
+
+#[derive(Debug)]
+struct Loaded {
+    net: Option<Mlp>,
+    step_limit: Vec<f64>,
+    version: u64,
+}
+
+#[derive(Debug)]
+pub struct Controller {
+    cfg: ControllerConfig,
+    goals: BTreeMap<u32, Goal>,
+    /// Accepted weights by the last goal they were trained on (`None` sorts first).
+    weights: BTreeMap<Option<u32>, Loaded>,
+    pending: VecDeque<Observation>,
+    newest_version: Option<u64>,
+}
+
+impl Controller {
+    pub fn new(cfg: ControllerConfig) -> Self {
+        Self {
+            cfg,
+            goals: BTreeMap::new(),
+            weights: BTreeMap::new(),
+            pending: VecDeque::new(),
+            newest_version: None,
+        }
+    }
+
+    /// Version of the newest weights accepted.
+    pub fn weights_version(&self) -> Option<u64> {
+        self.newest_version
+    }
+
+    pub fn on_goal(&mut self, g: Goal) -> Vec<JointCommand> {
+        // Goals before this one are over.
+        let idx = g.index;
+        self.goals.retain(|&k, _| k >= idx);
+        self.goals.insert(idx, g);
+        self.drain()
+    }
+
+    /// Takes new weights unless they are of the wrong shape, hold non-finite values or are
+    /// older than ones already held; the old weights stay in use then.
+    pub fn on_weights(&mut self, w: Weights) -> Result<Vec<JointCommand>, Rejected> {
+        if let Some(have) = self.newest_version {
+            if w.version <= have {
+                return Err(Rejected::Older { have, got: w.version });
+            }
+        }
+        let net = match &w.net {
+            None => None,
+            Some(p) => {
+                let net = Mlp::from_wire(p).map_err(|e| Rejected::Shape(e.to_string()))?;
+                if net.inputs() != self.cfg.reach.inputs() || net.outputs() != self.cfg.reach.outputs() {
+                    return Err(Rejected::Shape(format!(
+                        "network has {} inputs and {} outputs, this controller needs {} and {}",
+                        net.inputs(),
+                        net.outputs(),
+                        self.cfg.reach.inputs(),
+                        self.cfg.reach.outputs()
+                    )));
+                }
+                Some(net)
+            }
+        };
+        if w.step_limit_rad.len() != self.cfg.reach.outputs() || w.step_limit_rad.iter().any(|&l| !(l > 0.0)) {
+            return Err(Rejected::Shape(format!(
+                "step_limit_rad {:?}: want {} positive values",
+                w.step_limit_rad,
+                self.cfg.reach.outputs()
+            )));
+        }
+        self.newest_version = Some(w.version);
+        self.weights.insert(
+            w.trained_through_goal,
+            Loaded {
+                net,
+                step_limit: w.step_limit_rad.clone(),
+                version: w.version,
+            },
+        );
+        // Keep what goals still to come may need.
+        while self.weights.len() > 4 {
+            let first = *self.weights.keys().next().unwrap_or(&None);
+            self.weights.remove(&first);
+        }
+        Ok(self.drain())
+    }
+
+    /// Settled observations get a command once their goal and weights are known; others are
+    /// ignored. Returns the commands that became possible.
+    pub fn on_observation(&mut self, o: Observation) -> Vec<JointCommand> {
+        if !o.settled {
+            return Vec::new();
+        }
+        self.pending.push_back(o);
+        self.drain()
+    }
+
+    fn drain(&mut self) -> Vec<JointCommand> {
+        let mut out = Vec::new();
+        while let Some(o) = self.pending.front() {
+            match self.ready(o) {
+                Readiness::Wait => break,
+                Readiness::Drop => {
+                    self.pending.pop_front();
+                }
+                Readiness::Go => {
+                    let o = self.pending.pop_front().expect("front exists");
+                    if let Some(c) = self.command(&o) {
+                        out.push(c);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    fn ready(&self, o: &Observation) -> Readiness {
+        let Some(last_goal) = self.goals.keys().next_back() else {
+            return Readiness::Wait;
+        };
+        if o.goal < *self.goals.keys().next().unwrap_or(&0) {
+            return Readiness::Drop;
+        }
+        if !self.goals.contains_key(&o.goal) {
+            return if o.goal > *last_goal { Readiness::Wait } else { Readiness::Drop };
+        }
+        if matches!(self.cfg.policy, Policy::Oracle { .. }) {
+            return Readiness::Go;
+        }
+        match o.goal.checked_sub(self.cfg.weights_lag) {
+            None => Readiness::Go,
+            Some(need) => {
+                if self.weights.keys().next_back().is_some_and(|k| *k >= Some(need)) {
+                    Readiness::Go
+                } else {
+                    Readiness::Wait
+                }
+            }
+        }
+    }
+
+    fn weights_for(&self, goal: u32) -> Option<&Loaded> {
+        let need = goal.checked_sub(self.cfg.weights_lag)?;
+        self.weights.range(..=Some(need)).next_back().map(|(_, l)| l)
+    }
+
+    /// The command for a settled observation of a known goal, or `None` if the goal is over.
+    fn command(&self, o: &Observation) -> Option<JointCommand> {
+        let goal = self.goals.get(&o.goal)?;
+        if goal.verdict(o).is_some() {
+            return None;
+        }
+        let values = match &self.cfg.policy {
+            Policy::Oracle { model, focal_px } => {
+                let scene = goal.scene.as_ref()?;
+                let oracle = Oracle {
+                    model: model.clone(),
+                    focal_px: *focal_px,
+                    camera_rotation_rad: scene.camera_rotation_rad,
+                    target_radius_m: scene.target.radius_m,
+                };
+                oracle.command(&o.joints_rad, &o.xi, &goal.desired)
+            }
+            Policy::Learned => match self.weights_for(o.goal) {
+                Some(Loaded { net: Some(net), step_limit, .. }) => {
+                    let input = self.cfg.reach.input(&o.xi, &goal.desired, &o.joints_rad);
+                    let mut d = net.eval(&input);
+                    limit(&mut d, step_limit);
+                    d
+                }
+                _ => self.explore(o),
+            },
+        };
+        Some(JointCommand {
+            header: Header::now(0),
+            goal: o.goal,
+            step: o.step + 1,
+            kind: CommandKind::DeltaPosition,
+            values,
+        })
+    }
+
+    /// The paper's step 1: a small random move.
+    fn explore(&self, o: &Observation) -> Vec<f64> {
+        let mut rng = ChaCha8Rng::seed_from_u64(
+            self.cfg.seed ^ (u64::from(o.goal) << 20) ^ u64::from(o.step) ^ 0xc0_7e11e5,
+        );
+        let e = self.cfg.explore_rad;
+        (0..self.cfg.reach.outputs()).map(|_| rng.random_range(-e..=e)).collect()
+    }
+
+    /// Version of the weights goal `goal` runs on.
+    pub fn version_for(&self, goal: u32) -> Option<u64> {
+        self.weights_for(goal).map(|l| l.version)
+    }
+}
+
+enum Readiness {
+    Go,
+    Wait,
+    Drop,
+}
+
+/// Scales `d` down uniformly (keeping its direction) until every joint is within its limit.
+pub fn limit(d: &mut [f64], lim: &[f64]) {
+    let s = d
+        .iter()
+        .zip(lim)
+        .map(|(v, l)| if v.abs() > *l { l / v.abs() } else { 1.0 })
+        .fold(1.0, f64::min);
+    d.iter_mut().for_each(|v| *v *= s);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_neural::AreaFeature;
+    use gannet_schema::{Tolerance, Xi, SCHEMA_VERSION};
+
+    fn cfg() -> ControllerConfig {
+        ControllerConfig {
+            reach: Reach {
+                area: AreaFeature::Raw,
+                hand: vec![0, 1, 2],
+                context: vec![1, 2],
+            },
+            policy: Policy::Learned,
+            explore_rad: 0.05,
+            seed: 1,
+            weights_lag: 2,
+        }
+    }
+
+    fn goal(i: u32) -> Goal {
+        Goal {
+            header: Header::now(0),
+            index: i,
+            desired: Xi { x_px: 0.0, y_px: 0.0, area_px: 1000.0 },
+            tolerance: Tolerance { centroid_px: 0.5, area_frac: 0.01 },
+            max_steps: 5,
+            scene: None,
+        }
+    }
+
+    fn obs(goal: u32, step: u32) -> Observation {
+        Observation {
+            header: Header::now(0),
+            goal,
+            step,
+            frame: 0,
+            settled: true,
+            sim_time_s: 0.0,
+            joints_rad: vec![0.0, 0.5, 1.0, 0.0, 0.0, 0.0],
+            visible: true,
+            touches_border: false,
+            xi: Xi { x_px: 20.0, y_px: -10.0, area_px: 500.0 },
+        }
+    }
+
+    fn weights(version: u64, through: Option<u32>, net: Option<&Mlp>) -> Weights {
+        Weights {
+            header: Header { version: SCHEMA_VERSION, seq: 0, stamp_ns: 0 },
+            version,
+            trained_through_goal: through,
+            samples: 0,
+            net: net.map(|n| n.to_wire()),
+            step_limit_rad: vec![0.1; 3],
+            cost: 0.0,
+        }
+    }
+
+    #[test]
+    fn first_goals_explore_then_waits_for_the_lagged_weights() {
+        let mut c = Controller::new(cfg());
+        assert!(c.on_observation(obs(0, 0)).is_empty(), "no goal yet: wait");
+        let cmds = c.on_goal(goal(0));
+        assert_eq!(cmds.len(), 1);
+        assert!(cmds[0].values.iter().all(|v| v.abs() <= 0.05));
+        assert_eq!(cmds[0].step, 1);
+        // Goal 2 needs weights trained through goal 0.
+        c.on_goal(goal(2));
+        assert!(c.on_observation(obs(2, 0)).is_empty());
+        let net = Mlp::new(&[8, 4, 3], 0).unwrap();
+        let cmds = c.on_weights(weights(1, Some(0), Some(&net))).unwrap();
+        assert_eq!(cmds.len(), 1);
+        // The network's output, scaled into the step limit.
+        let mut want = net.eval(&c.cfg.reach.input(&obs(2, 0).xi, &goal(2).desired, &obs(2, 0).joints_rad));
+        limit(&mut want, &[0.1; 3]);
+        assert_eq!(cmds[0].values, want);
+    }
+
+    #[test]
+    fn bad_weights_are_refused_and_the_old_kept() {
+        let mut c = Controller::new(cfg());
+        let net = Mlp::new(&[8, 4, 3], 0).unwrap();
+        c.on_weights(weights(1, Some(0), Some(&net))).unwrap();
+        let wrong = Mlp::new(&[7, 4, 3], 0).unwrap();
+        assert!(matches!(c.on_weights(weights(2, Some(1), Some(&wrong))), Err(Rejected::Shape(_))));
+        let mut nan = weights(3, Some(1), Some(&net));
+        nan.net.as_mut().unwrap().params[0] = f64::NAN;
+        assert!(matches!(c.on_weights(nan), Err(Rejected::Shape(_))));
+        assert!(matches!(c.on_weights(weights(1, Some(1), Some(&net))), Err(Rejected::Older { .. })));
+        assert_eq!(c.weights_version(), Some(1));
+    }
+
+    #[test]
+    fn no_command_once_the_goal_is_over() {
+        let mut c = Controller::new(cfg());
+        c.on_goal(goal(0));
+        let mut o = obs(0, 5);
+        assert!(c.on_observation(o.clone()).is_empty(), "max steps reached");
+        o.step = 1;
+        o.xi = goal(0).desired;
+        assert!(c.on_observation(o).is_empty(), "within tolerance");
+    }
+
+    #[test]
+    fn limit_keeps_direction() {
+        let mut d = vec![0.4, -0.1, 0.05];
+        limit(&mut d, &[0.2, 0.2, 0.2]);
+        assert!((d[0] - 0.2).abs() < 1e-12 && (d[1] + 0.05).abs() < 1e-12);
+    }
+}

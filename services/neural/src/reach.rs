@@ -1,0 +1,100 @@
+//! Setup I's representation (learning by interpolation): the network
+//! N'(ξ[j], ξ[k], θ[j]) → θ[k] − θ[j], with ξ a blob's centroid and area and θ[j] the context
+//! joints. The learner builds samples with it, the controller evaluates it with ξ[k] = ξd;
+//! sharing one definition keeps the two in step.
+
+use serde::{Deserialize, Serialize};
+
+use gannet_schema::Xi;
+
+use crate::bins::BinAxis;
+
+/// How the network sees the area input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AreaFeature {
+    /// ξA as measured, pixels (the paper).
+    Raw,
+    /// 1/√ξA, which grows linearly with the distance to a flat object.
+    InvSqrt,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reach {
+    pub area: AreaFeature,
+    /// Indices (into the joint vector) of the joints the network moves.
+    pub hand: Vec<usize>,
+    /// Indices of the joints the network sees as context.
+    pub context: Vec<usize>,
+}
+
+impl Reach {
+    pub fn inputs(&self) -> usize {
+        6 + self.context.len()
+    }
+    pub fn outputs(&self) -> usize {
+        self.hand.len()
+    }
+
+    fn xi(&self, xi: &Xi) -> [f64; 3] {
+        let a = match self.area {
+            AreaFeature::Raw => xi.area_px,
+            AreaFeature::InvSqrt => 1.0 / xi.area_px.max(1.0).sqrt(),
+        };
+        [xi.x_px, xi.y_px, a]
+    }
+
+    /// Network input for a move from `from` (seen at `joints`) to `to`.
+    pub fn input(&self, from: &Xi, to: &Xi, joints: &[f64]) -> Vec<f64> {
+        let mut v = Vec::with_capacity(self.inputs());
+        v.extend(self.xi(from));
+        v.extend(self.xi(to));
+        v.extend(self.context.iter().map(|&i| joints.get(i).copied().unwrap_or(0.0)));
+        v
+    }
+
+    /// Network target: the hand-joint rotation from `from` to `to`.
+    pub fn delta(&self, from: &[f64], to: &[f64]) -> Vec<f64> {
+        self.hand
+            .iter()
+            .map(|&i| to.get(i).copied().unwrap_or(0.0) - from.get(i).copied().unwrap_or(0.0))
+            .collect()
+    }
+
+    /// The key the bins see for a sample starting at `from`, seen at `joints`:
+    /// (ξx, ξy, ξA, context joints...).
+    pub fn bin_key(&self, from: &Xi, joints: &[f64]) -> Vec<f64> {
+        let mut v = vec![from.x_px, from.y_px, from.area_px];
+        v.extend(self.context.iter().map(|&i| joints.get(i).copied().unwrap_or(0.0)));
+        v
+    }
+
+    /// The paper's hypercube over ξ and the context joints: `parts_xi` parts along ξx and
+    /// ξy (over the image), `parts_area` along ln ξA (20 px up to half the image), and
+    /// `parts_joint` along each context joint over its range.
+    pub fn default_bins(
+        &self,
+        width: u32,
+        height: u32,
+        joint_ranges: &[(f64, f64)],
+        parts_xi: u32,
+        parts_area: u32,
+        parts_joint: u32,
+    ) -> Vec<BinAxis> {
+        let (w, h) = (width as f64 / 2.0, height as f64 / 2.0);
+        let mut axes = vec![
+            BinAxis { input: 0, lo: -w, hi: w, parts: parts_xi, log: false },
+            BinAxis { input: 1, lo: -h, hi: h, parts: parts_xi, log: false },
+            BinAxis {
+                input: 2,
+                lo: 20.0,
+                hi: (width as f64 * height as f64 / 2.0).max(40.0),
+                parts: parts_area,
+                log: true,
+            },
+        ];
+        for (k, &(lo, hi)) in joint_ranges.iter().enumerate() {
+            axes.push(BinAxis { input: 3 + k, lo, hi, parts: parts_joint, log: false });
+        }
+        axes
+    }
+}
