@@ -240,6 +240,10 @@ pub struct Weights {
     pub net: Option<NetParams>,
     /// Largest step per hand joint the controller may take with these weights, radians.
     pub step_limit_rad: Vec<f64>,
+    /// Largest change of each observation feature (ξx px, ξy px, area feature) the controller
+    /// may ask for in one step: when ξd is farther, it asks for the point this far towards ξd
+    /// (an intermediate visual setpoint ξd[i+1]).
+    pub setpoint_limit: Vec<f64>,
     /// Training cost (mean squared normalised error) when training stopped.
     pub cost: f64,
 }

@@ -175,7 +175,8 @@ message!(Weights, |m| {
         finite("Weights", "net.input_scale", &n.input_scale)?;
         finite("Weights", "net.output_scale", &n.output_scale)?;
     }
-    finite("Weights", "step_limit_rad", &m.step_limit_rad)
+    finite("Weights", "step_limit_rad", &m.step_limit_rad)?;
+    finite("Weights", "setpoint_limit", &m.setpoint_limit)
 });
 message!(GoalResult, |m| {
     finite("GoalResult", "errors_m", &m.errors_m)
@@ -266,6 +267,7 @@ mod tests {
                 params: vec![0.1, 0.2, 0.3],
             }),
             step_limit_rad: vec![0.1],
+            setpoint_limit: vec![10.0, 10.0, 0.01],
             cost: 0.5,
         };
         assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);

@@ -41,6 +41,7 @@ pub enum Rejected {
 struct Loaded {
     net: Option<Mlp>,
     step_limit: Vec<f64>,
+    setpoint_limit: Vec<f64>,
     version: u64,
 }
 
@@ -115,6 +116,7 @@ impl Controller {
             Loaded {
                 net,
                 step_limit: w.step_limit_rad.clone(),
+                setpoint_limit: w.setpoint_limit.clone(),
                 version: w.version,
             },
         );
@@ -203,8 +205,9 @@ impl Controller {
                 oracle.command(&o.joints_rad, &o.xi, &goal.desired)
             }
             Policy::Learned => match self.weights_for(o.goal) {
-                Some(Loaded { net: Some(net), step_limit, .. }) => {
-                    let input = self.cfg.reach.input(&o.xi, &goal.desired, &o.joints_rad);
+                Some(Loaded { net: Some(net), step_limit, setpoint_limit, .. }) => {
+                    let setpoint = self.cfg.reach.toward(&o.xi, &goal.desired, setpoint_limit);
+                    let input = self.cfg.reach.input(&o.xi, &setpoint, &o.joints_rad);
                     let mut d = net.eval(&input);
                     limit(&mut d, step_limit);
                     d
@@ -306,6 +309,7 @@ mod tests {
             samples: 0,
             net: net.map(|n| n.to_wire()),
             step_limit_rad: vec![0.1; 3],
+            setpoint_limit: vec![1e3, 1e3, 1e3],
             cost: 0.0,
         }
     }

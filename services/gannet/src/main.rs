@@ -1,1 +1,33 @@
-fn main() {}
+//! gannet: a robot arm with a camera in its hand learns, from nothing and on line, how to move
+//! so that what it sees ends up where it wants it in the image.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Debug, Parser)]
+#[command(name = "gannet", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run the whole loop (plant, vision, controller, learner, experiment) in one process,
+    /// each service with its own Zenoh session, and write a run folder.
+    Up(gannet::up::UpArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+    match cli.command {
+        Command::Up(a) => rt.block_on(gannet::up::up(a)),
+    }
+}

@@ -1,1 +1,88 @@
-//! gannet-learner
+//! gannet-learner: turns the observation stream into learning samples, keeps them in the
+//! hypercube of bins, retrains after every goal and publishes versioned weights.
+//!
+//! Learning by interpolation: every pair of usable frames j < k of one goal, settled or
+//! grabbed during a move, gives the sample (ξ[j], ξ[k], θ[j]) → θ[k] − θ[j]. A goal is over
+//! for the learner when the first observation of the next one arrives (observations come from
+//! one publisher, in order), so the learner needs nothing but the observation stream. Training
+//! warm-starts from the current weights. The state (bins, weights) lives in a state directory,
+//! written atomically after every retrain, and a restarted learner resumes from it.
+//!
+//! [`learn`] is the pure logic, [`store`] the state directory, [`run`] the service.
+
+pub mod learn;
+pub mod store;
+
+pub use learn::{BinKey, Learner, LearnerConfig, LearnerState, Retrain, SetpointLimit, StepLimit};
+
+use std::path::PathBuf;
+
+use gannet_bus::{Bus, BusError, Shutdown};
+use gannet_schema::{Observation, Weights};
+
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerError {
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    #[error(transparent)]
+    Store(#[from] store::StoreError),
+    #[error("training task failed: {0}")]
+    Task(String),
+}
+
+/// Runs the learner service until `shutdown` fires. With a state directory, resumes from it
+/// and saves to it after every retrain.
+pub async fn run(
+    bus: Bus,
+    cfg: LearnerConfig,
+    state_dir: Option<PathBuf>,
+    mut shutdown: Shutdown,
+) -> Result<(), LearnerError> {
+    let keys = bus.keys().clone();
+    let resumed = match &state_dir {
+        Some(d) => store::load(d)?,
+        None => None,
+    };
+    let was_resumed = resumed.is_some();
+    let mut learner = Learner::new(cfg, resumed);
+    let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
+    let out = bus.publisher::<Weights>(&keys.weights()).await?;
+    let _alive = bus.alive().await?;
+    if was_resumed {
+        tracing::info!(
+            version = learner.state.version,
+            samples = learner.state.bins.len(),
+            "learner resumed from its state directory"
+        );
+        let mut w = learner.weights();
+        w.header = bus.header();
+        out.put(&w).await?;
+    }
+    loop {
+        let o = tokio::select! {
+            _ = shutdown.wait() => break,
+            o = obs.recv() => match o { Some(o) => o, None => break },
+        };
+        let Some((goal, frames)) = learner.on_observation(o) else {
+            continue;
+        };
+        let dir = state_dir.clone();
+        let (back, w, r) = tokio::task::spawn_blocking(move || {
+            let (w, r) = learner.learn(goal, &frames);
+            let saved = dir.as_deref().map(|d| store::save(d, &learner.state));
+            (learner, w, (r, saved))
+        })
+        .await
+        .map_err(|e| LearnerError::Task(e.to_string()))?;
+        learner = back;
+        let (r, saved) = r;
+        if let Some(Err(e)) = saved {
+            tracing::error!("learner could not save its state: {e}");
+        }
+        tracing::debug!(?r, "retrained");
+        let mut w = w;
+        w.header = bus.header();
+        out.put(&w).await?;
+    }
+    Ok(())
+}

@@ -35,12 +35,40 @@ impl Reach {
         self.hand.len()
     }
 
-    fn xi(&self, xi: &Xi) -> [f64; 3] {
+    /// The features of ξ the network sees: (ξx, ξy, area feature).
+    pub fn xi(&self, xi: &Xi) -> [f64; 3] {
         let a = match self.area {
             AreaFeature::Raw => xi.area_px,
             AreaFeature::InvSqrt => 1.0 / xi.area_px.max(1.0).sqrt(),
         };
         [xi.x_px, xi.y_px, a]
+    }
+
+    fn unfeature(&self, f: [f64; 3]) -> Xi {
+        let area_px = match self.area {
+            AreaFeature::Raw => f[2],
+            AreaFeature::InvSqrt => 1.0 / (f[2] * f[2]).max(1e-12),
+        };
+        Xi { x_px: f[0], y_px: f[1], area_px }
+    }
+
+    /// The intermediate setpoint: `to` if every feature is within `limit` of `from`, else the
+    /// point on the way there (in feature space) where the first feature reaches its limit.
+    pub fn toward(&self, from: &Xi, to: &Xi, limit: &[f64]) -> Xi {
+        let (a, b) = (self.xi(from), self.xi(to));
+        let s = (0..3)
+            .map(|i| {
+                let d = (b[i] - a[i]).abs();
+                match limit.get(i) {
+                    Some(&l) if d > l && l > 0.0 => l / d,
+                    _ => 1.0,
+                }
+            })
+            .fold(1.0, f64::min);
+        if s >= 1.0 {
+            return *to;
+        }
+        self.unfeature([0, 1, 2].map(|i| a[i] + s * (b[i] - a[i])))
     }
 
     /// Network input for a move from `from` (seen at `joints`) to `to`.
@@ -50,6 +78,12 @@ impl Reach {
         v.extend(self.xi(to));
         v.extend(self.context.iter().map(|&i| joints.get(i).copied().unwrap_or(0.0)));
         v
+    }
+
+    /// The change of the observation features over a move.
+    pub fn feature_change(&self, from: &Xi, to: &Xi) -> [f64; 3] {
+        let (a, b) = (self.xi(from), self.xi(to));
+        [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
     }
 
     /// Network target: the hand-joint rotation from `from` to `to`.
@@ -96,5 +130,23 @@ impl Reach {
             axes.push(BinAxis { input: 3 + k, lo, hi, parts: parts_joint, log: false });
         }
         axes
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toward_stops_at_the_first_limit_and_keeps_the_direction() {
+        let r = Reach { area: AreaFeature::InvSqrt, hand: vec![0, 1, 2], context: vec![] };
+        let from = Xi { x_px: 40.0, y_px: -20.0, area_px: 400.0 };
+        let to = Xi { x_px: 0.0, y_px: 0.0, area_px: 1600.0 };
+        assert_eq!(r.toward(&from, &to, &[100.0, 100.0, 1.0]), to);
+        let mid = r.toward(&from, &to, &[10.0, 100.0, 1.0]);
+        assert!((mid.x_px - 30.0).abs() < 1e-12 && (mid.y_px + 15.0).abs() < 1e-12);
+        // A quarter of the way from 1/20 to 1/40 in 1/sqrt(area).
+        let f = 0.05 + 0.25 * (0.025 - 0.05);
+        assert!((mid.area_px - 1.0 / (f * f)).abs() < 1e-9);
     }
 }

@@ -1,0 +1,66 @@
+//! The loop without a bus: the same service logic called in the lockstep order, in one
+//! thread. `gannet up` runs over Zenoh; this is for tests that check the Zenoh run against
+//! it and for quick sweeps of the learning levers (`gannet up --no-bus`).
+
+use std::collections::VecDeque;
+
+use anyhow::{anyhow, Result};
+
+use gannet_controller::Controller;
+use gannet_experiment::{GoalRecord, Progress};
+use gannet_learner::Learner;
+use gannet_plant::Out;
+use gannet_schema::{Goal, Observation};
+use gannet_vision::observe;
+
+use crate::setup::{ControllerArg, Setup};
+
+/// Runs `goals` goals and returns their records; `progress` sees each.
+pub fn run(
+    setup: &Setup,
+    which: ControllerArg,
+    goals: u32,
+    rotate_at: u32,
+    rotate_deg: f64,
+    mut progress: impl FnMut(&GoalRecord),
+) -> Result<Vec<GoalRecord>> {
+    let mut plant = setup.plant();
+    let mut ctl = Controller::new(setup.controller(which));
+    let mut learner = Learner::new(setup.learner(), None);
+    let mut exp = setup.experiment(goals, rotate_at, rotate_deg);
+    if goals == 0 {
+        return Ok(Vec::new());
+    }
+    let mut queue: VecDeque<Goal> = VecDeque::from([exp.start().map_err(|e| anyhow!(e))?]);
+    while let Some(goal) = queue.pop_front() {
+        ctl.on_goal(goal.clone());
+        let mut outs: VecDeque<Out> = plant.on_goal(&goal)?.into();
+        while let Some(o) = outs.pop_front() {
+            let p = match o {
+                Out::State(_) => continue,
+                Out::Truth(t) => exp.on_truth(t).map_err(|e| anyhow!(e))?,
+                Out::Frame(f) => {
+                    let obs: Observation = observe(&f, f.header);
+                    if let Some((g, frames)) = learner.on_observation(obs.clone()) {
+                        let (w, r) = learner.learn(g, &frames);
+                        tracing::debug!(?r, step_limit = ?w.step_limit_rad, setpoint_limit = ?w.setpoint_limit, "retrained");
+                        for c in ctl.on_weights(w).map_err(|e| anyhow!("{e:?}"))? {
+                            outs.extend(plant.on_command(&c).unwrap_or_default());
+                        }
+                    }
+                    for c in ctl.on_observation(obs.clone()) {
+                        outs.extend(plant.on_command(&c).unwrap_or_default());
+                    }
+                    exp.on_observation(obs).map_err(|e| anyhow!(e))?
+                }
+            };
+            if let Progress::Ended(rec, next) = p {
+                progress(&rec);
+                if let Some(g) = next {
+                    queue.push_back(g);
+                }
+            }
+        }
+    }
+    Ok(exp.records)
+}

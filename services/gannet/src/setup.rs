@@ -1,0 +1,207 @@
+//! From flags and the robot description to the configuration of every service.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+
+use gannet_controller::{ControllerConfig, Policy};
+use gannet_experiment::{Experiment, ExperimentConfig, GoalMaker, GoalSpec};
+use gannet_learner::{BinKey, LearnerConfig, SetpointLimit, StepLimit};
+use gannet_neural::{AreaFeature, Reach, TrainConfig};
+use gannet_plant::Plant;
+use gannet_sim::profile::load_robot;
+use gannet_sim::{Profile, RobotModel, Simulator};
+
+/// The levers of learning, with the defaults `gannet up` runs.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Tuning {
+    /// Hidden units of the network.
+    #[arg(long, default_value_t = 40)]
+    pub hidden: usize,
+    /// Conjugate-gradient iterations per retrain (after every goal).
+    #[arg(long, default_value_t = 40)]
+    pub train_iters: u64,
+    /// Size of the random moves before any weights exist, radians per joint.
+    #[arg(long, default_value_t = 0.05)]
+    pub explore_rad: f64,
+    /// Step limit: this times the largest rotation the samples hold.
+    #[arg(long, default_value_t = 1.5)]
+    pub step_growth: f64,
+    /// Visual setpoint limit: this times the largest feature change the samples hold.
+    #[arg(long, default_value_t = 1.5)]
+    pub setpoint_growth: f64,
+    /// Largest step per joint, radians.
+    #[arg(long, default_value_t = 1.0)]
+    pub step_max_rad: f64,
+    /// Bins along ξx and ξy of the start observation.
+    #[arg(long, default_value_t = 8)]
+    pub bins_xi: u32,
+    /// Bins along ln ξA of the start observation.
+    #[arg(long, default_value_t = 8)]
+    pub bins_area: u32,
+    /// Bins along each context joint.
+    #[arg(long, default_value_t = 8)]
+    pub bins_joint: u32,
+    /// Also bin by the end observation, with this many parts per component (0: the paper's
+    /// bins over the start only).
+    #[arg(long, default_value_t = 0)]
+    pub bins_end: u32,
+    /// How the network sees the area: raw (the paper) or inv-sqrt (1/√ξA, linear in depth).
+    #[arg(long, value_enum, default_value_t = AreaArg::InvSqrt)]
+    pub area_feature: AreaArg,
+    /// Commands per goal at most.
+    #[arg(long, default_value_t = 5)]
+    pub max_steps: u32,
+    /// Gaussian noise on the observed centroid, pixels (standard deviation).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_px: f64,
+    /// Gaussian noise on the observed area, relative (standard deviation).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_area: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AreaArg {
+    Raw,
+    InvSqrt,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControllerArg {
+    Learned,
+    Oracle,
+}
+
+/// Everything the services of one run are built from.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub robot: String,
+    pub model: RobotModel,
+    pub profile: Profile,
+    pub reach: Reach,
+    pub seed: u64,
+    pub tuning: Tuning,
+    pub spec: GoalSpec,
+}
+
+/// The folder that holds the shipped robot profiles: `deploy/robots` next to the URDF's
+/// checkout, found from the working directory.
+pub fn deploy_robots() -> PathBuf {
+    PathBuf::from("deploy/robots")
+}
+
+impl Setup {
+    pub fn load(urdf: &Path, profile: Option<&Path>, seed: u64, tuning: Tuning) -> Result<Self> {
+        let (model, profile) = load_robot(urdf, profile, &deploy_robots())
+            .with_context(|| format!("loading robot {}", urdf.display()))?;
+        if tuning.hidden == 0 {
+            bail!("--hidden must be at least 1");
+        }
+        if tuning.max_steps == 0 {
+            bail!("--max-steps must be at least 1");
+        }
+        if !(tuning.explore_rad > 0.0 && tuning.step_growth > 0.0 && tuning.step_max_rad > 0.0) {
+            bail!("--explore-rad, --step-growth and --step-max-rad must be positive");
+        }
+        if tuning.bins_xi == 0 || tuning.bins_area == 0 || tuning.bins_joint == 0 {
+            bail!("--bins-xi, --bins-area and --bins-joint must be at least 1");
+        }
+        if tuning.noise_px < 0.0 || tuning.noise_area < 0.0 {
+            bail!("--noise-px and --noise-area cannot be negative");
+        }
+        let reach = Reach {
+            area: match tuning.area_feature {
+                AreaArg::Raw => AreaFeature::Raw,
+                AreaArg::InvSqrt => AreaFeature::InvSqrt,
+            },
+            hand: model.hand.clone(),
+            context: model.context.clone(),
+        };
+        let spec = GoalSpec {
+            max_steps: tuning.max_steps,
+            noise_centroid_px: tuning.noise_px,
+            noise_area_frac: tuning.noise_area,
+            ..GoalSpec::default()
+        };
+        Ok(Self {
+            robot: model.chain.robot_name.clone(),
+            model,
+            profile,
+            reach,
+            seed,
+            tuning,
+            spec,
+        })
+    }
+
+    pub fn plant(&self) -> Plant {
+        Plant::new(Simulator::new(self.model.clone(), &self.profile))
+    }
+
+    pub fn controller(&self, which: ControllerArg) -> ControllerConfig {
+        ControllerConfig {
+            reach: self.reach.clone(),
+            policy: match which {
+                ControllerArg::Learned => Policy::Learned,
+                ControllerArg::Oracle => Policy::Oracle {
+                    model: self.model.clone(),
+                    focal_px: self.profile.camera.focal_px,
+                },
+            },
+            explore_rad: self.tuning.explore_rad,
+            seed: self.seed,
+            weights_lag: 2,
+        }
+    }
+
+    pub fn learner(&self) -> LearnerConfig {
+        let t = &self.tuning;
+        let ranges: Vec<(f64, f64)> = self
+            .model
+            .context
+            .iter()
+            .map(|&i| {
+                let j = &self.model.chain.joints[i];
+                let (lo, hi) = (j.lower.max(-std::f64::consts::PI), j.upper.min(std::f64::consts::PI));
+                (lo, hi)
+            })
+            .collect();
+        let c = &self.profile.camera;
+        LearnerConfig {
+            reach: self.reach.clone(),
+            hidden: t.hidden,
+            bins: self.reach.default_bins(c.width_px, c.height_px, &ranges, t.bins_xi, t.bins_area, t.bins_joint),
+            key: if t.bins_end == 0 {
+                BinKey::Start
+            } else {
+                BinKey::StartAndEnd { parts: t.bins_end }
+            },
+            train: TrainConfig {
+                max_iters: t.train_iters,
+                ..TrainConfig::default()
+            },
+            step_limit: StepLimit {
+                min_rad: t.explore_rad,
+                growth: t.step_growth,
+                max_rad: t.step_max_rad,
+            },
+            setpoint_limit: SetpointLimit {
+                growth: t.setpoint_growth,
+                min: vec![1.0, 1.0, 1e-4],
+            },
+            seed: self.seed,
+        }
+    }
+
+    pub fn experiment(&self, goals: u32, rotate_at: u32, rotate_deg: f64) -> Experiment {
+        let maker = GoalMaker::new(self.model.clone(), self.profile.clone(), self.spec.clone(), self.seed);
+        Experiment::new(
+            ExperimentConfig {
+                goals,
+                rotate_camera_at: rotate_at,
+                rotate_camera_deg: rotate_deg,
+            },
+            maker,
+        )
+    }
+}

@@ -1,0 +1,235 @@
+//! `gannet up`: the five services in one process, each with its own Zenoh session, talking
+//! through an in-process Zenoh router on a loopback port (multicast scouting off).
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
+use gannet_experiment::report::{figures, mean_errors, summary_table, write_run_folder};
+use gannet_experiment::{Floor, GoalRecord, Report, Timing};
+
+use crate::lockstep;
+use crate::setup::{ControllerArg, Setup, Tuning};
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct UpArgs {
+    /// Goals to play.
+    #[arg(long, default_value_t = 1200)]
+    pub goals: u32,
+    /// Seed of the run: the same seed gives the same report.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Turn the camera about its optical axis from this goal (0-based index) on.
+    #[arg(long, default_value_t = 800)]
+    pub rotate_camera_at: u32,
+    /// By how many degrees the camera turns.
+    #[arg(long, default_value_t = 45.0)]
+    pub rotate_camera_deg: f64,
+    /// The robot's URDF; its profile is the .toml beside it or deploy/robots/<name>.toml.
+    #[arg(long, default_value = "deploy/robots/oscar6.urdf")]
+    pub robot: PathBuf,
+    /// The robot profile, instead of looking for one.
+    #[arg(long)]
+    pub profile: Option<PathBuf>,
+    /// Which controller drives the arm: the learned network, or the oracle that knows the
+    /// true kinematics and camera (the floor perception allows).
+    #[arg(long, value_enum, default_value_t = ControllerArg::Learned)]
+    pub controller: ControllerArg,
+    /// Run folder (default runs/<timestamp>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Goals the oracle plays after a learned run to measure the floor (0: skip).
+    #[arg(long, default_value_t = 100)]
+    pub oracle_goals: u32,
+    /// Zenoh endpoint the in-process router listens on, so tools can attach
+    /// (default: a free port on 127.0.0.1).
+    #[arg(short = 'l', long = "listen")]
+    pub listen: Vec<String>,
+    /// Run the same logic without Zenoh, in one thread (for quick sweeps of the levers).
+    #[arg(long)]
+    pub no_bus: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    #[command(flatten)]
+    pub tuning: Tuning,
+}
+
+fn bar(total: u32, quiet: bool, label: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(u64::from(total));
+    pb.set_style(
+        ProgressStyle::with_template("{prefix:>8} [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb.set_prefix(label.to_string());
+    pb
+}
+
+fn recent_msg(recs: &[GoalRecord]) -> String {
+    let last: Vec<&GoalRecord> = recs.iter().rev().take(50).collect();
+    match mean_errors(&last) {
+        Some(e) => format!("last 50: {:.2} / {:.2} / {:.2} mm", e[0] * 1e3, e[1] * 1e3, e[2] * 1e3),
+        None => String::new(),
+    }
+}
+
+/// Runs one experiment over Zenoh: router, five services, each its own session.
+pub async fn run_over_zenoh(
+    setup: &Setup,
+    which: ControllerArg,
+    goals: u32,
+    rotate_at: u32,
+    rotate_deg: f64,
+    listen: &[String],
+    state_dir: Option<PathBuf>,
+    mut progress: impl FnMut(&GoalRecord),
+) -> Result<Vec<GoalRecord>> {
+    let port = free_port().context("finding a free loopback port")?;
+    let mut router_opts = ZenohOptions::loopback_router(port);
+    router_opts.listen.extend(listen.iter().cloned());
+    let router = zenoh::open(router_opts.to_config()?)
+        .await
+        .map_err(|e| anyhow!("opening the router on 127.0.0.1:{port}: {e}"))?;
+    let client = ZenohOptions::loopback_client(port);
+    let robot = setup.robot.as_str();
+    let (stop, stopped) = shutdown();
+    let plant_bus = Bus::open(&client, robot, "plant").await?;
+    let vision_bus = Bus::open(&client, robot, "vision").await?;
+    let ctl_bus = Bus::open(&client, robot, "controller").await?;
+    let learner_bus = Bus::open(&client, robot, "learner").await?;
+    let exp_bus = Bus::open(&client, robot, "experiment").await?;
+    let plant = tokio::spawn(gannet_plant::run(plant_bus, setup.plant(), stopped.clone()));
+    let vision = tokio::spawn(gannet_vision::run(vision_bus, stopped.clone()));
+    let ctl = tokio::spawn(gannet_controller::run(ctl_bus, setup.controller(which), stopped.clone()));
+    let learner = tokio::spawn(gannet_learner::run(learner_bus, setup.learner(), state_dir, stopped.clone()));
+    let exp = setup.experiment(goals, rotate_at, rotate_deg);
+    let result = gannet_experiment::run(exp_bus, exp, &mut progress, stopped.clone()).await;
+    stop.fire();
+    for (name, h) in [("plant", plant), ("vision", vision), ("controller", ctl)] {
+        match tokio::time::timeout(Duration::from_secs(10), h).await {
+            Ok(Ok(Ok(()))) => {}
+            Ok(Ok(Err(e))) => tracing::warn!("{name} ended with: {e}"),
+            Ok(Err(e)) => tracing::warn!("{name} task failed: {e}"),
+            Err(_) => tracing::warn!("{name} did not stop within 10 s"),
+        }
+    }
+    match tokio::time::timeout(Duration::from_secs(30), learner).await {
+        Ok(Ok(Err(e))) => tracing::warn!("learner ended with: {e}"),
+        Ok(Err(e)) => tracing::warn!("learner task failed: {e}"),
+        Err(_) => tracing::warn!("learner did not stop within 30 s"),
+        _ => {}
+    }
+    router.close().await.ok();
+    Ok(result?)
+}
+
+/// Plays one experiment the way the flags ask (over Zenoh unless --no-bus).
+async fn play(a: &UpArgs, setup: &Setup, which: ControllerArg, goals: u32, label: &str, out: &std::path::Path) -> Result<(Vec<GoalRecord>, f64)> {
+    let pb = bar(goals, a.quiet, label);
+    let t0 = Instant::now();
+    let mut recs: Vec<GoalRecord> = Vec::new();
+    let progress = |r: &GoalRecord| {
+        recs.push(r.clone());
+        pb.inc(1);
+        if r.index % 10 == 0 {
+            pb.set_message(recent_msg(&recs));
+        }
+    };
+    let records = if a.no_bus {
+        lockstep::run(setup, which, goals, a.rotate_camera_at, a.rotate_camera_deg, progress)?
+    } else {
+        let state = (which == ControllerArg::Learned).then(|| out.join(format!("{label}-learner")));
+        run_over_zenoh(setup, which, goals, a.rotate_camera_at, a.rotate_camera_deg, &a.listen, state, progress).await?
+    };
+    pb.finish_and_clear();
+    Ok((records, t0.elapsed().as_secs_f64()))
+}
+
+pub async fn up(a: UpArgs) -> Result<()> {
+    if a.rotate_camera_deg.is_nan() || a.rotate_camera_deg.abs() > 360.0 {
+        anyhow::bail!("--rotate-camera-deg {}: want an angle within ±360", a.rotate_camera_deg);
+    }
+    let setup = Setup::load(&a.robot, a.profile.as_deref(), a.seed, a.tuning.clone())?;
+    let out = a.out.clone().unwrap_or_else(|| {
+        let ts = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        PathBuf::from(format!("runs/{ts}"))
+    });
+    std::fs::create_dir_all(&out).with_context(|| format!("creating the run folder {}", out.display()))?;
+    if out.join("report.json").exists() {
+        anyhow::bail!("{} already holds a report.json; pick another --out", out.display());
+    }
+    let label = match a.controller {
+        ControllerArg::Learned => "learned",
+        ControllerArg::Oracle => "oracle",
+    };
+    let (records, wall_s) = play(&a, &setup, a.controller, a.goals, label, &out).await?;
+    let steps: u64 = records.iter().map(|r| u64::from(r.steps)).sum();
+    let oracle = if a.controller == ControllerArg::Learned && a.oracle_goals > 0 {
+        let n = a.oracle_goals.min(a.rotate_camera_at.max(1));
+        let (o, _) = play(&a, &setup, ControllerArg::Oracle, n, "oracle", &out).await?;
+        let refs: Vec<&GoalRecord> = o.iter().collect();
+        mean_errors(&refs).map(|e| Floor {
+            goals: o.len(),
+            mean_error_after_step_m: e,
+        })
+    } else if a.controller == ControllerArg::Oracle {
+        let refs: Vec<&GoalRecord> = records.iter().collect();
+        mean_errors(&refs).map(|e| Floor {
+            goals: records.len(),
+            mean_error_after_step_m: e,
+        })
+    } else {
+        None
+    };
+    let report = Report {
+        robot: setup.robot.clone(),
+        controller: label.into(),
+        seed: a.seed,
+        rotate_camera_at: a.rotate_camera_at,
+        rotate_camera_deg: a.rotate_camera_deg,
+        max_steps: setup.spec.max_steps,
+        figures: figures(&records, setup.spec.max_steps),
+        goals: records,
+        oracle,
+        timing: Timing {
+            wall_s,
+            steps,
+            steps_per_s: steps as f64 / wall_s.max(1e-9),
+        },
+    };
+    write_run_folder(&out, &report).map_err(|e| anyhow!(e))?;
+    println!("{}", summary_table(&report, 100));
+    let f = &report.figures;
+    if let Some(e) = f.mean_error_701_800_m {
+        println!(
+            "goals 701-800: mean error after step 1 {:.2} mm, step 2 {:.3} mm, step 3 {:.3} mm",
+            e[0] * 1e3,
+            e[1] * 1e3,
+            e[2] * 1e3
+        );
+    }
+    if let Some(m) = f.median_steps_to_5mm_11_50 {
+        println!("goals 11-50: median steps to 0.5 cm {m}");
+    }
+    if let Some(e) = f.mean_error_step2_851_900_m {
+        println!("goals 851-900 (camera turned): mean error after step 2 {:.3} mm", e * 1e3);
+    }
+    println!(
+        "{} goals, {} steps in {:.1} s ({:.1} steps/s); run folder {}",
+        report.goals.len(),
+        steps,
+        wall_s,
+        report.timing.steps_per_s,
+        out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,240 @@
+//! The learner's logic, pure: observations in, learning samples into the bins, weights out.
+
+use serde::{Deserialize, Serialize};
+
+use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
+use gannet_schema::{Header, NetParams, Observation, Weights};
+
+/// How far the controller may step: `growth` times the largest rotation the samples hold
+/// per joint, between `min_rad` and `max_rad`. The network is not trusted far outside what
+/// it has seen, and the trust grows with experience.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepLimit {
+    pub min_rad: f64,
+    pub growth: f64,
+    pub max_rad: f64,
+}
+
+/// How far the controller may move its visual setpoint in one step: `growth` times the
+/// largest change of each observation feature among the kept samples, at least `min`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetpointLimit {
+    pub growth: f64,
+    pub min: Vec<f64>,
+}
+
+/// Which pairs of frames the bins keep apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BinKey {
+    /// Bins over the start ξ[j] and context θ[j] (the paper): per start bin the newest pair
+    /// wins, which within a goal is the pair that ends on the goal's last frame.
+    Start,
+    /// Bins over the start and, with `parts` parts per component, the end ξ[k] too.
+    StartAndEnd { parts: u32 },
+}
+
+#[derive(Debug, Clone)]
+pub struct LearnerConfig {
+    pub reach: Reach,
+    pub hidden: usize,
+    pub bins: Vec<BinAxis>,
+    pub key: BinKey,
+    pub train: TrainConfig,
+    pub step_limit: StepLimit,
+    pub setpoint_limit: SetpointLimit,
+    pub seed: u64,
+}
+
+/// What survives a restart.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnerState {
+    pub bins: Bins,
+    pub net: Option<NetParams>,
+    pub version: u64,
+    pub trained_through_goal: Option<u32>,
+    /// Observations taken in, over the learner's whole life.
+    pub observations: u64,
+    pub last_cost: f64,
+    /// Largest change of each observation feature over any pair taken in.
+    pub feature_span: [f64; 3],
+}
+
+/// One retraining, for the logs and the bench.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Retrain {
+    pub goal: u32,
+    pub frames: usize,
+    pub pairs: usize,
+    pub samples: usize,
+    pub cost: f64,
+    pub iterations: u64,
+}
+
+#[derive(Debug)]
+pub struct Learner {
+    pub cfg: LearnerConfig,
+    pub state: LearnerState,
+    current: Option<(u32, Vec<Observation>)>,
+    /// With [`BinKey::StartAndEnd`]: the partition of the end ξ[k], whose cell number becomes
+    /// one more entry of the bin key.
+    end_bins: Option<Bins>,
+}
+
+impl Learner {
+    pub fn new(cfg: LearnerConfig, state: Option<LearnerState>) -> Self {
+        let mut axes = cfg.bins.clone();
+        if let BinKey::StartAndEnd { parts } = cfg.key {
+            let cells = parts.pow(3);
+            axes.push(BinAxis {
+                input: cfg.reach.context.len() + 3,
+                lo: 0.0,
+                hi: f64::from(cells),
+                parts: cells,
+                log: false,
+            });
+        }
+        let state = state.unwrap_or_else(|| LearnerState {
+            bins: Bins::new(axes),
+            net: None,
+            version: 0,
+            trained_through_goal: None,
+            observations: 0,
+            last_cost: f64::NAN,
+            feature_span: [0.0; 3],
+        });
+        let end_bins = match cfg.key {
+            BinKey::Start => None,
+            BinKey::StartAndEnd { parts } => Some(Bins::new(
+                cfg.bins
+                    .iter()
+                    .take(3)
+                    .map(|a| BinAxis { parts, ..*a })
+                    .collect(),
+            )),
+        };
+        Self {
+            cfg,
+            state,
+            current: None,
+            end_bins,
+        }
+    }
+
+    /// Takes one observation. When it is the first of a new goal, the previous goal is over
+    /// and is returned with its frames, for [`Learner::learn`].
+    pub fn on_observation(&mut self, o: Observation) -> Option<(u32, Vec<Observation>)> {
+        self.state.observations += 1;
+        if let Some(done) = self.state.trained_through_goal {
+            if o.goal <= done {
+                return None; // already learned (a replay after a restart)
+            }
+        }
+        match &mut self.current {
+            Some((g, frames)) if *g == o.goal => {
+                frames.push(o);
+                None
+            }
+            Some((g, _)) if o.goal < *g => None,
+            _ => {
+                let goal = o.goal;
+                self.current.replace((goal, vec![o]))
+            }
+        }
+    }
+
+    /// Turns a finished goal into samples (every pair of usable frames j < k), bins them,
+    /// retrains from the current weights and returns the new weights.
+    pub fn learn(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
+        let usable: Vec<&Observation> = frames
+            .iter()
+            .filter(|o| o.visible && !o.touches_border)
+            .collect();
+        let reach = &self.cfg.reach;
+        let mut pairs = 0;
+        for (j, a) in usable.iter().enumerate() {
+            for b in &usable[j + 1..] {
+                let input = reach.input(&a.xi, &b.xi, &a.joints_rad);
+                let output = reach.delta(&a.joints_rad, &b.joints_rad);
+                let mut key = reach.bin_key(&a.xi, &a.joints_rad);
+                if let Some(ends) = &self.end_bins {
+                    key.push(ends.cell(&[b.xi.x_px, b.xi.y_px, b.xi.area_px]) as f64);
+                }
+                self.state.bins.insert(&key, Sample { input, output, goal });
+                let dxi = reach.feature_change(&a.xi, &b.xi);
+                for (m, d) in self.state.feature_span.iter_mut().zip(dxi) {
+                    *m = m.max(d.abs());
+                }
+                pairs += 1;
+            }
+        }
+        let samples: Vec<&Sample> = self.state.bins.samples().collect();
+        let mut cost = self.state.last_cost;
+        let mut iterations = 0;
+        if !samples.is_empty() {
+            let ins: Vec<Vec<f64>> = samples.iter().map(|s| s.input.clone()).collect();
+            let outs: Vec<Vec<f64>> = samples.iter().map(|s| s.output.clone()).collect();
+            let mut net = match self.state.net.as_ref().and_then(|p| Mlp::from_wire(p).ok()) {
+                Some(n) => n,
+                None => Mlp::new(
+                    &[reach.inputs(), self.cfg.hidden, reach.outputs()],
+                    self.cfg.seed,
+                )
+                .expect("layer sizes are positive"),
+            };
+            net.fit_normalisation(&ins, &outs);
+            let x = net.normalise_inputs(&ins);
+            let t = net.normalise_outputs(&outs);
+            let r = train(&mut net, &x, &t, &self.cfg.train);
+            cost = r.cost_after;
+            iterations = r.iterations;
+            self.state.net = Some(net.to_wire());
+        }
+        self.state.version += 1;
+        self.state.trained_through_goal = Some(goal);
+        self.state.last_cost = cost;
+        let retrain = Retrain {
+            goal,
+            frames: frames.len(),
+            pairs,
+            samples: samples.len(),
+            cost,
+            iterations,
+        };
+        (self.weights(), retrain)
+    }
+
+    /// The largest rotation per hand joint among the kept samples, grown and bounded.
+    pub fn step_limit(&self) -> Vec<f64> {
+        let n = self.cfg.reach.outputs();
+        let mut m = vec![0.0f64; n];
+        for s in self.state.bins.samples() {
+            for (a, b) in m.iter_mut().zip(&s.output) {
+                *a = a.max(b.abs());
+            }
+        }
+        let l = self.cfg.step_limit;
+        m.iter()
+            .map(|v| (v * l.growth).clamp(l.min_rad, l.max_rad))
+            .collect()
+    }
+
+    /// The current weights as a message.
+    pub fn weights(&self) -> Weights {
+        Weights {
+            header: Header::now(0),
+            version: self.state.version,
+            trained_through_goal: self.state.trained_through_goal,
+            samples: self.state.bins.len() as u32,
+            net: self.state.net.clone(),
+            step_limit_rad: self.step_limit(),
+            setpoint_limit: self
+                .state
+                .feature_span
+                .iter()
+                .zip(&self.cfg.setpoint_limit.min)
+                .map(|(s, m)| (s * self.cfg.setpoint_limit.growth).max(*m))
+                .collect(),
+            cost: if self.state.last_cost.is_finite() { self.state.last_cost } else { 0.0 },
+        }
+    }
+}

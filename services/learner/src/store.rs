@@ -1,0 +1,74 @@
+//! The learner's state directory: bins and weights in one file, written atomically
+//! (a temporary file, synced, then renamed over the old one).
+
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use crate::learn::LearnerState;
+
+const FILE: &str = "learner-state.postcard";
+/// Bumped when [`LearnerState`]'s layout changes.
+const FORMAT: u16 = 1;
+
+#[derive(Debug, Error)]
+pub enum StoreError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a learner state of this version ({detail}); move it away to start afresh")]
+    Corrupt { path: PathBuf, detail: String },
+}
+
+/// The state file inside `dir`.
+pub fn path(dir: &Path) -> PathBuf {
+    dir.join(FILE)
+}
+
+/// Loads the state kept in `dir`, if there is one.
+pub fn load(dir: &Path) -> Result<Option<LearnerState>, StoreError> {
+    let p = path(dir);
+    let bytes = match std::fs::read(&p) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(source) => return Err(StoreError::Io { path: p, source }),
+    };
+    let corrupt = |detail: String| StoreError::Corrupt {
+        path: p.clone(),
+        detail,
+    };
+    let (format, rest): (u16, &[u8]) =
+        postcard::take_from_bytes(&bytes).map_err(|e| corrupt(e.to_string()))?;
+    if format != FORMAT {
+        return Err(corrupt(format!("format {format}, want {FORMAT}")));
+    }
+    let (state, rest): (LearnerState, &[u8]) =
+        postcard::take_from_bytes(rest).map_err(|e| corrupt(e.to_string()))?;
+    if !rest.is_empty() {
+        return Err(corrupt(format!("{} trailing bytes", rest.len())));
+    }
+    Ok(Some(state))
+}
+
+/// Saves `state` into `dir` atomically.
+pub fn save(dir: &Path, state: &LearnerState) -> Result<(), StoreError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| StoreError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut bytes = postcard::to_stdvec(&FORMAT).unwrap_or_default();
+    bytes.extend(postcard::to_stdvec(state).unwrap_or_default());
+    let tmp = dir.join(format!("{FILE}.tmp"));
+    {
+        use std::io::Write;
+        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        f.write_all(&bytes).map_err(io(&tmp))?;
+        f.sync_all().map_err(io(&tmp))?;
+    }
+    let p = path(dir);
+    std::fs::rename(&tmp, &p).map_err(io(&p))?;
+    Ok(())
+}
