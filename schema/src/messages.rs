@@ -220,6 +220,8 @@ pub struct JointCommand {
 pub struct NetParams {
     /// Units per layer, input first.
     pub layer_sizes: Vec<u32>,
+    /// Inputs of a difference network: it computes N(x) − N(x with these raw inputs zero).
+    pub difference_inputs: Vec<u32>,
     pub input_mean: Vec<f64>,
     pub input_scale: Vec<f64>,
     pub output_mean: Vec<f64>,

@@ -171,6 +171,9 @@ message!(Weights, |m| {
         if n.output_mean.len() != o || n.output_scale.len() != o {
             return Err(out_of_range("Weights", "net.output_mean", format!("want {o} values")));
         }
+        if let Some(&d) = n.difference_inputs.iter().find(|&&d| d as usize >= i) {
+            return Err(out_of_range("Weights", "net.difference_inputs", format!("input {d} of {i}")));
+        }
         finite("Weights", "net.params", &n.params)?;
         finite("Weights", "net.input_scale", &n.input_scale)?;
         finite("Weights", "net.output_scale", &n.output_scale)?;
@@ -260,6 +263,7 @@ mod tests {
             samples: 10,
             net: Some(NetParams {
                 layer_sizes: vec![2, 1],
+                difference_inputs: vec![1],
                 input_mean: vec![0.0; 2],
                 input_scale: vec![1.0; 2],
                 output_mean: vec![0.0],

@@ -15,6 +15,9 @@ use gannet_sim::{Profile, RobotModel, Simulator};
 /// The levers of learning, with the defaults `gannet up` runs.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Tuning {
+    /// Train a plain network instead of the difference network N(ξ, Δξ, θ) − N(ξ, 0, θ).
+    #[arg(long)]
+    pub plain_network: bool,
     /// Hidden units of the network.
     #[arg(long, default_value_t = 40)]
     pub hidden: usize,
@@ -46,6 +49,15 @@ pub struct Tuning {
     /// bins over the start only).
     #[arg(long, default_value_t = 0)]
     pub bins_end: u32,
+    /// Most learning samples kept in the bins.
+    #[arg(long, default_value_t = 30000)]
+    pub max_samples: usize,
+    /// Pairs of frames offered to the bins per goal (a seeded random choice).
+    #[arg(long, default_value_t = 600)]
+    pub pairs_per_goal: usize,
+    /// Samples one retrain fits (a seeded random choice of those kept).
+    #[arg(long, default_value_t = 4000)]
+    pub train_samples: usize,
     /// How the network sees the area: raw (the paper) or inv-sqrt (1/√ξA, linear in depth).
     #[arg(long, value_enum, default_value_t = AreaArg::InvSqrt)]
     pub area_feature: AreaArg,
@@ -170,12 +182,16 @@ impl Setup {
         LearnerConfig {
             reach: self.reach.clone(),
             hidden: t.hidden,
+            difference: !t.plain_network,
             bins: self.reach.default_bins(c.width_px, c.height_px, &ranges, t.bins_xi, t.bins_area, t.bins_joint),
             key: if t.bins_end == 0 {
                 BinKey::Start
             } else {
                 BinKey::StartAndEnd { parts: t.bins_end }
             },
+            max_samples: t.max_samples,
+            pairs_per_goal: t.pairs_per_goal,
+            train_samples: t.train_samples,
             train: TrainConfig {
                 max_iters: t.train_iters,
                 ..TrainConfig::default()

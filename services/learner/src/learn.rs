@@ -1,5 +1,8 @@
 //! The learner's logic, pure: observations in, learning samples into the bins, weights out.
 
+use rand::seq::index::sample;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
@@ -37,8 +40,16 @@ pub enum BinKey {
 pub struct LearnerConfig {
     pub reach: Reach,
     pub hidden: usize,
+    /// Train a difference network (zero move for zero asked change), see [`Mlp`].
+    pub difference: bool,
     pub bins: Vec<BinAxis>,
     pub key: BinKey,
+    /// Most samples kept (the least recently filled bin goes first).
+    pub max_samples: usize,
+    /// Pairs offered to the bins per goal at most (a seeded random choice of all pairs).
+    pub pairs_per_goal: usize,
+    /// Samples one retrain fits at most (a seeded random choice of the kept ones).
+    pub train_samples: usize,
     pub train: TrainConfig,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
@@ -94,7 +105,7 @@ impl Learner {
             });
         }
         let state = state.unwrap_or_else(|| LearnerState {
-            bins: Bins::new(axes),
+            bins: Bins::with_capacity(axes, cfg.max_samples),
             net: None,
             version: 0,
             trained_through_goal: None,
@@ -150,9 +161,26 @@ impl Learner {
             .filter(|o| o.visible && !o.touches_border)
             .collect();
         let reach = &self.cfg.reach;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x1ea7);
+        let all: Vec<(usize, usize)> = (0..usable.len())
+            .flat_map(|j| (j + 1..usable.len()).map(move |k| (j, k)))
+            .collect();
+        let mut chosen: Vec<(usize, usize)> = if all.len() > self.cfg.pairs_per_goal {
+            let mut idx = sample(&mut rng, all.len(), self.cfg.pairs_per_goal).into_vec();
+            idx.sort_unstable();
+            idx.into_iter().map(|i| all[i]).collect()
+        } else {
+            all
+        };
+        // The pairs that end on the goal's last frame are the ones nearest the hyperline.
+        if let Some(last) = usable.len().checked_sub(1) {
+            chosen.retain(|&(_, k)| k != last);
+            chosen.extend((0..last).map(|j| (j, last)));
+        }
         let mut pairs = 0;
-        for (j, a) in usable.iter().enumerate() {
-            for b in &usable[j + 1..] {
+        for &(j, k) in &chosen {
+            let (a, b) = (usable[j], usable[k]);
+            {
                 let input = reach.input(&a.xi, &b.xi, &a.joints_rad);
                 let output = reach.delta(&a.joints_rad, &b.joints_rad);
                 let mut key = reach.bin_key(&a.xi, &a.joints_rad);
@@ -167,7 +195,12 @@ impl Learner {
                 pairs += 1;
             }
         }
-        let samples: Vec<&Sample> = self.state.bins.samples().collect();
+        let mut samples: Vec<&Sample> = self.state.bins.samples().collect();
+        if samples.len() > self.cfg.train_samples {
+            let mut idx = sample(&mut rng, samples.len(), self.cfg.train_samples).into_vec();
+            idx.sort_unstable();
+            samples = idx.into_iter().map(|i| samples[i]).collect();
+        }
         let mut cost = self.state.last_cost;
         let mut iterations = 0;
         if !samples.is_empty() {
@@ -175,11 +208,14 @@ impl Learner {
             let outs: Vec<Vec<f64>> = samples.iter().map(|s| s.output.clone()).collect();
             let mut net = match self.state.net.as_ref().and_then(|p| Mlp::from_wire(p).ok()) {
                 Some(n) => n,
-                None => Mlp::new(
-                    &[reach.inputs(), self.cfg.hidden, reach.outputs()],
-                    self.cfg.seed,
-                )
-                .expect("layer sizes are positive"),
+                None => {
+                    let mut n = Mlp::new(&[reach.inputs(), self.cfg.hidden, reach.outputs()], self.cfg.seed)
+                        .expect("layer sizes are positive");
+                    if self.cfg.difference {
+                        n.difference_inputs = reach.change_inputs();
+                    }
+                    n
+                }
             };
             net.fit_normalisation(&ins, &outs);
             let x = net.normalise_inputs(&ins);

@@ -44,15 +44,26 @@ pub struct Sample {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Bins {
     pub axes: Vec<BinAxis>,
-    cells: BTreeMap<u64, Sample>,
+    /// At most this many samples are kept; past it the least recently filled bin is emptied.
+    pub capacity: usize,
+    /// Bin → (insertion stamp, sample).
+    cells: BTreeMap<u64, (u64, Sample)>,
+    /// Insertion stamp → bin, oldest first.
+    order: BTreeMap<u64, u64>,
     inserted: u64,
 }
 
 impl Bins {
     pub fn new(axes: Vec<BinAxis>) -> Self {
+        Self::with_capacity(axes, usize::MAX)
+    }
+
+    pub fn with_capacity(axes: Vec<BinAxis>, capacity: usize) -> Self {
         Self {
             axes,
+            capacity: capacity.max(1),
             cells: BTreeMap::new(),
+            order: BTreeMap::new(),
             inserted: 0,
         }
     }
@@ -68,7 +79,21 @@ impl Bins {
     /// empty.
     pub fn insert(&mut self, key: &[f64], s: Sample) -> bool {
         self.inserted += 1;
-        self.cells.insert(self.cell(key), s).is_none()
+        let stamp = self.inserted;
+        let cell = self.cell(key);
+        let fresh = match self.cells.insert(cell, (stamp, s)) {
+            Some((old, _)) => {
+                self.order.remove(&old);
+                false
+            }
+            None => true,
+        };
+        self.order.insert(stamp, cell);
+        while self.cells.len() > self.capacity {
+            let Some((_, oldest)) = self.order.pop_first() else { break };
+            self.cells.remove(&oldest);
+        }
+        fresh
     }
 
     pub fn len(&self) -> usize {
@@ -83,11 +108,7 @@ impl Bins {
     }
     /// The kept samples, in bin order (deterministic).
     pub fn samples(&self) -> impl Iterator<Item = &Sample> {
-        self.cells.values()
-    }
-    /// Drops every sample of goals before `goal`.
-    pub fn forget_before(&mut self, goal: u32) {
-        self.cells.retain(|_, s| s.goal >= goal);
+        self.cells.values().map(|(_, s)| s)
     }
 }
 
@@ -119,5 +140,22 @@ mod tests {
         let outs: Vec<f64> = b.samples().map(|s| s.output[0]).collect();
         assert_eq!(outs, vec![2.0, 5.0, 3.0]);
         assert_eq!(b.inserted(), 5);
+    }
+
+    #[test]
+    fn past_capacity_the_least_recently_filled_bin_goes() {
+        let axis = BinAxis { input: 0, lo: 0.0, hi: 10.0, parts: 10, log: false };
+        let mut b = Bins::with_capacity(vec![axis], 3);
+        for x in [0.5, 1.5, 2.5] {
+            let (k, v) = s(x, 0.0, x);
+            b.insert(&k, v);
+        }
+        // Refill bin 0: now bin 1 is the least recently filled.
+        let (k, v) = s(0.6, 0.0, 0.6);
+        b.insert(&k, v);
+        let (k, v) = s(3.5, 0.0, 3.5);
+        b.insert(&k, v);
+        let outs: Vec<f64> = b.samples().map(|s| s.output[0]).collect();
+        assert_eq!(outs, vec![0.6, 2.5, 3.5]);
     }
 }

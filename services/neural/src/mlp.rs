@@ -25,11 +25,83 @@ pub enum NetError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
     pub sizes: Vec<usize>,
+    /// When not empty, the network is a difference N(x) − N(x with these raw inputs set to
+    /// zero): its output is exactly zero when they are zero (a move asked for no change of
+    /// the observation), and its error shrinks with them. The output mean is then zero.
+    pub difference_inputs: Vec<usize>,
     pub params: Vec<f64>,
     pub input_mean: Vec<f64>,
     pub input_scale: Vec<f64>,
     pub output_mean: Vec<f64>,
     pub output_scale: Vec<f64>,
+}
+
+/// tanh by the rational approximation Eigen uses (about 1e-7 from the true value): libm's
+/// tanh dominated training time.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    let x = x.clamp(-7.905_311_107_635_498, 7.905_311_107_635_498);
+    let x2 = x * x;
+    let p = (((((-2.760_768_477_423_55e-16 * x2 + 2.000_187_904_824_77e-13) * x2 - 8.604_671_522_137_35e-11) * x2
+        + 5.122_297_090_371_14e-8)
+        * x2
+        + 1.485_722_357_179_79e-5)
+        * x2
+        + 6.372_619_288_754_36e-4)
+        * x2
+        + 4.893_524_558_917_86e-3;
+    let q = ((1.198_258_394_667_02e-6 * x2 + 1.185_347_056_866_54e-4) * x2 + 2.268_434_632_439e-3) * x2
+        + 4.893_525_185_543_85e-3;
+    x * p / q
+}
+
+/// C = A·B for column-major matrices, with either operand optionally transposed
+/// (by strides, no copy), through matrixmultiply's kernels.
+fn gemm(a: &DMatrix<f64>, ta: bool, b: &DMatrix<f64>, tb: bool) -> DMatrix<f64> {
+    let (m, k) = if ta { (a.ncols(), a.nrows()) } else { (a.nrows(), a.ncols()) };
+    let (k2, n) = if tb { (b.ncols(), b.nrows()) } else { (b.nrows(), b.ncols()) };
+    assert_eq!(k, k2, "inner dimensions");
+    let mut c = DMatrix::<f64>::zeros(m, n);
+    // Column-major: element (i, j) at i + j * nrows, so row stride 1, column stride nrows.
+    let (rsa, csa) = if ta { (a.nrows() as isize, 1) } else { (1, a.nrows() as isize) };
+    let (rsb, csb) = if tb { (b.nrows() as isize, 1) } else { (1, b.nrows() as isize) };
+    if m > 0 && n > 0 && k > 0 {
+        // SAFETY-free: matrixmultiply's dgemm is unsafe; the strides and sizes above describe
+        // the three buffers exactly.
+        dgemm_checked(m, k, n, a.as_slice(), rsa, csa, b.as_slice(), rsb, csb, c.as_mut_slice(), 1, m as isize);
+    }
+    c
+}
+
+#[allow(clippy::too_many_arguments)]
+fn dgemm_checked(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: &[f64],
+    rsa: isize,
+    csa: isize,
+    b: &[f64],
+    rsb: isize,
+    csb: isize,
+    c: &mut [f64],
+    rsc: isize,
+    csc: isize,
+) {
+    let last = |rows: usize, cols: usize, rs: isize, cs: isize| {
+        (rows as isize - 1) * rs + (cols as isize - 1) * cs
+    };
+    assert!(last(m, k, rsa, csa) < a.len() as isize);
+    assert!(last(k, n, rsb, csb) < b.len() as isize);
+    assert!(last(m, n, rsc, csc) < c.len() as isize);
+    #[allow(unsafe_code)]
+    // SAFETY: the asserts above keep every index the strides reach inside its slice, and
+    // `c` does not alias `a` or `b` (it is borrowed mutably).
+    unsafe {
+        matrixmultiply::dgemm(
+            m, k, n, 1.0, a.as_ptr(), rsa, csa, b.as_ptr(), rsb, csb, 0.0, c.as_mut_ptr(), rsc, csc,
+        );
+    }
 }
 
 /// Number of weights and biases of a network with these layer sizes.
@@ -55,6 +127,7 @@ impl Mlp {
         let (i, o) = (sizes[0], sizes[sizes.len() - 1]);
         Ok(Self {
             sizes: sizes.to_vec(),
+            difference_inputs: Vec::new(),
             params,
             input_mean: vec![0.0; i],
             input_scale: vec![1.0; i],
@@ -83,6 +156,9 @@ impl Mlp {
             }
         };
         shape("params", param_count(&self.sizes), self.params.len())?;
+        if let Some(&i) = self.difference_inputs.iter().find(|&&i| i >= self.inputs()) {
+            return Err(NetError::Shape { what: "difference_inputs", want: self.inputs(), got: i });
+        }
         shape("input_mean", self.inputs(), self.input_mean.len())?;
         shape("input_scale", self.inputs(), self.input_scale.len())?;
         shape("output_mean", self.outputs(), self.output_mean.len())?;
@@ -128,7 +204,16 @@ impl Mlp {
             (mean, scale)
         };
         let (im, is) = stats(inputs, self.inputs());
-        let (om, os) = stats(outputs, self.outputs());
+        let (mut om, mut os) = stats(outputs, self.outputs());
+        if !self.difference_inputs.is_empty() {
+            // A difference network has no output offset: scale by the root mean square.
+            for (r, (m, sd)) in om.iter_mut().zip(os.iter_mut()).enumerate() {
+                let rms = (*sd * *sd + *m * *m).sqrt();
+                *sd = if rms > 1e-12 { rms } else { 1.0 };
+                *m = 0.0;
+                let _ = r;
+            }
+        }
         self.renormalise(im, is, om, os);
     }
 
@@ -200,16 +285,37 @@ impl Mlp {
         let mut acts = vec![x.clone()];
         for l in 0..layers {
             let (w, b) = self.layer(params, l);
-            let mut z = w * &acts[l];
+            let mut z = gemm(&w, false, &acts[l], false);
             for mut col in z.column_iter_mut() {
                 col += &b;
             }
             if l + 1 < layers {
-                z.apply(|v| *v = v.tanh());
+                z.apply(|v| *v = tanh(*v));
             }
             acts.push(z);
         }
         acts
+    }
+
+    /// The baseline input of a difference network: `x` (normalised) with the difference
+    /// inputs set to the normalised value of a raw zero.
+    fn baseline(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut x0 = x.clone();
+        for &r in &self.difference_inputs {
+            let z = -self.input_mean[r] / self.input_scale[r];
+            x0.row_mut(r).fill(z);
+        }
+        x0
+    }
+
+    /// Normalised outputs of the network on normalised inputs (outputs × samples).
+    fn outputs_of(&self, params: &[f64], x: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut y = self.forward_all(params, x).pop().unwrap_or_else(|| x.clone());
+        if !self.difference_inputs.is_empty() {
+            let y0 = self.forward_all(params, &self.baseline(x)).pop().unwrap_or_else(|| x.clone());
+            y -= y0;
+        }
+        y
     }
 
     /// Cost ½·mean‖y − t‖² over normalised samples, and its gradient in `params`.
@@ -222,35 +328,56 @@ impl Mlp {
         let n = x.ncols().max(1) as f64;
         let acts = self.forward_all(params, x);
         let layers = self.sizes.len() - 1;
+        let base = (!self.difference_inputs.is_empty()).then(|| self.forward_all(params, &self.baseline(x)));
         let mut delta = &acts[layers] - t;
+        if let Some(b) = &base {
+            delta -= &b[layers];
+        }
         let cost = 0.5 * delta.norm_squared() / n;
         delta /= n;
-        let mut grad = vec![0.0; params.len()];
-        for l in (0..layers).rev() {
-            let off: usize = param_count(&self.sizes[..=l]);
-            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
-            let gw = &delta * acts[l].transpose();
-            for r in 0..o {
-                for c in 0..i {
-                    grad[off + r * i + c] = gw[(r, c)];
-                }
-                grad[off + i * o + r] = delta.row(r).sum();
-            }
-            if l > 0 {
-                let (w, _) = self.layer(params, l);
-                let mut back = w.transpose() * &delta;
-                back.zip_apply(&acts[l], |d, a| *d *= 1.0 - a * a);
-                delta = back;
+        let mut grad = self.backward(params, &acts, delta.clone());
+        if let Some(b) = &base {
+            let g0 = self.backward(params, b, -delta);
+            for (g, h) in grad.iter_mut().zip(g0) {
+                *g += h;
             }
         }
         (cost, grad)
     }
 
+    /// Backpropagates output deltas through one forward pass.
+    fn backward(&self, params: &[f64], acts: &[DMatrix<f64>], mut delta: DMatrix<f64>) -> Vec<f64> {
+        let layers = self.sizes.len() - 1;
+        let mut grad = vec![0.0; params.len()];
+        for l in (0..layers).rev() {
+            let off: usize = param_count(&self.sizes[..=l]);
+            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
+            let gw = gemm(&delta, false, &acts[l], true);
+            for r in 0..o {
+                for c in 0..i {
+                    grad[off + r * i + c] = gw[(r, c)];
+                }
+            }
+            for (c, col) in delta.column_iter().enumerate() {
+                let _ = c;
+                for r in 0..o {
+                    grad[off + i * o + r] += col[r];
+                }
+            }
+            if l > 0 {
+                let (w, _) = self.layer(params, l);
+                let mut back = gemm(&w, true, &delta, false);
+                back.zip_apply(&acts[l], |d, a| *d *= 1.0 - a * a);
+                delta = back;
+            }
+        }
+        grad
+    }
+
     /// Evaluates the network on one raw input.
     pub fn eval(&self, input: &[f64]) -> Vec<f64> {
         let x = self.normalise_inputs(&[input.to_vec()]);
-        let acts = self.forward_all(&self.params, &x);
-        let y = &acts[acts.len() - 1];
+        let y = self.outputs_of(&self.params, &x);
         (0..self.outputs())
             .map(|r| y[(r, 0)] * self.output_scale[r] + self.output_mean[r])
             .collect()
@@ -259,6 +386,7 @@ impl Mlp {
     pub fn to_wire(&self) -> NetParams {
         NetParams {
             layer_sizes: self.sizes.iter().map(|&s| s as u32).collect(),
+            difference_inputs: self.difference_inputs.iter().map(|&s| s as u32).collect(),
             input_mean: self.input_mean.clone(),
             input_scale: self.input_scale.clone(),
             output_mean: self.output_mean.clone(),
@@ -271,6 +399,7 @@ impl Mlp {
     pub fn from_wire(p: &NetParams) -> Result<Self, NetError> {
         let m = Self {
             sizes: p.layer_sizes.iter().map(|&s| s as usize).collect(),
+            difference_inputs: p.difference_inputs.iter().map(|&s| s as usize).collect(),
             params: p.params.clone(),
             input_mean: p.input_mean.clone(),
             input_scale: p.input_scale.clone(),
@@ -309,6 +438,25 @@ mod tests {
     }
 
     #[test]
+    fn fast_tanh_is_close_to_tanh() {
+        for k in -2000..=2000 {
+            let x = k as f64 / 100.0;
+            assert!((tanh(x) - x.tanh()).abs() < 1e-6, "{x}");
+        }
+    }
+
+    #[test]
+    fn gemm_matches_nalgebra_in_every_layout() {
+        let a = DMatrix::from_fn(3, 5, |r, c| (r * 5 + c) as f64 * 0.1);
+        let b = DMatrix::from_fn(5, 4, |r, c| (r as f64 - c as f64) * 0.3);
+        assert!((gemm(&a, false, &b, false) - &a * &b).norm() < 1e-12);
+        let at = a.transpose();
+        assert!((gemm(&at, true, &b, false) - &a * &b).norm() < 1e-12);
+        let bt = b.transpose();
+        assert!((gemm(&a, false, &bt, true) - &a * &b).norm() < 1e-12);
+    }
+
+    #[test]
     fn renormalising_keeps_the_function() {
         let mut net = Mlp::new(&[3, 5, 2], 4).unwrap();
         let x = [0.3, -1.0, 2.0];
@@ -317,6 +465,30 @@ mod tests {
         let after = net.eval(&x);
         for (a, b) in before.iter().zip(&after) {
             assert!((a - b).abs() < 1e-12, "{before:?} {after:?}");
+        }
+    }
+
+    #[test]
+    fn difference_network_gradient_and_zero() {
+        let mut net = Mlp::new(&[4, 6, 2], 9).unwrap();
+        net.difference_inputs = vec![2, 3];
+        net.input_mean = vec![0.1, -0.2, 0.3, 0.4];
+        net.input_scale = vec![1.0, 2.0, 0.5, 3.0];
+        // No change asked, no move.
+        assert_eq!(net.eval(&[0.7, 0.1, 0.0, 0.0]), vec![0.0, 0.0]);
+        assert!(net.eval(&[0.7, 0.1, 0.5, 0.0]).iter().any(|v| v.abs() > 1e-6));
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let x = DMatrix::from_fn(4, 7, |_, _| rng.random_range(-2.0..2.0));
+        let t = DMatrix::from_fn(2, 7, |_, _| rng.random_range(-1.0..1.0));
+        let (_, g) = net.cost_and_gradient(&net.params, &x, &t);
+        for k in 0..net.params.len() {
+            let mut p = net.params.clone();
+            p[k] += 1e-6;
+            let (cp, _) = net.cost_and_gradient(&p, &x, &t);
+            p[k] -= 2e-6;
+            let (cm, _) = net.cost_and_gradient(&p, &x, &t);
+            let fd = (cp - cm) / 2e-6;
+            assert!((fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()), "param {k}: {fd} vs {}", g[k]);
         }
     }
 

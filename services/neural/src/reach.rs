@@ -1,5 +1,5 @@
 //! Setup I's representation (learning by interpolation): the network
-//! N'(ξ[j], ξ[k], θ[j]) → θ[k] − θ[j], with ξ a blob's centroid and area and θ[j] the context
+//! N'(ξ[j], ξ[k], θ[j]) → θ[k] − θ[j], fed as (ξ[j], ξ[k] − ξ[j], θ[j]), with ξ a blob's centroid and area and θ[j] the context
 //! joints. The learner builds samples with it, the controller evaluates it with ξ[k] = ξd;
 //! sharing one definition keeps the two in step.
 
@@ -74,10 +74,18 @@ impl Reach {
     /// Network input for a move from `from` (seen at `joints`) to `to`.
     pub fn input(&self, from: &Xi, to: &Xi, joints: &[f64]) -> Vec<f64> {
         let mut v = Vec::with_capacity(self.inputs());
-        v.extend(self.xi(from));
-        v.extend(self.xi(to));
+        let (a, b) = (self.xi(from), self.xi(to));
+        v.extend(a);
+        // The wanted change rather than the wanted end: the same information, but small
+        // corrections stay small inputs after normalisation.
+        v.extend([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
         v.extend(self.context.iter().map(|&i| joints.get(i).copied().unwrap_or(0.0)));
         v
+    }
+
+    /// Indices of the network inputs that hold the asked change of ξ.
+    pub fn change_inputs(&self) -> Vec<usize> {
+        vec![3, 4, 5]
     }
 
     /// The change of the observation features over a move.
