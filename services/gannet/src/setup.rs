@@ -18,11 +18,14 @@ pub struct Tuning {
     /// Train a plain network instead of the difference network N(ξ, Δξ, θ) − N(ξ, 0, θ).
     #[arg(long)]
     pub plain_network: bool,
+    /// L2 weight decay of training (what keeps the first, few-sample networks smooth).
+    #[arg(long, default_value_t = 1e-4)]
+    pub weight_decay: f64,
     /// Hidden units of the network.
     #[arg(long, default_value_t = 40)]
     pub hidden: usize,
     /// Conjugate-gradient iterations per retrain (after every goal).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 60)]
     pub train_iters: u64,
     /// Size of the random moves before any weights exist, radians per joint.
     #[arg(long, default_value_t = 0.05)]
@@ -47,7 +50,7 @@ pub struct Tuning {
     pub bins_joint: u32,
     /// Also bin by the end observation, with this many parts per component (0: the paper's
     /// bins over the start only).
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 8)]
     pub bins_end: u32,
     /// Most learning samples kept in the bins.
     #[arg(long, default_value_t = 30000)]
@@ -194,6 +197,7 @@ impl Setup {
             train_samples: t.train_samples,
             train: TrainConfig {
                 max_iters: t.train_iters,
+                weight_decay: t.weight_decay,
                 ..TrainConfig::default()
             },
             step_limit: StepLimit {

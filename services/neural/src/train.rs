@@ -23,6 +23,9 @@ pub struct TrainConfig {
     pub restart_iters: u64,
     /// Stop when the cost falls below this.
     pub target_cost: f64,
+    /// L2 weight decay: the cost adds ½·decay·‖w‖². Keeps a network fitted to few samples
+    /// smooth, so it extrapolates like a local linear model.
+    pub weight_decay: f64,
 }
 
 impl Default for TrainConfig {
@@ -32,6 +35,7 @@ impl Default for TrainConfig {
             restart_orthogonality: 0.2,
             restart_iters: 100,
             target_cost: 0.0,
+            weight_decay: 0.0,
         }
     }
 }
@@ -50,6 +54,7 @@ struct Problem<'a> {
     t: &'a DMatrix<f64>,
     cache: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
     evaluations: RefCell<u64>,
+    decay: f64,
 }
 
 impl Problem<'_> {
@@ -60,7 +65,13 @@ impl Problem<'_> {
             }
         }
         *self.evaluations.borrow_mut() += 1;
-        let (c, g) = self.net.cost_and_gradient(p, self.x, self.t);
+        let (mut c, mut g) = self.net.cost_and_gradient(p, self.x, self.t);
+        if self.decay > 0.0 {
+            c += 0.5 * self.decay * p.iter().map(|v| v * v).sum::<f64>();
+            for (gi, pi) in g.iter_mut().zip(p) {
+                *gi += self.decay * pi;
+            }
+        }
         *self.cache.borrow_mut() = Some((p.to_vec(), c, g.clone()));
         (c, g)
     }
@@ -92,6 +103,7 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
         t,
         cache: RefCell::new(None),
         evaluations: RefCell::new(0),
+        decay: cfg.weight_decay,
     };
     let (cost_before, _) = problem.eval(&net.params);
     let mut best = (cost_before, net.params.clone());
