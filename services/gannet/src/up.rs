@@ -79,7 +79,12 @@ fn recent_msg(recs: &[GoalRecord]) -> String {
     }
 }
 
-/// Runs one experiment over Zenoh: router, five services, each its own session.
+/// A goal record, as the experiment writes it.
+pub type Record = GoalRecord;
+
+/// Runs one experiment over Zenoh: router, five services, each its own session. `listen`
+/// adds endpoints to the router so tools can attach; `state_dir` keeps the learner's state.
+#[allow(clippy::too_many_arguments)]
 pub async fn run_over_zenoh(
     setup: &Setup,
     which: ControllerArg,

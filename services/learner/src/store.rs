@@ -72,3 +72,36 @@ pub fn save(dir: &Path, state: &LearnerState) -> Result<(), StoreError> {
     std::fs::rename(&tmp, &p).map_err(io(&p))?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_neural::Bins;
+
+    fn state() -> LearnerState {
+        LearnerState {
+            bins: Bins::new(vec![]),
+            net: None,
+            version: 4,
+            trained_through_goal: Some(3),
+            observations: 99,
+            last_cost: 0.5,
+            feature_span: [1.0, 2.0, 3.0],
+        }
+    }
+
+    #[test]
+    fn saves_atomically_and_loads_back() {
+        let dir = std::env::temp_dir().join(format!("gannet-store-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert_eq!(load(&dir).unwrap(), None);
+        save(&dir, &state()).unwrap();
+        assert_eq!(load(&dir).unwrap(), Some(state()));
+        assert!(!dir.join(format!("{FILE}.tmp")).exists());
+        // A damaged file is refused with its name, not silently replaced.
+        std::fs::write(path(&dir), b"\x01garbage").unwrap();
+        let e = load(&dir).unwrap_err().to_string();
+        assert!(e.contains(FILE) && e.contains("move it away"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+}
