@@ -61,6 +61,10 @@ pub struct Tuning {
     /// Samples one retrain fits (a seeded random choice of those kept).
     #[arg(long, default_value_t = 4000)]
     pub train_samples: usize,
+    /// Change detection: forget earlier samples when the network's error on a new goal's
+    /// samples exceeds this many times its training error (0: never).
+    #[arg(long, default_value_t = 200.0)]
+    pub surprise: f64,
     /// How the network sees the area: raw (the paper) or inv-sqrt (1/√ξA, linear in depth).
     #[arg(long, value_enum, default_value_t = AreaArg::InvSqrt)]
     pub area_feature: AreaArg,
@@ -195,6 +199,7 @@ impl Setup {
             max_samples: t.max_samples,
             pairs_per_goal: t.pairs_per_goal,
             train_samples: t.train_samples,
+            surprise: t.surprise,
             train: TrainConfig {
                 max_iters: t.train_iters,
                 weight_decay: t.weight_decay,

@@ -50,6 +50,11 @@ pub struct LearnerConfig {
     pub pairs_per_goal: usize,
     /// Samples one retrain fits at most (a seeded random choice of the kept ones).
     pub train_samples: usize,
+    /// Change detection: when the network's error on a new goal's samples exceeds this many
+    /// times its error on the training set, the world has changed (a camera turned) and the
+    /// samples of earlier goals are forgotten. 0 disables it. It is not asked within 50 goals
+    /// of the last change (nor of the start), while the network is still young.
+    pub surprise: f64,
     pub train: TrainConfig,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
@@ -68,12 +73,22 @@ pub struct LearnerState {
     pub last_cost: f64,
     /// Largest change of each observation feature over any pair taken in.
     pub feature_span: [f64; 3],
+    /// The network's data cost on its training set after the last retrain.
+    pub last_fit: f64,
+    /// The first goal whose samples are kept (moves when a change is detected).
+    pub since_goal: u32,
+    /// Changes detected so far.
+    pub changes: u32,
 }
 
 /// One retraining, for the logs and the bench.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Retrain {
     pub goal: u32,
+    /// The network's error on this goal's samples over its error on its training set.
+    pub surprise: f64,
+    /// This goal's samples showed that the world changed: earlier samples were forgotten.
+    pub changed: bool,
     pub frames: usize,
     pub pairs: usize,
     pub samples: usize,
@@ -112,6 +127,9 @@ impl Learner {
             observations: 0,
             last_cost: f64::NAN,
             feature_span: [0.0; 3],
+            last_fit: f64::NAN,
+            since_goal: 0,
+            changes: 0,
         });
         let end_bins = match cfg.key {
             BinKey::Start => None,
@@ -177,23 +195,37 @@ impl Learner {
             chosen.retain(|&(_, k)| k != last);
             chosen.extend((0..last).map(|j| (j, last)));
         }
-        let mut pairs = 0;
-        for &(j, k) in &chosen {
-            let (a, b) = (usable[j], usable[k]);
-            {
+        let fresh: Vec<(Vec<f64>, Sample)> = chosen
+            .iter()
+            .map(|&(j, k)| {
+                let (a, b) = (usable[j], usable[k]);
                 let input = reach.input(&a.xi, &b.xi, &a.joints_rad);
                 let output = reach.delta(&a.joints_rad, &b.joints_rad);
                 let mut key = reach.bin_key(&a.xi, &a.joints_rad);
                 if let Some(ends) = &self.end_bins {
                     key.push(ends.cell(&[b.xi.x_px, b.xi.y_px, b.xi.area_px]) as f64);
                 }
-                self.state.bins.insert(&key, Sample { input, output, goal });
-                let dxi = reach.feature_change(&a.xi, &b.xi);
-                for (m, d) in self.state.feature_span.iter_mut().zip(dxi) {
-                    *m = m.max(d.abs());
-                }
-                pairs += 1;
+                (key, Sample { input, output, goal })
+            })
+            .collect();
+        let surprise = self.surprise(&fresh);
+        let changed = self.cfg.surprise > 0.0
+            && surprise > self.cfg.surprise
+            && goal >= self.state.since_goal + 50;
+        if changed {
+            tracing::info!(goal, surprise, "learner: the world changed; forgetting the samples of earlier goals");
+            self.state.bins.clear();
+            self.state.since_goal = goal;
+            self.state.changes += 1;
+        }
+        let mut pairs = 0;
+        for (key, sample) in fresh {
+            // Inputs 3..6 hold the change of the observation features.
+            for (m, d) in self.state.feature_span.iter_mut().zip(&sample.input[3..6]) {
+                *m = m.max(d.abs());
             }
+            self.state.bins.insert(&key, sample);
+            pairs += 1;
         }
         let mut samples: Vec<&Sample> = self.state.bins.samples().collect();
         if samples.len() > self.cfg.train_samples {
@@ -223,6 +255,7 @@ impl Learner {
             let r = train(&mut net, &x, &t, &self.cfg.train);
             cost = r.cost_after;
             iterations = r.iterations;
+            self.state.last_fit = net.cost_and_gradient(&net.params, &x, &t).0;
             self.state.net = Some(net.to_wire());
         }
         self.state.version += 1;
@@ -230,6 +263,8 @@ impl Learner {
         self.state.last_cost = cost;
         let retrain = Retrain {
             goal,
+            surprise,
+            changed,
             frames: frames.len(),
             pairs,
             samples: samples.len(),
@@ -237,6 +272,20 @@ impl Learner {
             iterations,
         };
         (self.weights(), retrain)
+    }
+
+    /// The current network's error on new samples over its error on its training set.
+    fn surprise(&self, fresh: &[(Vec<f64>, Sample)]) -> f64 {
+        let Some(net) = self.state.net.as_ref().and_then(|p| Mlp::from_wire(p).ok()) else {
+            return 0.0;
+        };
+        if fresh.is_empty() || !self.state.last_fit.is_finite() {
+            return 0.0;
+        }
+        let ins: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.input.clone()).collect();
+        let outs: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.output.clone()).collect();
+        let (c, _) = net.cost_and_gradient(&net.params, &net.normalise_inputs(&ins), &net.normalise_outputs(&outs));
+        c / self.state.last_fit.max(1e-6)
     }
 
     /// The largest rotation per hand joint among the kept samples, grown and bounded.

@@ -87,6 +87,9 @@ mod tests {
             observations: 99,
             last_cost: 0.5,
             feature_span: [1.0, 2.0, 3.0],
+            last_fit: 0.1,
+            since_goal: 0,
+            changes: 0,
         }
     }
 

@@ -102,6 +102,11 @@ impl Bins {
     pub fn is_empty(&self) -> bool {
         self.cells.is_empty()
     }
+    /// Empties every bin.
+    pub fn clear(&mut self) {
+        self.cells.clear();
+        self.order.clear();
+    }
     /// Samples ever offered, kept or not.
     pub fn inserted(&self) -> u64 {
         self.inserted
