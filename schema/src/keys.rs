@@ -136,7 +136,10 @@ mod tests {
     fn bad_robot_names_are_rejected() {
         assert_eq!(Keys::new(""), Err(KeyError::Empty));
         for bad in ["a/b", "a*", "x y", "$r", "r#1", "q?"] {
-            assert!(matches!(Keys::new(bad), Err(KeyError::BadChar { .. })), "{bad}");
+            assert!(
+                matches!(Keys::new(bad), Err(KeyError::BadChar { .. })),
+                "{bad}"
+            );
         }
     }
 }

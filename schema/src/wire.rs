@@ -89,11 +89,7 @@ fn out_of_range(ty: &'static str, field: &'static str, detail: String) -> Decode
 
 fn finite(ty: &'static str, field: &'static str, v: &[f64]) -> Result<(), DecodeError> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(i) => Err(out_of_range(
-            ty,
-            field,
-            format!("value {i} is {}", v[i]),
-        )),
+        Some(i) => Err(out_of_range(ty, field, format!("value {i} is {}", v[i]))),
         None => Ok(()),
     }
 }
@@ -116,12 +112,20 @@ macro_rules! message {
 message!(Goal, |m| {
     finite("Goal", "desired", &m.desired.to_array())?;
     if m.desired.area_px <= 0.0 {
-        return Err(out_of_range("Goal", "desired.area_px", "must be > 0".into()));
+        return Err(out_of_range(
+            "Goal",
+            "desired.area_px",
+            "must be > 0".into(),
+        ));
     }
     if let Some(s) = &m.scene {
         finite("Goal", "scene.start_joints_rad", &s.start_joints_rad)?;
         if !(s.target.radius_m > 0.0) {
-            return Err(out_of_range("Goal", "scene.target.radius_m", "must be > 0".into()));
+            return Err(out_of_range(
+                "Goal",
+                "scene.target.radius_m",
+                "must be > 0".into(),
+            ));
         }
     }
     Ok(())
@@ -135,7 +139,12 @@ message!(CameraFrame, |m| {
         return Err(out_of_range(
             "CameraFrame",
             "bits",
-            format!("{} bytes for {}x{} pixels, want {want}", m.bits.len(), m.width, m.height),
+            format!(
+                "{} bytes for {}x{} pixels, want {want}",
+                m.bits.len(),
+                m.width,
+                m.height
+            ),
         ));
     }
     finite("CameraFrame", "joints_rad", &m.joints_rad)
@@ -154,25 +163,44 @@ message!(Weights, |m| {
     if let Some(n) = &m.net {
         let sizes: Vec<usize> = n.layer_sizes.iter().map(|&s| s as usize).collect();
         if sizes.len() < 2 || sizes.contains(&0) {
-            return Err(out_of_range("Weights", "net.layer_sizes", format!("{sizes:?}")));
+            return Err(out_of_range(
+                "Weights",
+                "net.layer_sizes",
+                format!("{sizes:?}"),
+            ));
         }
         let want: usize = sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum();
         if n.params.len() != want {
             return Err(out_of_range(
                 "Weights",
                 "net.params",
-                format!("{} values for layers {sizes:?}, want {want}", n.params.len()),
+                format!(
+                    "{} values for layers {sizes:?}, want {want}",
+                    n.params.len()
+                ),
             ));
         }
         let (i, o) = (sizes[0], sizes[sizes.len() - 1]);
         if n.input_mean.len() != i || n.input_scale.len() != i {
-            return Err(out_of_range("Weights", "net.input_mean", format!("want {i} values")));
+            return Err(out_of_range(
+                "Weights",
+                "net.input_mean",
+                format!("want {i} values"),
+            ));
         }
         if n.output_mean.len() != o || n.output_scale.len() != o {
-            return Err(out_of_range("Weights", "net.output_mean", format!("want {o} values")));
+            return Err(out_of_range(
+                "Weights",
+                "net.output_mean",
+                format!("want {o} values"),
+            ));
         }
         if let Some(&d) = n.difference_inputs.iter().find(|&&d| d as usize >= i) {
-            return Err(out_of_range("Weights", "net.difference_inputs", format!("input {d} of {i}")));
+            return Err(out_of_range(
+                "Weights",
+                "net.difference_inputs",
+                format!("input {d} of {i}"),
+            ));
         }
         finite("Weights", "net.params", &n.params)?;
         finite("Weights", "net.input_scale", &n.input_scale)?;
@@ -331,7 +359,10 @@ mod tests {
         c.values[1] = f64::NAN;
         assert!(matches!(
             decode::<JointCommand>(&encode(&c)),
-            Err(DecodeError::OutOfRange { field: "values", .. })
+            Err(DecodeError::OutOfRange {
+                field: "values",
+                ..
+            })
         ));
         let f = CameraFrame {
             header: header(),

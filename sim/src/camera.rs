@@ -62,12 +62,20 @@ impl Camera {
             return None;
         }
         let (cx, cy) = self.centre();
-        Some((cx + self.focal_px * p.x / p.z, cy + self.focal_px * p.y / p.z))
+        Some((
+            cx + self.focal_px * p.x / p.z,
+            cy + self.focal_px * p.y / p.z,
+        ))
     }
 
     /// Renders `disc` (lying flat in the horizontal plane through its centre) seen from
     /// `world_from_camera` into row-major bits, least significant bit first.
-    pub fn render(&self, world_from_camera: &Isometry3<f64>, disc: &Disc, noise: &RenderNoise) -> Vec<u8> {
+    pub fn render(
+        &self,
+        world_from_camera: &Isometry3<f64>,
+        disc: &Disc,
+        noise: &RenderNoise,
+    ) -> Vec<u8> {
         let (w, h) = (self.width, self.height);
         let mut bits = vec![0u8; gannet_schema::CameraFrame::packed_len(w, h)];
         let cam_from_world = world_from_camera.inverse();
@@ -78,7 +86,11 @@ impl Camera {
         }
         // Noise: shift the disc along the image axes by the given pixels at its depth.
         let shift = world_from_camera.rotation
-            * Vector3::new(noise.du_px * depth / self.focal_px, noise.dv_px * depth / self.focal_px, 0.0);
+            * Vector3::new(
+                noise.du_px * depth / self.focal_px,
+                noise.dv_px * depth / self.focal_px,
+                0.0,
+            );
         let c = c + Vector3::new(shift.x, shift.y, 0.0);
         let r = disc.radius_m * noise.radius_scale;
         let plane_z = c.z;
@@ -181,7 +193,11 @@ mod tests {
                 }
             }
         }
-        (n, su / n - cam.width as f64 / 2.0, sv / n - cam.height as f64 / 2.0)
+        (
+            n,
+            su / n - cam.width as f64 / 2.0,
+            sv / n - cam.height as f64 / 2.0,
+        )
     }
 
     #[test]
@@ -193,7 +209,11 @@ mod tests {
         };
         // Discs of 17 px radius and more: below that, pixel quantisation alone exceeds 1%.
         for d in [0.1, 0.15, 0.2, 0.25, 0.3] {
-            let bits = cam.render(&looking_down(0.003, -0.002, d), &disc, &RenderNoise::default());
+            let bits = cam.render(
+                &looking_down(0.003, -0.002, d),
+                &disc,
+                &RenderNoise::default(),
+            );
             let (area, _, _) = blob(&cam, &bits);
             let want = std::f64::consts::PI * (0.02 * 256.0 / d).powi(2);
             assert!((area / want - 1.0).abs() < 0.01, "d {d}: {area} vs {want}");
@@ -211,7 +231,11 @@ mod tests {
         let px = 0.2 / 128.0;
         let mut last = None;
         for k in 0..8 {
-            let bits = cam.render(&looking_down(k as f64 * px / 4.0, 0.0, 0.2), &disc, &RenderNoise::default());
+            let bits = cam.render(
+                &looking_down(k as f64 * px / 4.0, 0.0, 0.2),
+                &disc,
+                &RenderNoise::default(),
+            );
             let (_, cu, cv) = blob(&cam, &bits);
             // The camera moves +x, so the disc moves -u in the image by k/4 px.
             assert!((cu + k as f64 / 4.0).abs() < 0.1, "k {k}: {cu}");
@@ -235,9 +259,18 @@ mod tests {
             dv_px: -1.0,
             radius_scale: 1.1,
         };
-        let (a0, ..) = blob(&cam, &cam.render(&looking_down(0.0, 0.0, 0.2), &disc, &RenderNoise::default()));
-        let (a, cu, cv) = blob(&cam, &cam.render(&looking_down(0.0, 0.0, 0.2), &disc, &noise));
-        assert!((cu - 2.0).abs() < 0.1 && (cv + 1.0).abs() < 0.1, "{cu} {cv}");
+        let (a0, ..) = blob(
+            &cam,
+            &cam.render(&looking_down(0.0, 0.0, 0.2), &disc, &RenderNoise::default()),
+        );
+        let (a, cu, cv) = blob(
+            &cam,
+            &cam.render(&looking_down(0.0, 0.0, 0.2), &disc, &noise),
+        );
+        assert!(
+            (cu - 2.0).abs() < 0.1 && (cv + 1.0).abs() < 0.1,
+            "{cu} {cv}"
+        );
         assert!((a / a0 - 1.21).abs() < 0.02);
     }
 }

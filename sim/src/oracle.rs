@@ -25,7 +25,9 @@ impl Oracle {
     /// Where the measured observation puts the target, in the world.
     pub fn locate(&self, joints: &[f64], xi: &Xi) -> Point3<f64> {
         let d = self.depth_for_area(xi.area_px);
-        let cam = self.model.world_from_camera(joints, self.camera_rotation_rad);
+        let cam = self
+            .model
+            .world_from_camera(joints, self.camera_rotation_rad);
         let p = Point3::new(xi.x_px * d / self.focal_px, xi.y_px * d / self.focal_px, d);
         cam * p
     }
@@ -35,16 +37,18 @@ impl Oracle {
         let target = self.locate(joints, xi);
         let h = self.depth_for_area(desired.area_px);
         // Where the camera must be so the target shows at `desired` (straight down).
-        let off = Point3::new(desired.x_px * h / self.focal_px, desired.y_px * h / self.focal_px, h);
-        let cam = self.model.world_from_camera(joints, self.camera_rotation_rad);
+        let off = Point3::new(
+            desired.x_px * h / self.focal_px,
+            desired.y_px * h / self.focal_px,
+            h,
+        );
+        let cam = self
+            .model
+            .world_from_camera(joints, self.camera_rotation_rad);
         let off_world = cam.rotation * off.coords;
         let want = target - off_world;
         let (q, _) = self.model.inverse_kinematics(joints, &want);
-        self.model
-            .hand
-            .iter()
-            .map(|&i| q[i] - joints[i])
-            .collect()
+        self.model.hand.iter().map(|&i| q[i] - joints[i]).collect()
     }
 }
 

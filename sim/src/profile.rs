@@ -146,10 +146,11 @@ pub fn load_robot(
             parsed.name
         )));
     }
-    let chain = Chain::from_urdf_str(&text, &prof.camera_link).map_err(|detail| SimError::Urdf {
-        path: urdf.to_path_buf(),
-        detail,
-    })?;
+    let chain =
+        Chain::from_urdf_str(&text, &prof.camera_link).map_err(|detail| SimError::Urdf {
+            path: urdf.to_path_buf(),
+            detail,
+        })?;
     let find = |field: &str, names: &[String]| -> Result<Vec<usize>, SimError> {
         names
             .iter()
@@ -169,20 +170,34 @@ pub fn load_robot(
     let context = find("context_joints", &prof.context_joints)?;
     let wrist = find("wrist_joints", &prof.wrist_joints)?;
     if hand.len() != 3 {
-        return Err(bad(format!("hand_joints: want 3 joints, got {}", hand.len())));
+        return Err(bad(format!(
+            "hand_joints: want 3 joints, got {}",
+            hand.len()
+        )));
     }
     if wrist.is_empty() || wrist.len() > 3 {
-        return Err(bad(format!("wrist_joints: want 1 to 3 joints, got {}", wrist.len())));
+        return Err(bad(format!(
+            "wrist_joints: want 1 to 3 joints, got {}",
+            wrist.len()
+        )));
     }
     if hand.iter().any(|h| wrist.contains(h)) {
         return Err(bad("a joint is both a hand joint and a wrist joint".into()));
     }
     let s = &prof.start;
     if s.hand_min_rad.len() != 3 || s.hand_max_rad.len() != 3 {
-        return Err(bad("start.hand_min_rad and start.hand_max_rad need 3 values each".into()));
+        return Err(bad(
+            "start.hand_min_rad and start.hand_max_rad need 3 values each".into(),
+        ));
     }
-    if s.hand_min_rad.iter().zip(&s.hand_max_rad).any(|(a, b)| !(a <= b)) {
-        return Err(bad("start.hand_min_rad must not exceed start.hand_max_rad".into()));
+    if s.hand_min_rad
+        .iter()
+        .zip(&s.hand_max_rad)
+        .any(|(a, b)| !(a <= b))
+    {
+        return Err(bad(
+            "start.hand_min_rad must not exceed start.hand_max_rad".into()
+        ));
     }
     if s.wrist_seed_rad.len() != wrist.len() {
         return Err(bad(format!(

@@ -165,12 +165,19 @@ impl Chain {
     }
 
     /// Tip pose plus, per joint, its axis and origin in the world frame (for Jacobians).
-    pub fn world_axes(&self, q: &[f64]) -> (Isometry3<f64>, Vec<(Vector3<f64>, Point3<f64>, bool)>) {
+    pub fn world_axes(
+        &self,
+        q: &[f64],
+    ) -> (Isometry3<f64>, Vec<(Vector3<f64>, Point3<f64>, bool)>) {
         let mut t = Isometry3::identity();
         let mut axes = Vec::with_capacity(self.joints.len());
         for (j, &qi) in self.joints.iter().zip(q) {
             t *= j.origin;
-            axes.push((t.rotation * j.axis, Point3::from(t.translation.vector), j.prismatic));
+            axes.push((
+                t.rotation * j.axis,
+                Point3::from(t.translation.vector),
+                j.prismatic,
+            ));
             t *= Self::joint_motion(j, qi);
         }
         (t * self.tip, axes)
@@ -284,7 +291,11 @@ impl RobotModel {
     /// Hand-joint values that bring the camera's optical centre to `camera_in_world` with the
     /// wrist locked (damped Gauss–Newton on a numeric Jacobian). Returns the joints and the
     /// remaining position error.
-    pub fn inverse_kinematics(&self, seed: &[f64], camera_in_world: &Point3<f64>) -> (Vec<f64>, f64) {
+    pub fn inverse_kinematics(
+        &self,
+        seed: &[f64],
+        camera_in_world: &Point3<f64>,
+    ) -> (Vec<f64>, f64) {
         let n = self.hand.len();
         let mut q = seed.to_vec();
         self.solve_wrist(&mut q);
@@ -354,9 +365,12 @@ mod tests {
         assert!(Chain::from_urdf_str("<robot", "tool").is_err());
         let e = Chain::from_urdf_str(TWO_LINK, "nope").unwrap_err();
         assert!(e.contains("no link named \"nope\""), "{e}");
-        let bad = TWO_LINK.replace(r#"lower="-3" upper="3" velocity="2" effort="1"/></joint>
-      <joint name="j2""#, r#"lower="3" upper="-3" velocity="2" effort="1"/></joint>
-      <joint name="j2""#);
+        let bad = TWO_LINK.replace(
+            r#"lower="-3" upper="3" velocity="2" effort="1"/></joint>
+      <joint name="j2""#,
+            r#"lower="3" upper="-3" velocity="2" effort="1"/></joint>
+      <joint name="j2""#,
+        );
         let e = Chain::from_urdf_str(&bad, "tool").unwrap_err();
         assert!(e.contains("j1") && e.contains("lower limit"), "{e}");
     }

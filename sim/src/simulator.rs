@@ -173,7 +173,12 @@ impl Simulator {
                 let pose = self.model.world_from_camera(&q, s.rotation_rad);
                 self.camera.render(&pose, &s.target, &noise)
             }
-            None => vec![0; gannet_schema::CameraFrame::packed_len(self.camera.width, self.camera.height)],
+            None => {
+                vec![
+                    0;
+                    gannet_schema::CameraFrame::packed_len(self.camera.width, self.camera.height)
+                ]
+            }
         };
         Frame {
             time_s: self.time_s,
@@ -220,7 +225,11 @@ impl Simulator {
         self.model.hand.iter().all(|&h| {
             let (j, sp) = (&self.joints[h], self.setpoint[h]);
             (j.q - sp).abs() < self.settle.position_rad && j.qd.abs() < self.settle.velocity_rad_s
-        }) && self.model.wrist.iter().all(|&w| self.joints[w].qd.abs() < self.settle.velocity_rad_s)
+        }) && self
+            .model
+            .wrist
+            .iter()
+            .all(|&w| self.joints[w].qd.abs() < self.settle.velocity_rad_s)
     }
 
     /// Moves the hand joints by `delta` (profile order) and runs until the arm settles,

@@ -65,14 +65,21 @@ fn check(urdf: &Path, hand: [f64; 3], delta: [f64; 3]) {
 
 #[test]
 fn oscar6_moves_with_the_camera_down() {
-    check(&root().join("deploy/robots/oscar6.urdf"), [0.1, 0.6, 1.5], [0.2, 0.15, 0.2]);
+    check(
+        &root().join("deploy/robots/oscar6.urdf"),
+        [0.1, 0.6, 1.5],
+        [0.2, 0.15, 0.2],
+    );
 }
 
 #[test]
 fn kuka_kr6_loads_as_published_and_moves() {
     let urdf = root().join("../shared/robots/kuka_kr6.urdf");
     if !urdf.exists() {
-        eprintln!("skipped: {} not found (shared/ sits beside the checkout)", urdf.display());
+        eprintln!(
+            "skipped: {} not found (shared/ sits beside the checkout)",
+            urdf.display()
+        );
         return;
     }
     check(&urdf, [0.1, 0.6, 0.5], [-0.2, 0.1, 0.1]);
@@ -82,21 +89,44 @@ fn kuka_kr6_loads_as_published_and_moves() {
 fn missing_and_malformed_inputs_name_the_file() {
     let dir = std::env::temp_dir().join(format!("gannet-sim-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let e = load_robot(&dir.join("none.urdf"), None, &dir).unwrap_err().to_string();
+    let e = load_robot(&dir.join("none.urdf"), None, &dir)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("none.urdf"), "{e}");
     std::fs::write(dir.join("bad.urdf"), "<robot name=\"x\"><joint").unwrap();
-    let e = load_robot(&dir.join("bad.urdf"), None, &dir).unwrap_err().to_string();
-    assert!(e.contains("bad.urdf") && e.contains("not a valid URDF"), "{e}");
+    let e = load_robot(&dir.join("bad.urdf"), None, &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("bad.urdf") && e.contains("not a valid URDF"),
+        "{e}"
+    );
     let good = std::fs::read_to_string(root().join("deploy/robots/oscar6.urdf")).unwrap();
     std::fs::write(dir.join("arm.urdf"), &good).unwrap();
-    let e = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap_err().to_string();
-    assert!(e.contains("no robot profile") && e.contains("arm.toml"), "{e}");
+    let e = load_robot(&dir.join("arm.urdf"), None, &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no robot profile") && e.contains("arm.toml"),
+        "{e}"
+    );
     std::fs::write(dir.join("arm.toml"), "robot = 3").unwrap();
-    let e = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap_err().to_string();
-    assert!(e.contains("arm.toml") && e.contains("not a valid robot profile"), "{e}");
+    let e = load_robot(&dir.join("arm.urdf"), None, &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("arm.toml") && e.contains("not a valid robot profile"),
+        "{e}"
+    );
     let prof = std::fs::read_to_string(root().join("deploy/robots/oscar6.toml")).unwrap();
-    std::fs::write(dir.join("arm.toml"), prof.replace("\"elbow\"]", "\"knee\"]")).unwrap();
-    let e = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap_err().to_string();
+    std::fs::write(
+        dir.join("arm.toml"),
+        prof.replace("\"elbow\"]", "\"knee\"]"),
+    )
+    .unwrap();
+    let e = load_robot(&dir.join("arm.urdf"), None, &dir)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("arm.toml") && e.contains("knee"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }

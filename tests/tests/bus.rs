@@ -9,19 +9,31 @@ use gannet_schema::{encode, CameraFrame, Header, Observation};
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_service_survives_undecodable_payloads() {
     let port = free_port().unwrap();
-    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap()).await.unwrap();
+    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap())
+        .await
+        .unwrap();
     let client = ZenohOptions::loopback_client(port);
     let vision = Bus::open(&client, "testbot", "vision").await.unwrap();
     let tester = Bus::open(&client, "testbot", "plant").await.unwrap();
     let keys = tester.keys().clone();
     let (stop, stopped) = shutdown();
     let task = tokio::spawn(gannet_vision::run(vision, stopped));
-    let mut obs = tester.subscribe::<Observation>(&keys.observation()).await.unwrap();
+    let mut obs = tester
+        .subscribe::<Observation>(&keys.observation())
+        .await
+        .unwrap();
     // Also count what a typed subscriber makes of garbage on the frame key.
-    let mut frames = tester.subscribe::<CameraFrame>(&keys.frame()).await.unwrap();
+    let mut frames = tester
+        .subscribe::<CameraFrame>(&keys.frame())
+        .await
+        .unwrap();
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    let raw = tester.session().declare_publisher(keys.frame()).await.unwrap();
+    let raw = tester
+        .session()
+        .declare_publisher(keys.frame())
+        .await
+        .unwrap();
     raw.put(vec![1u8, 2, 3]).await.unwrap();
     raw.put(vec![0xffu8; 40]).await.unwrap();
     let mut bits = vec![0u8; CameraFrame::packed_len(16, 16)];
@@ -39,10 +51,16 @@ async fn a_service_survives_undecodable_payloads() {
         bits,
     };
     raw.put(encode(&frame)).await.unwrap();
-    let o = tokio::time::timeout(Duration::from_secs(10), obs.recv()).await.unwrap().unwrap();
+    let o = tokio::time::timeout(Duration::from_secs(10), obs.recv())
+        .await
+        .unwrap()
+        .unwrap();
     assert_eq!((o.goal, o.step, o.frame), (3, 1, 9));
     assert!(o.visible && o.xi.area_px == 8.0);
-    let f = tokio::time::timeout(Duration::from_secs(10), frames.recv()).await.unwrap().unwrap();
+    let f = tokio::time::timeout(Duration::from_secs(10), frames.recv())
+        .await
+        .unwrap()
+        .unwrap();
     assert_eq!(f.frame, 9, "the good frame comes through");
     assert_eq!(frames.undecodable(), 2, "both bad payloads were counted");
     stop.fire();

@@ -26,7 +26,17 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
         let s = s.clone();
         let listen = listen.clone();
         tokio::spawn(async move {
-            run_over_zenoh(&s, ControllerArg::Learned, 12, 8, 45.0, &listen, None, |_| {}).await
+            run_over_zenoh(
+                &s,
+                ControllerArg::Learned,
+                12,
+                8,
+                45.0,
+                &listen,
+                None,
+                |_| {},
+            )
+            .await
         })
     };
     let monitor = loop {
@@ -39,7 +49,10 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     let _sub = monitor
         .declare_subscriber("gannet/**")
         .callback(move |sample| {
-            seen2.lock().unwrap().insert(sample.key_expr().as_str().to_string());
+            seen2
+                .lock()
+                .unwrap()
+                .insert(sample.key_expr().as_str().to_string());
         })
         .await
         .unwrap();
@@ -49,7 +62,10 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
         .declare_subscriber("gannet/**")
         .history(true)
         .callback(move |sample| {
-            alive2.lock().unwrap().insert(sample.key_expr().as_str().to_string());
+            alive2
+                .lock()
+                .unwrap()
+                .insert(sample.key_expr().as_str().to_string());
         })
         .await
         .unwrap();
@@ -62,7 +78,10 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     }
     let alive = alive.lock().unwrap().clone();
     for svc in gannet_schema::SERVICES {
-        assert!(alive.contains(&keys.alive(svc)), "no liveliness token of {svc}: {alive:?}");
+        assert!(
+            alive.contains(&keys.alive(svc)),
+            "no liveliness token of {svc}: {alive:?}"
+        );
     }
 
     // Same seed, same records: again over Zenoh, and without a bus.
@@ -73,19 +92,45 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     let direct = lockstep::run(&s, ControllerArg::Learned, 12, 8, 45.0, |_| {}).unwrap();
     assert_eq!(over_zenoh, direct);
     // The camera turned where asked.
-    assert!(direct.iter().all(|g| (g.camera_rotation_deg != 0.0) == (g.index >= 8)));
+    assert!(direct
+        .iter()
+        .all(|g| (g.camera_rotation_deg != 0.0) == (g.index >= 8)));
 }
 
 #[test]
 fn another_seed_gives_another_run() {
-    let a = lockstep::run(&setup("deploy/robots/oscar6.urdf", 1), ControllerArg::Learned, 4, 100, 0.0, |_| {}).unwrap();
-    let b = lockstep::run(&setup("deploy/robots/oscar6.urdf", 2), ControllerArg::Learned, 4, 100, 0.0, |_| {}).unwrap();
+    let a = lockstep::run(
+        &setup("deploy/robots/oscar6.urdf", 1),
+        ControllerArg::Learned,
+        4,
+        100,
+        0.0,
+        |_| {},
+    )
+    .unwrap();
+    let b = lockstep::run(
+        &setup("deploy/robots/oscar6.urdf", 2),
+        ControllerArg::Learned,
+        4,
+        100,
+        0.0,
+        |_| {},
+    )
+    .unwrap();
     assert_ne!(a, b);
 }
 
 #[test]
 fn the_oracle_reaches_within_a_millimetre() {
-    let recs = lockstep::run(&setup("deploy/robots/oscar6.urdf", 3), ControllerArg::Oracle, 20, 100, 0.0, |_| {}).unwrap();
+    let recs = lockstep::run(
+        &setup("deploy/robots/oscar6.urdf", 3),
+        ControllerArg::Oracle,
+        20,
+        100,
+        0.0,
+        |_| {},
+    )
+    .unwrap();
     let mean2: f64 = recs.iter().map(|g| g.error_after(2)).sum::<f64>() / recs.len() as f64;
     assert!(mean2 < 1e-3, "oracle mean error after 2 steps {mean2}");
 }
@@ -96,12 +141,16 @@ fn the_oracle_reaches_within_a_millimetre() {
 fn learns_the_kuka_kr6_as_it_is() {
     let urdf = gannet_tests::root().join("../shared/robots/kuka_kr6.urdf");
     if !urdf.exists() {
-        eprintln!("skipped: {} not found (shared/ sits beside the checkout)", urdf.display());
+        eprintln!(
+            "skipped: {} not found (shared/ sits beside the checkout)",
+            urdf.display()
+        );
         return;
     }
     let s = setup("../shared/robots/kuka_kr6.urdf", 1);
     let recs = lockstep::run(&s, ControllerArg::Learned, 80, 1000, 0.0, |_| {}).unwrap();
-    let mean = |r: &[gannet::up::Record]| r.iter().map(|g| g.error_after(2)).sum::<f64>() / r.len() as f64;
+    let mean =
+        |r: &[gannet::up::Record]| r.iter().map(|g| g.error_after(2)).sum::<f64>() / r.len() as f64;
     let (first, last) = (mean(&recs[..20]), mean(&recs[60..]));
     eprintln!("KR6: mean error after step 2, goals 1-20 {first:.4} m, goals 61-80 {last:.4} m");
     assert!(last < 0.01, "goals 61-80: {last} m");

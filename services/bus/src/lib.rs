@@ -67,9 +67,12 @@ impl ZenohOptions {
     }
 
     pub fn to_config(&self) -> Result<zenoh::Config, BusError> {
-        let cfgerr = |what: &str, e: &dyn std::fmt::Display| BusError::Config(format!("{what}: {e}"));
+        let cfgerr =
+            |what: &str, e: &dyn std::fmt::Display| BusError::Config(format!("{what}: {e}"));
         let mut c = match &self.config {
-            Some(p) => zenoh::Config::from_file(p).map_err(|e| cfgerr(&p.display().to_string(), &e))?,
+            Some(p) => {
+                zenoh::Config::from_file(p).map_err(|e| cfgerr(&p.display().to_string(), &e))?
+            }
             None => match std::env::var_os("ZENOH_CONFIG") {
                 Some(p) => zenoh::Config::from_file(&p)
                     .map_err(|e| cfgerr(&format!("ZENOH_CONFIG={}", p.to_string_lossy()), &e))?,
@@ -85,7 +88,15 @@ impl ZenohOptions {
             c.insert_json5("mode", &format!("{m:?}"))
                 .map_err(|e| cfgerr("mode", &e))?;
         }
-        let list = |v: &[String]| format!("[{}]", v.iter().map(|s| format!("{s:?}")).collect::<Vec<_>>().join(","));
+        let list = |v: &[String]| {
+            format!(
+                "[{}]",
+                v.iter()
+                    .map(|s| format!("{s:?}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        };
         if !self.connect.is_empty() {
             c.insert_json5("connect/endpoints", &list(&self.connect))
                 .map_err(|e| cfgerr("connect", &e))?;
@@ -105,7 +116,9 @@ impl ZenohOptions {
 
 /// A free TCP port on 127.0.0.1 (bound and released at once).
 pub fn free_port() -> std::io::Result<u16> {
-    Ok(std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
 }
 
 /// One service's session on the bus.
@@ -119,7 +132,11 @@ pub struct Bus {
 
 impl Bus {
     /// Opens a session for `service` of `robot`.
-    pub async fn open(opts: &ZenohOptions, robot: &str, service: &'static str) -> Result<Self, BusError> {
+    pub async fn open(
+        opts: &ZenohOptions,
+        robot: &str,
+        service: &'static str,
+    ) -> Result<Self, BusError> {
         let keys = Keys::new(robot)?;
         let session = zenoh::open(opts.to_config()?).await.map_err(zerr)?;
         Ok(Self {
@@ -162,7 +179,10 @@ impl Bus {
 
     /// A subscriber of `M` on `key`. Payloads that do not decode are counted, logged and
     /// dropped; the subscriber goes on.
-    pub async fn subscribe<M: Message + Send + 'static>(&self, key: &str) -> Result<Subscriber<M>, BusError> {
+    pub async fn subscribe<M: Message + Send + 'static>(
+        &self,
+        key: &str,
+    ) -> Result<Subscriber<M>, BusError> {
         let (tx, rx) = mpsc::unbounded_channel();
         let bad = Arc::new(AtomicU64::new(0));
         let bad2 = bad.clone();
@@ -184,11 +204,7 @@ impl Bus {
             })
             .await
             .map_err(zerr)?;
-        Ok(Subscriber {
-            rx,
-            bad,
-            _sub: sub,
-        })
+        Ok(Subscriber { rx, bad, _sub: sub })
     }
 
     /// Declares `gannet/<robot>/alive/<service>`; dropped when the returned token is.

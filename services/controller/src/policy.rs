@@ -84,14 +84,19 @@ impl Controller {
     pub fn on_weights(&mut self, w: Weights) -> Result<Vec<JointCommand>, Rejected> {
         if let Some(have) = self.newest_version {
             if w.version <= have {
-                return Err(Rejected::Older { have, got: w.version });
+                return Err(Rejected::Older {
+                    have,
+                    got: w.version,
+                });
             }
         }
         let net = match &w.net {
             None => None,
             Some(p) => {
                 let net = Mlp::from_wire(p).map_err(|e| Rejected::Shape(e.to_string()))?;
-                if net.inputs() != self.cfg.reach.inputs() || net.outputs() != self.cfg.reach.outputs() {
+                if net.inputs() != self.cfg.reach.inputs()
+                    || net.outputs() != self.cfg.reach.outputs()
+                {
                     return Err(Rejected::Shape(format!(
                         "network has {} inputs and {} outputs, this controller needs {} and {}",
                         net.inputs(),
@@ -103,7 +108,9 @@ impl Controller {
                 Some(net)
             }
         };
-        if w.step_limit_rad.len() != self.cfg.reach.outputs() || w.step_limit_rad.iter().any(|&l| !(l > 0.0)) {
+        if w.step_limit_rad.len() != self.cfg.reach.outputs()
+            || w.step_limit_rad.iter().any(|&l| !(l > 0.0))
+        {
             return Err(Rejected::Shape(format!(
                 "step_limit_rad {:?}: want {} positive values",
                 w.step_limit_rad,
@@ -165,7 +172,11 @@ impl Controller {
             return Readiness::Drop;
         }
         if !self.goals.contains_key(&o.goal) {
-            return if o.goal > *last_goal { Readiness::Wait } else { Readiness::Drop };
+            return if o.goal > *last_goal {
+                Readiness::Wait
+            } else {
+                Readiness::Drop
+            };
         }
         if matches!(self.cfg.policy, Policy::Oracle { .. }) {
             return Readiness::Go;
@@ -173,7 +184,12 @@ impl Controller {
         match o.goal.checked_sub(self.cfg.weights_lag) {
             None => Readiness::Go,
             Some(need) => {
-                if self.weights.keys().next_back().is_some_and(|k| *k >= Some(need)) {
+                if self
+                    .weights
+                    .keys()
+                    .next_back()
+                    .is_some_and(|k| *k >= Some(need))
+                {
                     Readiness::Go
                 } else {
                     Readiness::Wait
@@ -184,7 +200,10 @@ impl Controller {
 
     fn weights_for(&self, goal: u32) -> Option<&Loaded> {
         let need = goal.checked_sub(self.cfg.weights_lag)?;
-        self.weights.range(..=Some(need)).next_back().map(|(_, l)| l)
+        self.weights
+            .range(..=Some(need))
+            .next_back()
+            .map(|(_, l)| l)
     }
 
     /// The command for a settled observation of a known goal, or `None` if the goal is over.
@@ -205,7 +224,12 @@ impl Controller {
                 oracle.command(&o.joints_rad, &o.xi, &goal.desired)
             }
             Policy::Learned => match self.weights_for(o.goal) {
-                Some(Loaded { net: Some(net), step_limit, setpoint_limit, .. }) => {
+                Some(Loaded {
+                    net: Some(net),
+                    step_limit,
+                    setpoint_limit,
+                    ..
+                }) => {
                     let setpoint = self.cfg.reach.toward(&o.xi, &goal.desired, setpoint_limit);
                     let input = self.cfg.reach.input(&o.xi, &setpoint, &o.joints_rad);
                     let mut d = net.eval(&input);
@@ -230,7 +254,9 @@ impl Controller {
             self.cfg.seed ^ (u64::from(o.goal) << 20) ^ u64::from(o.step) ^ 0xc0_7e11e5,
         );
         let e = self.cfg.explore_rad;
-        (0..self.cfg.reach.outputs()).map(|_| rng.random_range(-e..=e)).collect()
+        (0..self.cfg.reach.outputs())
+            .map(|_| rng.random_range(-e..=e))
+            .collect()
     }
 
     /// Version of the weights goal `goal` runs on.
@@ -279,8 +305,15 @@ mod tests {
         Goal {
             header: Header::now(0),
             index: i,
-            desired: Xi { x_px: 0.0, y_px: 0.0, area_px: 1000.0 },
-            tolerance: Tolerance { centroid_px: 0.5, area_frac: 0.01 },
+            desired: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 1000.0,
+            },
+            tolerance: Tolerance {
+                centroid_px: 0.5,
+                area_frac: 0.01,
+            },
             max_steps: 5,
             scene: None,
         }
@@ -297,13 +330,21 @@ mod tests {
             joints_rad: vec![0.0, 0.5, 1.0, 0.0, 0.0, 0.0],
             visible: true,
             touches_border: false,
-            xi: Xi { x_px: 20.0, y_px: -10.0, area_px: 500.0 },
+            xi: Xi {
+                x_px: 20.0,
+                y_px: -10.0,
+                area_px: 500.0,
+            },
         }
     }
 
     fn weights(version: u64, through: Option<u32>, net: Option<&Mlp>) -> Weights {
         Weights {
-            header: Header { version: SCHEMA_VERSION, seq: 0, stamp_ns: 0 },
+            header: Header {
+                version: SCHEMA_VERSION,
+                seq: 0,
+                stamp_ns: 0,
+            },
             version,
             trained_through_goal: through,
             samples: 0,
@@ -329,7 +370,11 @@ mod tests {
         let cmds = c.on_weights(weights(1, Some(0), Some(&net))).unwrap();
         assert_eq!(cmds.len(), 1);
         // The network's output, scaled into the step limit.
-        let mut want = net.eval(&c.cfg.reach.input(&obs(2, 0).xi, &goal(2).desired, &obs(2, 0).joints_rad));
+        let mut want = net.eval(&c.cfg.reach.input(
+            &obs(2, 0).xi,
+            &goal(2).desired,
+            &obs(2, 0).joints_rad,
+        ));
         limit(&mut want, &[0.1; 3]);
         assert_eq!(cmds[0].values, want);
     }
@@ -340,11 +385,17 @@ mod tests {
         let net = Mlp::new(&[8, 4, 3], 0).unwrap();
         c.on_weights(weights(1, Some(0), Some(&net))).unwrap();
         let wrong = Mlp::new(&[7, 4, 3], 0).unwrap();
-        assert!(matches!(c.on_weights(weights(2, Some(1), Some(&wrong))), Err(Rejected::Shape(_))));
+        assert!(matches!(
+            c.on_weights(weights(2, Some(1), Some(&wrong))),
+            Err(Rejected::Shape(_))
+        ));
         let mut nan = weights(3, Some(1), Some(&net));
         nan.net.as_mut().unwrap().params[0] = f64::NAN;
         assert!(matches!(c.on_weights(nan), Err(Rejected::Shape(_))));
-        assert!(matches!(c.on_weights(weights(1, Some(1), Some(&net))), Err(Rejected::Older { .. })));
+        assert!(matches!(
+            c.on_weights(weights(1, Some(1), Some(&net))),
+            Err(Rejected::Older { .. })
+        ));
         assert_eq!(c.weights_version(), Some(1));
     }
 

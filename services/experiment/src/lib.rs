@@ -72,7 +72,9 @@ impl Experiment {
     }
 
     fn after(&mut self, rec: Option<GoalRecord>) -> Result<Progress, String> {
-        let Some(rec) = rec else { return Ok(Progress::Nothing) };
+        let Some(rec) = rec else {
+            return Ok(Progress::Nothing);
+        };
         self.records.push(rec.clone());
         let next = rec.index + 1;
         if next >= self.cfg.goals {
@@ -195,5 +197,8 @@ pub async fn run(
             }
         }
     }
-    Err(ExperimentError::Stopped { done: exp.records.len(), total })
+    Err(ExperimentError::Stopped {
+        done: exp.records.len(),
+        total,
+    })
 }

@@ -62,7 +62,11 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     }
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    Some(if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 })
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    })
 }
 
 /// Goals numbered `first..=last` (1-based, as in the paper's figures).
@@ -80,7 +84,8 @@ pub fn mean_errors(goals: &[&GoalRecord]) -> Option<[f64; 3]> {
 }
 
 pub fn steps_to(g: &GoalRecord, tol_m: f64, max_steps: u32) -> f64 {
-    g.steps_to(tol_m).map_or(f64::from(max_steps + 1), |s| s as f64)
+    g.steps_to(tol_m)
+        .map_or(f64::from(max_steps + 1), |s| s as f64)
 }
 
 pub fn figures(goals: &[GoalRecord], max_steps: u32) -> Figures {
@@ -92,7 +97,8 @@ pub fn figures(goals: &[GoalRecord], max_steps: u32) -> Figures {
         mean_error_701_800_m: full(701, 800).and_then(|r| mean_errors(&r)),
         median_steps_to_5mm_11_50: full(11, 50)
             .and_then(|r| median(r.iter().map(|g| steps_to(g, 0.005, max_steps)).collect())),
-        mean_error_step2_851_900_m: full(851, 900).and_then(|r| mean(r.iter().map(|g| g.error_after(2)))),
+        mean_error_step2_851_900_m: full(851, 900)
+            .and_then(|r| mean(r.iter().map(|g| g.error_after(2)))),
     }
 }
 
@@ -108,11 +114,29 @@ pub fn summary_table(r: &Report, block: usize) -> String {
     let mm = |m: f64| format!("{:.3} mm", m * 1000.0);
     for chunk in r.goals.chunks(block.max(1)) {
         let refs: Vec<&GoalRecord> = chunk.iter().collect();
-        let Some(e) = mean_errors(&refs) else { continue };
-        let med = median(chunk.iter().map(|g| steps_to(g, 0.005, r.max_steps)).collect()).unwrap_or(f64::NAN);
-        let reached = chunk.iter().filter(|g| g.end == gannet_schema::EndReason::Reached).count();
-        let lost = chunk.iter().filter(|g| g.end == gannet_schema::EndReason::Lost).count();
-        let rot = if chunk.iter().any(|g| g.camera_rotation_deg != 0.0) { "*" } else { " " };
+        let Some(e) = mean_errors(&refs) else {
+            continue;
+        };
+        let med = median(
+            chunk
+                .iter()
+                .map(|g| steps_to(g, 0.005, r.max_steps))
+                .collect(),
+        )
+        .unwrap_or(f64::NAN);
+        let reached = chunk
+            .iter()
+            .filter(|g| g.end == gannet_schema::EndReason::Reached)
+            .count();
+        let lost = chunk
+            .iter()
+            .filter(|g| g.end == gannet_schema::EndReason::Lost)
+            .count();
+        let rot = if chunk.iter().any(|g| g.camera_rotation_deg != 0.0) {
+            "*"
+        } else {
+            " "
+        };
         s.push_str(&format!(
             "{:>5}-{:<5}{}| {:>9} {:>9} {:>9} | {:>10} | {:>7} {:>5}\n",
             chunk[0].index + 1,
@@ -138,7 +162,11 @@ pub fn summary_table(r: &Report, block: usize) -> String {
         ));
     }
     if r.goals.iter().any(|g| g.camera_rotation_deg != 0.0) {
-        s.push_str(&format!("* camera turned by {}° from goal {} on\n", r.rotate_camera_deg, r.rotate_camera_at + 1));
+        s.push_str(&format!(
+            "* camera turned by {}° from goal {} on\n",
+            r.rotate_camera_deg,
+            r.rotate_camera_at + 1
+        ));
     }
     s
 }
@@ -175,14 +203,23 @@ pub fn fig8(path: &Path, r: &Report) -> Result<(), Box<dyn std::error::Error>> {
     let root = SVGBackend::new(path, (1200, 720)).into_drawing_area();
     root.fill(&WHITE)?;
     let root = root.titled(
-        &format!("gannet {} ({}): error after 1, 2, 3 steps, seed {}", r.robot, r.controller, r.seed),
+        &format!(
+            "gannet {} ({}): error after 1, 2, 3 steps, seed {}",
+            r.robot, r.controller, r.seed
+        ),
         ("sans-serif", 20),
     )?;
     let rows = root.split_evenly((2, 3));
     let split = r.rotate_camera_at;
     let phases: [(Vec<&GoalRecord>, &str); 2] = [
-        (r.goals.iter().filter(|g| g.index < split).collect(), "initial learning"),
-        (r.goals.iter().filter(|g| g.index >= split).collect(), "after the camera turned"),
+        (
+            r.goals.iter().filter(|g| g.index < split).collect(),
+            "initial learning",
+        ),
+        (
+            r.goals.iter().filter(|g| g.index >= split).collect(),
+            "after the camera turned",
+        ),
     ];
     for (row, (goals, label)) in phases.iter().enumerate() {
         for step in 1..=3usize {
@@ -207,10 +244,7 @@ pub fn fig8(path: &Path, r: &Report) -> Result<(), Box<dyn std::error::Error>> {
                 let e = (g.error_after(step) * 100.0).clamp(0.001, 30.0);
                 Circle::new((g.index + 1, e), 1, BLUE.filled())
             }))?;
-            chart.draw_series(LineSeries::new(
-                [(x0, 0.5), (x1, 0.5)],
-                RED.stroke_width(1),
-            ))?;
+            chart.draw_series(LineSeries::new([(x0, 0.5), (x1, 0.5)], RED.stroke_width(1)))?;
         }
     }
     root.present()?;
@@ -245,7 +279,13 @@ mod tests {
     #[test]
     fn figures_use_one_based_goal_ranges() {
         let goals: Vec<GoalRecord> = (0..900)
-            .map(|i| if (700..800).contains(&i) { rec(i, &[0.004, 0.001, 0.0005]) } else { rec(i, &[0.02, 0.01, 0.004]) })
+            .map(|i| {
+                if (700..800).contains(&i) {
+                    rec(i, &[0.004, 0.001, 0.0005])
+                } else {
+                    rec(i, &[0.02, 0.01, 0.004])
+                }
+            })
             .collect();
         let f = figures(&goals, 5);
         let e = f.mean_error_701_800_m.unwrap();

@@ -85,10 +85,20 @@ impl GoalMaker {
         }
         for _ in 0..10_000 {
             let hand: Vec<f64> = (0..3)
-                .map(|i| self.rng.random_range(p.start.hand_min_rad[i]..=p.start.hand_max_rad[i]))
+                .map(|i| {
+                    self.rng
+                        .random_range(p.start.hand_min_rad[i]..=p.start.hand_max_rad[i])
+                })
                 .collect();
             let (q, tilt) = self.model.pose_with_hand(&seed, &hand);
-            if tilt > 1e-6 || self.model.hand.iter().zip(&hand).any(|(&i, &v)| (q[i] - v).abs() > 1e-9) {
+            if tilt > 1e-6
+                || self
+                    .model
+                    .hand
+                    .iter()
+                    .zip(&hand)
+                    .any(|(&i, &v)| (q[i] - v).abs() > 1e-9)
+            {
                 continue;
             }
             let cam = self.model.world_from_camera(&q, camera_rotation_rad);

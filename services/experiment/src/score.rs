@@ -82,7 +82,10 @@ impl Scoring {
     }
 
     fn advance(&mut self) -> Option<GoalRecord> {
-        while let (Some(o), Some(t)) = (self.obs.get(&self.next_step), self.truth.get(&self.next_step)) {
+        while let (Some(o), Some(t)) = (
+            self.obs.get(&self.next_step),
+            self.truth.get(&self.next_step),
+        ) {
             let hand = Point3::from(t.hand_in_world_m);
             let e = (hand - self.grasp).norm();
             if self.next_step == 0 {
@@ -91,7 +94,11 @@ impl Scoring {
                 self.errors.push(e);
             }
             if let Some(end) = self.goal.verdict(o) {
-                let rot = self.goal.scene.as_ref().map_or(0.0, |s| s.camera_rotation_rad);
+                let rot = self
+                    .goal
+                    .scene
+                    .as_ref()
+                    .map_or(0.0, |s| s.camera_rotation_rad);
                 return Some(GoalRecord {
                     index: self.goal.index,
                     errors_m: std::mem::take(&mut self.errors),

@@ -21,11 +21,14 @@ pub struct Tuning {
     /// L2 weight decay of training (what keeps the first, few-sample networks smooth).
     #[arg(long, default_value_t = 1e-4)]
     pub weight_decay: f64,
+    /// The weight decay is stronger while there are few samples: λ = decay·(1 + this / n).
+    #[arg(long, default_value_t = 1000.0)]
+    pub decay_samples: f64,
     /// Hidden units of the network.
     #[arg(long, default_value_t = 40)]
     pub hidden: usize,
     /// Conjugate-gradient iterations per retrain (after every goal).
-    #[arg(long, default_value_t = 60)]
+    #[arg(long, default_value_t = 40)]
     pub train_iters: u64,
     /// Size of the random moves before any weights exist, radians per joint.
     #[arg(long, default_value_t = 0.05)]
@@ -59,7 +62,7 @@ pub struct Tuning {
     #[arg(long, default_value_t = 600)]
     pub pairs_per_goal: usize,
     /// Samples one retrain fits (a seeded random choice of those kept).
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, default_value_t = 2500)]
     pub train_samples: usize,
     /// Change detection: forget earlier samples when the network's error on a new goal's
     /// samples exceeds this many times its training error (0: never).
@@ -181,7 +184,10 @@ impl Setup {
             .iter()
             .map(|&i| {
                 let j = &self.model.chain.joints[i];
-                let (lo, hi) = (j.lower.max(-std::f64::consts::PI), j.upper.min(std::f64::consts::PI));
+                let (lo, hi) = (
+                    j.lower.max(-std::f64::consts::PI),
+                    j.upper.min(std::f64::consts::PI),
+                );
                 (lo, hi)
             })
             .collect();
@@ -190,7 +196,14 @@ impl Setup {
             reach: self.reach.clone(),
             hidden: t.hidden,
             difference: !t.plain_network,
-            bins: self.reach.default_bins(c.width_px, c.height_px, &ranges, t.bins_xi, t.bins_area, t.bins_joint),
+            bins: self.reach.default_bins(
+                c.width_px,
+                c.height_px,
+                &ranges,
+                t.bins_xi,
+                t.bins_area,
+                t.bins_joint,
+            ),
             key: if t.bins_end == 0 {
                 BinKey::Start
             } else {
@@ -203,6 +216,7 @@ impl Setup {
             train: TrainConfig {
                 max_iters: t.train_iters,
                 weight_decay: t.weight_decay,
+                decay_samples: t.decay_samples,
                 ..TrainConfig::default()
             },
             step_limit: StepLimit {
@@ -219,7 +233,12 @@ impl Setup {
     }
 
     pub fn experiment(&self, goals: u32, rotate_at: u32, rotate_deg: f64) -> Experiment {
-        let maker = GoalMaker::new(self.model.clone(), self.profile.clone(), self.spec.clone(), self.seed);
+        let maker = GoalMaker::new(
+            self.model.clone(),
+            self.profile.clone(),
+            self.spec.clone(),
+            self.seed,
+        );
         Experiment::new(
             ExperimentConfig {
                 goals,

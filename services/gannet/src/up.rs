@@ -64,8 +64,10 @@ fn bar(total: u32, quiet: bool, label: &str) -> ProgressBar {
     }
     let pb = ProgressBar::new(u64::from(total));
     pb.set_style(
-        ProgressStyle::with_template("{prefix:>8} [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{prefix:>8} [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     pb.set_prefix(label.to_string());
     pb
@@ -74,7 +76,12 @@ fn bar(total: u32, quiet: bool, label: &str) -> ProgressBar {
 fn recent_msg(recs: &[GoalRecord]) -> String {
     let last: Vec<&GoalRecord> = recs.iter().rev().take(50).collect();
     match mean_errors(&last) {
-        Some(e) => format!("last 50: {:.2} / {:.2} / {:.2} mm", e[0] * 1e3, e[1] * 1e3, e[2] * 1e3),
+        Some(e) => format!(
+            "last 50: {:.2} / {:.2} / {:.2} mm",
+            e[0] * 1e3,
+            e[1] * 1e3,
+            e[2] * 1e3
+        ),
         None => String::new(),
     }
 }
@@ -111,8 +118,17 @@ pub async fn run_over_zenoh(
     let exp_bus = Bus::open(&client, robot, "experiment").await?;
     let plant = tokio::spawn(gannet_plant::run(plant_bus, setup.plant(), stopped.clone()));
     let vision = tokio::spawn(gannet_vision::run(vision_bus, stopped.clone()));
-    let ctl = tokio::spawn(gannet_controller::run(ctl_bus, setup.controller(which), stopped.clone()));
-    let learner = tokio::spawn(gannet_learner::run(learner_bus, setup.learner(), state_dir, stopped.clone()));
+    let ctl = tokio::spawn(gannet_controller::run(
+        ctl_bus,
+        setup.controller(which),
+        stopped.clone(),
+    ));
+    let learner = tokio::spawn(gannet_learner::run(
+        learner_bus,
+        setup.learner(),
+        state_dir,
+        stopped.clone(),
+    ));
     let exp = setup.experiment(goals, rotate_at, rotate_deg);
     let result = gannet_experiment::run(exp_bus, exp, &mut progress, stopped.clone()).await;
     stop.fire();
@@ -135,7 +151,14 @@ pub async fn run_over_zenoh(
 }
 
 /// Plays one experiment the way the flags ask (over Zenoh unless --no-bus).
-async fn play(a: &UpArgs, setup: &Setup, which: ControllerArg, goals: u32, label: &str, out: &std::path::Path) -> Result<(Vec<GoalRecord>, f64)> {
+async fn play(
+    a: &UpArgs,
+    setup: &Setup,
+    which: ControllerArg,
+    goals: u32,
+    label: &str,
+    out: &std::path::Path,
+) -> Result<(Vec<GoalRecord>, f64)> {
     let pb = bar(goals, a.quiet, label);
     let t0 = Instant::now();
     let mut recs: Vec<GoalRecord> = Vec::new();
@@ -147,10 +170,27 @@ async fn play(a: &UpArgs, setup: &Setup, which: ControllerArg, goals: u32, label
         }
     };
     let records = if a.no_bus {
-        lockstep::run(setup, which, goals, a.rotate_camera_at, a.rotate_camera_deg, progress)?
+        lockstep::run(
+            setup,
+            which,
+            goals,
+            a.rotate_camera_at,
+            a.rotate_camera_deg,
+            progress,
+        )?
     } else {
         let state = (which == ControllerArg::Learned).then(|| out.join(format!("{label}-learner")));
-        run_over_zenoh(setup, which, goals, a.rotate_camera_at, a.rotate_camera_deg, &a.listen, state, progress).await?
+        run_over_zenoh(
+            setup,
+            which,
+            goals,
+            a.rotate_camera_at,
+            a.rotate_camera_deg,
+            &a.listen,
+            state,
+            progress,
+        )
+        .await?
     };
     pb.finish_and_clear();
     Ok((records, t0.elapsed().as_secs_f64()))
@@ -158,7 +198,10 @@ async fn play(a: &UpArgs, setup: &Setup, which: ControllerArg, goals: u32, label
 
 pub async fn up(a: UpArgs) -> Result<()> {
     if a.rotate_camera_deg.is_nan() || a.rotate_camera_deg.abs() > 360.0 {
-        anyhow::bail!("--rotate-camera-deg {}: want an angle within ±360", a.rotate_camera_deg);
+        anyhow::bail!(
+            "--rotate-camera-deg {}: want an angle within ±360",
+            a.rotate_camera_deg
+        );
     }
     let setup = Setup::load(&a.robot, a.profile.as_deref(), a.seed, a.tuning.clone())?;
     let out = a.out.clone().unwrap_or_else(|| {
@@ -168,9 +211,13 @@ pub async fn up(a: UpArgs) -> Result<()> {
             .unwrap_or(0);
         PathBuf::from(format!("runs/{ts}"))
     });
-    std::fs::create_dir_all(&out).with_context(|| format!("creating the run folder {}", out.display()))?;
+    std::fs::create_dir_all(&out)
+        .with_context(|| format!("creating the run folder {}", out.display()))?;
     if out.join("report.json").exists() {
-        anyhow::bail!("{} already holds a report.json; pick another --out", out.display());
+        anyhow::bail!(
+            "{} already holds a report.json; pick another --out",
+            out.display()
+        );
     }
     let label = match a.controller {
         ControllerArg::Learned => "learned",
@@ -226,7 +273,10 @@ pub async fn up(a: UpArgs) -> Result<()> {
         println!("goals 11-50: median steps to 0.5 cm {m}");
     }
     if let Some(e) = f.mean_error_step2_851_900_m {
-        println!("goals 851-900 (camera turned): mean error after step 2 {:.3} mm", e * 1e3);
+        println!(
+            "goals 851-900 (camera turned): mean error after step 2 {:.3} mm",
+            e * 1e3
+        );
     }
     println!(
         "{} goals, {} steps in {:.1} s ({:.1} steps/s); run folder {}",

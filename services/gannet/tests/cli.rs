@@ -14,7 +14,8 @@ fn gannet(args: &[&str]) -> (bool, String) {
         .current_dir(root())
         .output()
         .expect("gannet runs");
-    let text = String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
     assert!(!text.contains("panicked"), "{text}");
     (out.status.success(), text)
 }
@@ -41,7 +42,10 @@ fn a_malformed_profile_is_named() {
     let urdf = d.join("arm.urdf");
     let (ok, text) = gannet(&["up", "--robot", urdf.to_str().unwrap(), "--goals", "1"]);
     assert!(!ok);
-    assert!(text.contains("arm.toml") && text.contains("camera_link"), "{text}");
+    assert!(
+        text.contains("arm.toml") && text.contains("camera_link"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -58,10 +62,22 @@ fn impossible_flags_are_refused() {
 fn a_short_run_writes_the_run_folder() {
     let d = tmp("run");
     let out = d.join("run");
-    let (ok, text) = gannet(&["up", "--goals", "6", "--rotate-camera-at", "3", "--oracle-goals", "2", "--quiet", "--out", out.to_str().unwrap()]);
+    let (ok, text) = gannet(&[
+        "up",
+        "--goals",
+        "6",
+        "--rotate-camera-at",
+        "3",
+        "--oracle-goals",
+        "2",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(ok, "{text}");
     assert!(text.contains("oracle") && text.contains("step 1"), "{text}");
-    let report: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let goals = report["goals"].as_array().unwrap();
     assert_eq!(goals.len(), 6);
     for (i, g) in goals.iter().enumerate() {
@@ -76,6 +92,13 @@ fn a_short_run_writes_the_run_folder() {
     let svg = std::fs::read_to_string(out.join("fig8.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("step 3"));
     // A second run into the same folder would overwrite the report: refused.
-    let (ok, text) = gannet(&["up", "--goals", "1", "--quiet", "--out", out.to_str().unwrap()]);
+    let (ok, text) = gannet(&[
+        "up",
+        "--goals",
+        "1",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(!ok && text.contains("report.json"), "{text}");
 }

@@ -205,7 +205,14 @@ impl Learner {
                 if let Some(ends) = &self.end_bins {
                     key.push(ends.cell(&[b.xi.x_px, b.xi.y_px, b.xi.area_px]) as f64);
                 }
-                (key, Sample { input, output, goal })
+                (
+                    key,
+                    Sample {
+                        input,
+                        output,
+                        goal,
+                    },
+                )
             })
             .collect();
         let surprise = self.surprise(&fresh);
@@ -213,7 +220,11 @@ impl Learner {
             && surprise > self.cfg.surprise
             && goal >= self.state.since_goal + 50;
         if changed {
-            tracing::info!(goal, surprise, "learner: the world changed; forgetting the samples of earlier goals");
+            tracing::info!(
+                goal,
+                surprise,
+                "learner: the world changed; forgetting the samples of earlier goals"
+            );
             self.state.bins.clear();
             self.state.since_goal = goal;
             self.state.changes += 1;
@@ -241,8 +252,11 @@ impl Learner {
             let mut net = match self.state.net.as_ref().and_then(|p| Mlp::from_wire(p).ok()) {
                 Some(n) => n,
                 None => {
-                    let mut n = Mlp::new(&[reach.inputs(), self.cfg.hidden, reach.outputs()], self.cfg.seed)
-                        .expect("layer sizes are positive");
+                    let mut n = Mlp::new(
+                        &[reach.inputs(), self.cfg.hidden, reach.outputs()],
+                        self.cfg.seed,
+                    )
+                    .expect("layer sizes are positive");
                     if self.cfg.difference {
                         n.difference_inputs = reach.change_inputs();
                     }
@@ -284,7 +298,11 @@ impl Learner {
         }
         let ins: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.input.clone()).collect();
         let outs: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.output.clone()).collect();
-        let (c, _) = net.cost_and_gradient(&net.params, &net.normalise_inputs(&ins), &net.normalise_outputs(&outs));
+        let (c, _) = net.cost_and_gradient(
+            &net.params,
+            &net.normalise_inputs(&ins),
+            &net.normalise_outputs(&outs),
+        );
         c / self.state.last_fit.max(1e-6)
     }
 
@@ -319,7 +337,11 @@ impl Learner {
                 .zip(&self.cfg.setpoint_limit.min)
                 .map(|(s, m)| (s * self.cfg.setpoint_limit.growth).max(*m))
                 .collect(),
-            cost: if self.state.last_cost.is_finite() { self.state.last_cost } else { 0.0 },
+            cost: if self.state.last_cost.is_finite() {
+                self.state.last_cost
+            } else {
+                0.0
+            },
         }
     }
 }

@@ -18,7 +18,9 @@ pub enum StoreError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("{path}: not a learner state of this version ({detail}); move it away to start afresh")]
+    #[error(
+        "{path}: not a learner state of this version ({detail}); move it away to start afresh"
+    )]
     Corrupt { path: PathBuf, detail: String },
 }
 

@@ -90,7 +90,9 @@ impl Bins {
         };
         self.order.insert(stamp, cell);
         while self.cells.len() > self.capacity {
-            let Some((_, oldest)) = self.order.pop_first() else { break };
+            let Some((_, oldest)) = self.order.pop_first() else {
+                break;
+            };
             self.cells.remove(&oldest);
         }
         fresh
@@ -133,14 +135,41 @@ mod tests {
     #[test]
     fn one_sample_per_bin_newest_wins() {
         let mut b = Bins::new(vec![
-            BinAxis { input: 0, lo: 0.0, hi: 1.0, parts: 2, log: false },
-            BinAxis { input: 1, lo: 1.0, hi: 100.0, parts: 2, log: true },
+            BinAxis {
+                input: 0,
+                lo: 0.0,
+                hi: 1.0,
+                parts: 2,
+                log: false,
+            },
+            BinAxis {
+                input: 1,
+                lo: 1.0,
+                hi: 100.0,
+                parts: 2,
+                log: true,
+            },
         ]);
-        assert!({ let (k, v) = s(0.1, 2.0, 1.0); b.insert(&k, v) });
-        assert!(!{ let (k, v) = s(0.2, 3.0, 2.0); b.insert(&k, v) }); // same bin: replaces
-        assert!({ let (k, v) = s(0.9, 3.0, 3.0); b.insert(&k, v) });
-        assert!({ let (k, v) = s(0.1, 50.0, 4.0); b.insert(&k, v) }); // log axis: 50 is in the upper half
-        assert!(!{ let (k, v) = s(-5.0, 1e9, 5.0); b.insert(&k, v) }); // clamped into the end bins: (0, 1)
+        assert!({
+            let (k, v) = s(0.1, 2.0, 1.0);
+            b.insert(&k, v)
+        });
+        assert!(!{
+            let (k, v) = s(0.2, 3.0, 2.0);
+            b.insert(&k, v)
+        }); // same bin: replaces
+        assert!({
+            let (k, v) = s(0.9, 3.0, 3.0);
+            b.insert(&k, v)
+        });
+        assert!({
+            let (k, v) = s(0.1, 50.0, 4.0);
+            b.insert(&k, v)
+        }); // log axis: 50 is in the upper half
+        assert!(!{
+            let (k, v) = s(-5.0, 1e9, 5.0);
+            b.insert(&k, v)
+        }); // clamped into the end bins: (0, 1)
         assert_eq!(b.len(), 3);
         let outs: Vec<f64> = b.samples().map(|s| s.output[0]).collect();
         assert_eq!(outs, vec![2.0, 5.0, 3.0]);
@@ -149,7 +178,13 @@ mod tests {
 
     #[test]
     fn past_capacity_the_least_recently_filled_bin_goes() {
-        let axis = BinAxis { input: 0, lo: 0.0, hi: 10.0, parts: 10, log: false };
+        let axis = BinAxis {
+            input: 0,
+            lo: 0.0,
+            hi: 10.0,
+            parts: 10,
+            log: false,
+        };
         let mut b = Bins::with_capacity(vec![axis], 3);
         for x in [0.5, 1.5, 2.5] {
             let (k, v) = s(x, 0.0, x);

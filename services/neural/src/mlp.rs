@@ -42,7 +42,9 @@ pub struct Mlp {
 pub fn tanh(x: f64) -> f64 {
     let x = x.clamp(-7.905_311_107_635_498, 7.905_311_107_635_498);
     let x2 = x * x;
-    let p = (((((-2.760_768_477_423_55e-16 * x2 + 2.000_187_904_824_77e-13) * x2 - 8.604_671_522_137_35e-11) * x2
+    let p = (((((-2.760_768_477_423_55e-16 * x2 + 2.000_187_904_824_77e-13) * x2
+        - 8.604_671_522_137_35e-11)
+        * x2
         + 5.122_297_090_371_14e-8)
         * x2
         + 1.485_722_357_179_79e-5)
@@ -50,7 +52,8 @@ pub fn tanh(x: f64) -> f64 {
         + 6.372_619_288_754_36e-4)
         * x2
         + 4.893_524_558_917_86e-3;
-    let q = ((1.198_258_394_667_02e-6 * x2 + 1.185_347_056_866_54e-4) * x2 + 2.268_434_632_439e-3) * x2
+    let q = ((1.198_258_394_667_02e-6 * x2 + 1.185_347_056_866_54e-4) * x2 + 2.268_434_632_439e-3)
+        * x2
         + 4.893_525_185_543_85e-3;
     x * p / q
 }
@@ -58,17 +61,46 @@ pub fn tanh(x: f64) -> f64 {
 /// C = A·B for column-major matrices, with either operand optionally transposed
 /// (by strides, no copy), through matrixmultiply's kernels.
 fn gemm(a: &DMatrix<f64>, ta: bool, b: &DMatrix<f64>, tb: bool) -> DMatrix<f64> {
-    let (m, k) = if ta { (a.ncols(), a.nrows()) } else { (a.nrows(), a.ncols()) };
-    let (k2, n) = if tb { (b.ncols(), b.nrows()) } else { (b.nrows(), b.ncols()) };
+    let (m, k) = if ta {
+        (a.ncols(), a.nrows())
+    } else {
+        (a.nrows(), a.ncols())
+    };
+    let (k2, n) = if tb {
+        (b.ncols(), b.nrows())
+    } else {
+        (b.nrows(), b.ncols())
+    };
     assert_eq!(k, k2, "inner dimensions");
     let mut c = DMatrix::<f64>::zeros(m, n);
     // Column-major: element (i, j) at i + j * nrows, so row stride 1, column stride nrows.
-    let (rsa, csa) = if ta { (a.nrows() as isize, 1) } else { (1, a.nrows() as isize) };
-    let (rsb, csb) = if tb { (b.nrows() as isize, 1) } else { (1, b.nrows() as isize) };
+    let (rsa, csa) = if ta {
+        (a.nrows() as isize, 1)
+    } else {
+        (1, a.nrows() as isize)
+    };
+    let (rsb, csb) = if tb {
+        (b.nrows() as isize, 1)
+    } else {
+        (1, b.nrows() as isize)
+    };
     if m > 0 && n > 0 && k > 0 {
         // SAFETY-free: matrixmultiply's dgemm is unsafe; the strides and sizes above describe
         // the three buffers exactly.
-        dgemm_checked(m, k, n, a.as_slice(), rsa, csa, b.as_slice(), rsb, csb, c.as_mut_slice(), 1, m as isize);
+        dgemm_checked(
+            m,
+            k,
+            n,
+            a.as_slice(),
+            rsa,
+            csa,
+            b.as_slice(),
+            rsb,
+            csb,
+            c.as_mut_slice(),
+            1,
+            m as isize,
+        );
     }
     c
 }
@@ -99,7 +131,20 @@ fn dgemm_checked(
     // `c` does not alias `a` or `b` (it is borrowed mutably).
     unsafe {
         matrixmultiply::dgemm(
-            m, k, n, 1.0, a.as_ptr(), rsa, csa, b.as_ptr(), rsb, csb, 0.0, c.as_mut_ptr(), rsc, csc,
+            m,
+            k,
+            n,
+            1.0,
+            a.as_ptr(),
+            rsa,
+            csa,
+            b.as_ptr(),
+            rsb,
+            csb,
+            0.0,
+            c.as_mut_ptr(),
+            rsc,
+            csc,
         );
     }
 }
@@ -157,7 +202,11 @@ impl Mlp {
         };
         shape("params", param_count(&self.sizes), self.params.len())?;
         if let Some(&i) = self.difference_inputs.iter().find(|&&i| i >= self.inputs()) {
-            return Err(NetError::Shape { what: "difference_inputs", want: self.inputs(), got: i });
+            return Err(NetError::Shape {
+                what: "difference_inputs",
+                want: self.inputs(),
+                got: i,
+            });
         }
         shape("input_mean", self.inputs(), self.input_mean.len())?;
         shape("input_scale", self.inputs(), self.input_scale.len())?;
@@ -174,8 +223,15 @@ impl Mlp {
                 return Err(NetError::NonFinite { what });
             }
         }
-        if self.input_scale.iter().chain(&self.output_scale).any(|&s| s == 0.0) {
-            return Err(NetError::NonFinite { what: "scale (zero)" });
+        if self
+            .input_scale
+            .iter()
+            .chain(&self.output_scale)
+            .any(|&s| s == 0.0)
+        {
+            return Err(NetError::NonFinite {
+                what: "scale (zero)",
+            });
         }
         Ok(())
     }
@@ -207,11 +263,10 @@ impl Mlp {
         let (mut om, mut os) = stats(outputs, self.outputs());
         if !self.difference_inputs.is_empty() {
             // A difference network has no output offset: scale by the root mean square.
-            for (r, (m, sd)) in om.iter_mut().zip(os.iter_mut()).enumerate() {
+            for (m, sd) in om.iter_mut().zip(os.iter_mut()) {
                 let rms = (*sd * *sd + *m * *m).sqrt();
                 *sd = if rms > 1e-12 { rms } else { 1.0 };
                 *m = 0.0;
-                let _ = r;
             }
         }
         self.renormalise(im, is, om, os);
@@ -248,7 +303,8 @@ impl Mlp {
                 self.params[off + r * i + c] *= k;
             }
             let b = &mut self.params[off + i * o + r];
-            *b = (*b * self.output_scale[r] + self.output_mean[r] - output_mean[r]) / output_scale[r];
+            *b = (*b * self.output_scale[r] + self.output_mean[r] - output_mean[r])
+                / output_scale[r];
         }
         self.input_mean = input_mean;
         self.input_scale = input_scale;
@@ -310,9 +366,15 @@ impl Mlp {
 
     /// Normalised outputs of the network on normalised inputs (outputs × samples).
     fn outputs_of(&self, params: &[f64], x: &DMatrix<f64>) -> DMatrix<f64> {
-        let mut y = self.forward_all(params, x).pop().unwrap_or_else(|| x.clone());
+        let mut y = self
+            .forward_all(params, x)
+            .pop()
+            .unwrap_or_else(|| x.clone());
         if !self.difference_inputs.is_empty() {
-            let y0 = self.forward_all(params, &self.baseline(x)).pop().unwrap_or_else(|| x.clone());
+            let y0 = self
+                .forward_all(params, &self.baseline(x))
+                .pop()
+                .unwrap_or_else(|| x.clone());
             y -= y0;
         }
         y
@@ -328,7 +390,8 @@ impl Mlp {
         let n = x.ncols().max(1) as f64;
         let acts = self.forward_all(params, x);
         let layers = self.sizes.len() - 1;
-        let base = (!self.difference_inputs.is_empty()).then(|| self.forward_all(params, &self.baseline(x)));
+        let base = (!self.difference_inputs.is_empty())
+            .then(|| self.forward_all(params, &self.baseline(x)));
         let mut delta = &acts[layers] - t;
         if let Some(b) = &base {
             delta -= &b[layers];
@@ -358,10 +421,9 @@ impl Mlp {
                     grad[off + r * i + c] = gw[(r, c)];
                 }
             }
-            for (c, col) in delta.column_iter().enumerate() {
-                let _ = c;
-                for r in 0..o {
-                    grad[off + i * o + r] += col[r];
+            for col in delta.column_iter() {
+                for (g, d) in grad[off + i * o..off + i * o + o].iter_mut().zip(col.iter()) {
+                    *g += d;
                 }
             }
             if l > 0 {
@@ -433,7 +495,11 @@ mod tests {
             p[k] -= 2.0 * h;
             let (cm, _) = net.cost_and_gradient(&p, &x, &t);
             let fd = (cp - cm) / (2.0 * h);
-            assert!((fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()), "param {k}: {fd} vs {}", g[k]);
+            assert!(
+                (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
+                "param {k}: {fd} vs {}",
+                g[k]
+            );
         }
     }
 
@@ -461,7 +527,12 @@ mod tests {
         let mut net = Mlp::new(&[3, 5, 2], 4).unwrap();
         let x = [0.3, -1.0, 2.0];
         let before = net.eval(&x);
-        net.renormalise(vec![1.0, 2.0, -3.0], vec![0.5, 4.0, 2.0], vec![7.0, -1.0], vec![3.0, 0.1]);
+        net.renormalise(
+            vec![1.0, 2.0, -3.0],
+            vec![0.5, 4.0, 2.0],
+            vec![7.0, -1.0],
+            vec![3.0, 0.1],
+        );
         let after = net.eval(&x);
         for (a, b) in before.iter().zip(&after) {
             assert!((a - b).abs() < 1e-12, "{before:?} {after:?}");
@@ -476,7 +547,10 @@ mod tests {
         net.input_scale = vec![1.0, 2.0, 0.5, 3.0];
         // No change asked, no move.
         assert_eq!(net.eval(&[0.7, 0.1, 0.0, 0.0]), vec![0.0, 0.0]);
-        assert!(net.eval(&[0.7, 0.1, 0.5, 0.0]).iter().any(|v| v.abs() > 1e-6));
+        assert!(net
+            .eval(&[0.7, 0.1, 0.5, 0.0])
+            .iter()
+            .any(|v| v.abs() > 1e-6));
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let x = DMatrix::from_fn(4, 7, |_, _| rng.random_range(-2.0..2.0));
         let t = DMatrix::from_fn(2, 7, |_, _| rng.random_range(-1.0..1.0));
@@ -488,7 +562,11 @@ mod tests {
             p[k] -= 2e-6;
             let (cm, _) = net.cost_and_gradient(&p, &x, &t);
             let fd = (cp - cm) / 2e-6;
-            assert!((fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()), "param {k}: {fd} vs {}", g[k]);
+            assert!(
+                (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
+                "param {k}: {fd} vs {}",
+                g[k]
+            );
         }
     }
 
@@ -511,10 +589,16 @@ mod tests {
         assert_eq!(Mlp::from_wire(&net.to_wire()).unwrap(), net);
         let mut w = net.to_wire();
         w.params.pop();
-        assert!(matches!(Mlp::from_wire(&w), Err(NetError::Shape { what: "params", .. })));
+        assert!(matches!(
+            Mlp::from_wire(&w),
+            Err(NetError::Shape { what: "params", .. })
+        ));
         let mut w = net.to_wire();
         w.params[0] = f64::INFINITY;
-        assert!(matches!(Mlp::from_wire(&w), Err(NetError::NonFinite { .. })));
+        assert!(matches!(
+            Mlp::from_wire(&w),
+            Err(NetError::NonFinite { .. })
+        ));
         assert!(Mlp::new(&[3], 0).is_err());
     }
 }

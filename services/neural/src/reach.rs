@@ -49,7 +49,11 @@ impl Reach {
             AreaFeature::Raw => f[2],
             AreaFeature::InvSqrt => 1.0 / (f[2] * f[2]).max(1e-12),
         };
-        Xi { x_px: f[0], y_px: f[1], area_px }
+        Xi {
+            x_px: f[0],
+            y_px: f[1],
+            area_px,
+        }
     }
 
     /// The intermediate setpoint: `to` if every feature is within `limit` of `from`, else the
@@ -79,19 +83,17 @@ impl Reach {
         // The wanted change rather than the wanted end: the same information, but small
         // corrections stay small inputs after normalisation.
         v.extend([b[0] - a[0], b[1] - a[1], b[2] - a[2]]);
-        v.extend(self.context.iter().map(|&i| joints.get(i).copied().unwrap_or(0.0)));
+        v.extend(
+            self.context
+                .iter()
+                .map(|&i| joints.get(i).copied().unwrap_or(0.0)),
+        );
         v
     }
 
     /// Indices of the network inputs that hold the asked change of ξ.
     pub fn change_inputs(&self) -> Vec<usize> {
         vec![3, 4, 5]
-    }
-
-    /// The change of the observation features over a move.
-    pub fn feature_change(&self, from: &Xi, to: &Xi) -> [f64; 3] {
-        let (a, b) = (self.xi(from), self.xi(to));
-        [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
     }
 
     /// Network target: the hand-joint rotation from `from` to `to`.
@@ -106,7 +108,11 @@ impl Reach {
     /// (ξx, ξy, ξA, context joints...).
     pub fn bin_key(&self, from: &Xi, joints: &[f64]) -> Vec<f64> {
         let mut v = vec![from.x_px, from.y_px, from.area_px];
-        v.extend(self.context.iter().map(|&i| joints.get(i).copied().unwrap_or(0.0)));
+        v.extend(
+            self.context
+                .iter()
+                .map(|&i| joints.get(i).copied().unwrap_or(0.0)),
+        );
         v
     }
 
@@ -124,8 +130,20 @@ impl Reach {
     ) -> Vec<BinAxis> {
         let (w, h) = (width as f64 / 2.0, height as f64 / 2.0);
         let mut axes = vec![
-            BinAxis { input: 0, lo: -w, hi: w, parts: parts_xi, log: false },
-            BinAxis { input: 1, lo: -h, hi: h, parts: parts_xi, log: false },
+            BinAxis {
+                input: 0,
+                lo: -w,
+                hi: w,
+                parts: parts_xi,
+                log: false,
+            },
+            BinAxis {
+                input: 1,
+                lo: -h,
+                hi: h,
+                parts: parts_xi,
+                log: false,
+            },
             BinAxis {
                 input: 2,
                 lo: 20.0,
@@ -135,7 +153,13 @@ impl Reach {
             },
         ];
         for (k, &(lo, hi)) in joint_ranges.iter().enumerate() {
-            axes.push(BinAxis { input: 3 + k, lo, hi, parts: parts_joint, log: false });
+            axes.push(BinAxis {
+                input: 3 + k,
+                lo,
+                hi,
+                parts: parts_joint,
+                log: false,
+            });
         }
         axes
     }
@@ -147,9 +171,21 @@ mod tests {
 
     #[test]
     fn toward_stops_at_the_first_limit_and_keeps_the_direction() {
-        let r = Reach { area: AreaFeature::InvSqrt, hand: vec![0, 1, 2], context: vec![] };
-        let from = Xi { x_px: 40.0, y_px: -20.0, area_px: 400.0 };
-        let to = Xi { x_px: 0.0, y_px: 0.0, area_px: 1600.0 };
+        let r = Reach {
+            area: AreaFeature::InvSqrt,
+            hand: vec![0, 1, 2],
+            context: vec![],
+        };
+        let from = Xi {
+            x_px: 40.0,
+            y_px: -20.0,
+            area_px: 400.0,
+        };
+        let to = Xi {
+            x_px: 0.0,
+            y_px: 0.0,
+            area_px: 1600.0,
+        };
         assert_eq!(r.toward(&from, &to, &[100.0, 100.0, 1.0]), to);
         let mid = r.toward(&from, &to, &[10.0, 100.0, 1.0]);
         assert!((mid.x_px - 30.0).abs() < 1e-12 && (mid.y_px + 15.0).abs() < 1e-12);

@@ -23,9 +23,11 @@ pub struct TrainConfig {
     pub restart_iters: u64,
     /// Stop when the cost falls below this.
     pub target_cost: f64,
-    /// L2 weight decay: the cost adds ½·decay·‖w‖². Keeps a network fitted to few samples
-    /// smooth, so it extrapolates like a local linear model.
+    /// L2 weight decay: the cost adds ½·λ·‖w‖² with λ = decay·(1 + decay_samples / n) for n
+    /// samples. Keeps a network fitted to few samples smooth, so it extrapolates like a local
+    /// linear model, and lets the data speak as they grow.
     pub weight_decay: f64,
+    pub decay_samples: f64,
 }
 
 impl Default for TrainConfig {
@@ -36,6 +38,7 @@ impl Default for TrainConfig {
             restart_iters: 100,
             target_cost: 0.0,
             weight_decay: 0.0,
+            decay_samples: 0.0,
         }
     }
 }
@@ -103,7 +106,7 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
         t,
         cache: RefCell::new(None),
         evaluations: RefCell::new(0),
-        decay: cfg.weight_decay,
+        decay: cfg.weight_decay * (1.0 + cfg.decay_samples / x.ncols().max(1) as f64),
     };
     let (cost_before, _) = problem.eval(&net.params);
     let mut best = (cost_before, net.params.clone());
@@ -191,8 +194,13 @@ mod tests {
     #[test]
     fn cg_minimises_a_quadratic_exactly() {
         // A linear network on a linear target is a convex quadratic: CG gets to zero.
-        let ins: Vec<Vec<f64>> = (0..20).map(|i| vec![i as f64, (i * i % 7) as f64]).collect();
-        let outs: Vec<Vec<f64>> = ins.iter().map(|v| vec![3.0 * v[0] - 2.0 * v[1] + 1.0]).collect();
+        let ins: Vec<Vec<f64>> = (0..20)
+            .map(|i| vec![i as f64, (i * i % 7) as f64])
+            .collect();
+        let outs: Vec<Vec<f64>> = ins
+            .iter()
+            .map(|v| vec![3.0 * v[0] - 2.0 * v[1] + 1.0])
+            .collect();
         let mut net = Mlp::new(&[2, 1], 0).unwrap();
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);

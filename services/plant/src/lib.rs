@@ -9,7 +9,7 @@
 //! deterministic and as fast as the machine allows. [`Plant`] is the logic, [`run`] the service.
 
 use gannet_bus::{Bus, BusError, Shutdown};
-use gannet_schema::{CameraFrame, GroundTruth, Goal, Header, JointCommand, JointState};
+use gannet_schema::{CameraFrame, Goal, GroundTruth, Header, JointCommand, JointState};
 use gannet_sim::{Frame, SimError, Simulator};
 
 /// What the plant publishes.

@@ -16,7 +16,12 @@ pub fn find_blob(frame: &CameraFrame) -> Blob {
     let (w, h) = (frame.width as usize, frame.height as usize);
     let n = w * h;
     let mut seen = vec![false; n];
-    let on = |i: usize| frame.bits.get(i / 8).is_some_and(|b| b & (1 << (i % 8)) != 0);
+    let on = |i: usize| {
+        frame
+            .bits
+            .get(i / 8)
+            .is_some_and(|b| b & (1 << (i % 8)) != 0)
+    };
     let mut best: Option<(u64, f64, f64, bool)> = None;
     let mut stack = Vec::new();
     for start in 0..n {
