@@ -21,6 +21,14 @@ pub struct Joint {
     pub velocity_limit: f64,
 }
 
+/// A joint's axis and origin in the world frame, at some joint values.
+#[derive(Debug, Clone, Copy)]
+pub struct WorldAxis {
+    pub axis: Vector3<f64>,
+    pub origin: Point3<f64>,
+    pub prismatic: bool,
+}
+
 /// The kinematic chain from the root link to a chosen link. Fixed joints are folded into the
 /// origin of the next moving joint (or into `tip`).
 #[derive(Debug, Clone)]
@@ -165,19 +173,16 @@ impl Chain {
     }
 
     /// Tip pose plus, per joint, its axis and origin in the world frame (for Jacobians).
-    pub fn world_axes(
-        &self,
-        q: &[f64],
-    ) -> (Isometry3<f64>, Vec<(Vector3<f64>, Point3<f64>, bool)>) {
+    pub fn world_axes(&self, q: &[f64]) -> (Isometry3<f64>, Vec<WorldAxis>) {
         let mut t = Isometry3::identity();
         let mut axes = Vec::with_capacity(self.joints.len());
         for (j, &qi) in self.joints.iter().zip(q) {
             t *= j.origin;
-            axes.push((
-                t.rotation * j.axis,
-                Point3::from(t.translation.vector),
-                j.prismatic,
-            ));
+            axes.push(WorldAxis {
+                axis: t.rotation * j.axis,
+                origin: Point3::from(t.translation.vector),
+                prismatic: j.prismatic,
+            });
             t *= Self::joint_motion(j, qi);
         }
         (t * self.tip, axes)
@@ -238,9 +243,9 @@ impl RobotModel {
         // Each revolute wrist joint turns the camera about its world axis.
         let mut jac = Matrix3::zeros();
         for (c, &w) in self.wrist.iter().take(3).enumerate() {
-            let (axis, _, prismatic) = axes[w];
-            if !prismatic {
-                jac.set_column(c, &axis);
+            let a = axes[w];
+            if !a.prismatic {
+                jac.set_column(c, &a.axis);
             }
         }
         // Only the component of the rotation that moves the axis matters: project out

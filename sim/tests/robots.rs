@@ -1,5 +1,7 @@
 //! The shipped robot and a real-world URDF load, lock the wrist and move as expected.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 
 use gannet_schema::{Disc, Scene};

@@ -1,6 +1,8 @@
 //! The bus under bad input: an undecodable payload is counted and dropped, and the service
 //! goes on.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::time::Duration;
 
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};

@@ -1,6 +1,8 @@
 //! The loop over Zenoh: the services really talk over the bus, a run is reproducible, and it
 //! matches the same logic run without a bus.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::collections::BTreeSet;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;

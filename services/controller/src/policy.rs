@@ -16,7 +16,10 @@ pub enum Policy {
     /// The learned network (the product).
     Learned,
     /// True kinematics and camera model on the measured observation: the floor.
-    Oracle { model: RobotModel, focal_px: f64 },
+    Oracle {
+        model: Box<RobotModel>,
+        focal_px: f64,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -216,7 +219,7 @@ impl Controller {
             Policy::Oracle { model, focal_px } => {
                 let scene = goal.scene.as_ref()?;
                 let oracle = Oracle {
-                    model: model.clone(),
+                    model: (**model).clone(),
                     focal_px: *focal_px,
                     camera_rotation_rad: scene.camera_rotation_rad,
                     target_radius_m: scene.target.radius_m,

@@ -42,7 +42,7 @@ pub struct Experiment {
 pub enum Progress {
     Nothing,
     /// A goal ended; the next one, unless the run is over.
-    Ended(GoalRecord, Option<Goal>),
+    Ended(GoalRecord, Option<Box<Goal>>),
 }
 
 impl Experiment {
@@ -82,7 +82,7 @@ impl Experiment {
             return Ok(Progress::Ended(rec, None));
         }
         let g = self.goal(next)?;
-        Ok(Progress::Ended(rec, Some(g)))
+        Ok(Progress::Ended(rec, Some(Box::new(g))))
     }
 
     pub fn on_observation(&mut self, o: Observation) -> Result<Progress, String> {

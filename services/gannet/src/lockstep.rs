@@ -57,7 +57,7 @@ pub fn run(
             if let Progress::Ended(rec, next) = p {
                 progress(&rec);
                 if let Some(g) = next {
-                    queue.push_back(g);
+                    queue.push_back(*g);
                 }
             }
         }

@@ -64,9 +64,9 @@ pub struct Tuning {
     /// Samples one retrain fits (a seeded random choice of those kept).
     #[arg(long, default_value_t = 2500)]
     pub train_samples: usize,
-    /// Change detection: forget earlier samples when the network's error on a new goal's
-    /// samples exceeds this many times its training error (0: never).
-    #[arg(long, default_value_t = 200.0)]
+    /// Change detection: forget earlier samples when the network's error on the samples of
+    /// two goals in a row exceeds this many times its training error (0: never).
+    #[arg(long, default_value_t = 30.0)]
     pub surprise: f64,
     /// How the network sees the area: raw (the paper) or inv-sqrt (1/√ξA, linear in depth).
     #[arg(long, value_enum, default_value_t = AreaArg::InvSqrt)]
@@ -166,7 +166,7 @@ impl Setup {
             policy: match which {
                 ControllerArg::Learned => Policy::Learned,
                 ControllerArg::Oracle => Policy::Oracle {
-                    model: self.model.clone(),
+                    model: Box::new(self.model.clone()),
                     focal_px: self.profile.camera.focal_px,
                 },
             },

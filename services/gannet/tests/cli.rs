@@ -1,6 +1,8 @@
 //! Bad input gets a clear error naming what is wrong, never a panic; good input writes a run
 //! folder.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -50,10 +50,11 @@ pub struct LearnerConfig {
     pub pairs_per_goal: usize,
     /// Samples one retrain fits at most (a seeded random choice of the kept ones).
     pub train_samples: usize,
-    /// Change detection: when the network's error on a new goal's samples exceeds this many
-    /// times its error on the training set, the world has changed (a camera turned) and the
-    /// samples of earlier goals are forgotten. 0 disables it. It is not asked within 50 goals
-    /// of the last change (nor of the start), while the network is still young.
+    /// Change detection: when the network's error on the samples of two goals in a row
+    /// exceeds this many times its error on the training set, the world has changed (a camera
+    /// turned) and the samples of the goals before those two are forgotten. 0 disables it. It
+    /// is not asked within 50 goals of the last change (nor of the start), while the network
+    /// is still young; one surprising goal alone is taken for an outlier.
     pub surprise: f64,
     pub train: TrainConfig,
     pub step_limit: StepLimit,
@@ -79,6 +80,8 @@ pub struct LearnerState {
     pub since_goal: u32,
     /// Changes detected so far.
     pub changes: u32,
+    /// Goals in a row whose samples surprised the network.
+    pub surprised_in_a_row: u32,
 }
 
 /// One retraining, for the logs and the bench.
@@ -130,6 +133,7 @@ impl Learner {
             last_fit: f64::NAN,
             since_goal: 0,
             changes: 0,
+            surprised_in_a_row: 0,
         });
         let end_bins = match cfg.key {
             BinKey::Start => None,
@@ -216,17 +220,25 @@ impl Learner {
             })
             .collect();
         let surprise = self.surprise(&fresh);
-        let changed = self.cfg.surprise > 0.0
+        let surprising = self.cfg.surprise > 0.0
             && surprise > self.cfg.surprise
             && goal >= self.state.since_goal + 50;
+        self.state.surprised_in_a_row = if surprising {
+            self.state.surprised_in_a_row + 1
+        } else {
+            0
+        };
+        let changed = self.state.surprised_in_a_row >= 2;
         if changed {
+            let from = goal.saturating_sub(1);
             tracing::info!(
                 goal,
                 surprise,
-                "learner: the world changed; forgetting the samples of earlier goals"
+                "learner: the world changed; forgetting the samples of goals before {from}"
             );
-            self.state.bins.clear();
-            self.state.since_goal = goal;
+            self.state.bins.retain_goals_from(from);
+            self.state.since_goal = from;
+            self.state.surprised_in_a_row = 0;
             self.state.changes += 1;
         }
         let mut pairs = 0;

@@ -92,6 +92,7 @@ mod tests {
             last_fit: 0.1,
             since_goal: 0,
             changes: 0,
+            surprised_in_a_row: 0,
         }
     }
 

@@ -1,4 +1,6 @@
 //! Times one cost-and-gradient evaluation of an 8-40-3 network on 4000 samples.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 use gannet_neural::Mlp;
 use nalgebra::DMatrix;
 fn main() {

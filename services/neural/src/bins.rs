@@ -104,10 +104,11 @@ impl Bins {
     pub fn is_empty(&self) -> bool {
         self.cells.is_empty()
     }
-    /// Empties every bin.
-    pub fn clear(&mut self) {
-        self.cells.clear();
-        self.order.clear();
+    /// Empties every bin holding a sample of a goal before `goal`.
+    pub fn retain_goals_from(&mut self, goal: u32) {
+        self.cells.retain(|_, (_, s)| s.goal >= goal);
+        let cells = &self.cells;
+        self.order.retain(|_, cell| cells.contains_key(cell));
     }
     /// Samples ever offered, kept or not.
     pub fn inserted(&self) -> u64 {
@@ -197,5 +198,30 @@ mod tests {
         b.insert(&k, v);
         let outs: Vec<f64> = b.samples().map(|s| s.output[0]).collect();
         assert_eq!(outs, vec![0.6, 2.5, 3.5]);
+    }
+
+    #[test]
+    fn forgetting_old_goals_keeps_the_rest_in_order() {
+        let axis = BinAxis {
+            input: 0,
+            lo: 0.0,
+            hi: 10.0,
+            parts: 10,
+            log: false,
+        };
+        let mut b = Bins::with_capacity(vec![axis], 2);
+        for (x, goal) in [(0.5, 1), (1.5, 2), (2.5, 3)] {
+            let (k, mut v) = s(x, 0.0, x);
+            v.goal = goal;
+            b.insert(&k, v);
+        }
+        b.retain_goals_from(3);
+        assert_eq!(b.len(), 1);
+        let (k, v) = s(4.5, 0.0, 4.5);
+        b.insert(&k, v);
+        let (k, v) = s(5.5, 0.0, 5.5);
+        b.insert(&k, v); // capacity 2: the goal-3 sample goes
+        let outs: Vec<f64> = b.samples().map(|s| s.output[0]).collect();
+        assert_eq!(outs, vec![4.5, 5.5]);
     }
 }

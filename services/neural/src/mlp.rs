@@ -422,7 +422,10 @@ impl Mlp {
                 }
             }
             for col in delta.column_iter() {
-                for (g, d) in grad[off + i * o..off + i * o + o].iter_mut().zip(col.iter()) {
+                for (g, d) in grad[off + i * o..off + i * o + o]
+                    .iter_mut()
+                    .zip(col.iter())
+                {
                     *g += d;
                 }
             }

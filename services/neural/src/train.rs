@@ -51,11 +51,14 @@ pub struct TrainReport {
     pub evaluations: u64,
 }
 
+type Evaluated = (Vec<f64>, f64, Vec<f64>);
+
 struct Problem<'a> {
     net: &'a Mlp,
     x: &'a DMatrix<f64>,
     t: &'a DMatrix<f64>,
-    cache: RefCell<Option<(Vec<f64>, f64, Vec<f64>)>>,
+    /// The last point evaluated: (parameters, cost, gradient).
+    cache: RefCell<Option<Evaluated>>,
     evaluations: RefCell<u64>,
     decay: f64,
 }
