@@ -489,14 +489,19 @@ mod tests {
         }
         let x = DMatrix::from_fn(4, 9, |_, _| rng.random_range(-2.0..2.0));
         let t = DMatrix::from_fn(3, 9, |_, _| rng.random_range(-1.0..1.0));
-        let (_, g) = net.cost_and_gradient(&net.params, &x, &t);
+        assert_gradient_matches_finite_differences(&net, &x, &t);
+    }
+
+    /// Every component of the backpropagated gradient against a central difference.
+    fn assert_gradient_matches_finite_differences(net: &Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>) {
+        let (_, g) = net.cost_and_gradient(&net.params, x, t);
         let h = 1e-6;
         for k in 0..net.params.len() {
             let mut p = net.params.clone();
             p[k] += h;
-            let (cp, _) = net.cost_and_gradient(&p, &x, &t);
+            let (cp, _) = net.cost_and_gradient(&p, x, t);
             p[k] -= 2.0 * h;
-            let (cm, _) = net.cost_and_gradient(&p, &x, &t);
+            let (cm, _) = net.cost_and_gradient(&p, x, t);
             let fd = (cp - cm) / (2.0 * h);
             assert!(
                 (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
@@ -557,20 +562,7 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let x = DMatrix::from_fn(4, 7, |_, _| rng.random_range(-2.0..2.0));
         let t = DMatrix::from_fn(2, 7, |_, _| rng.random_range(-1.0..1.0));
-        let (_, g) = net.cost_and_gradient(&net.params, &x, &t);
-        for k in 0..net.params.len() {
-            let mut p = net.params.clone();
-            p[k] += 1e-6;
-            let (cp, _) = net.cost_and_gradient(&p, &x, &t);
-            p[k] -= 2e-6;
-            let (cm, _) = net.cost_and_gradient(&p, &x, &t);
-            let fd = (cp - cm) / 2e-6;
-            assert!(
-                (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
-                "param {k}: {fd} vs {}",
-                g[k]
-            );
-        }
+        assert_gradient_matches_finite_differences(&net, &x, &t);
     }
 
     #[test]
