@@ -28,7 +28,7 @@ pub struct Tuning {
     #[arg(long, default_value_t = 40)]
     pub hidden: usize,
     /// Conjugate-gradient iterations per retrain (after every goal).
-    #[arg(long, default_value_t = 40)]
+    #[arg(long, default_value_t = 25)]
     pub train_iters: u64,
     /// Size of the random moves before any weights exist, radians per joint.
     #[arg(long, default_value_t = 0.05)]
