@@ -357,3 +357,108 @@ impl Learner {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_neural::AreaFeature;
+    use gannet_schema::Xi;
+
+    fn cfg() -> LearnerConfig {
+        let reach = Reach {
+            area: AreaFeature::InvSqrt,
+            hand: vec![0, 1, 2],
+            context: vec![1, 2],
+        };
+        LearnerConfig {
+            bins: reach.default_bins(64, 64, &[(-3.0, 3.0), (-3.0, 3.0)], 8, 8, 8),
+            reach,
+            hidden: 6,
+            difference: true,
+            key: BinKey::StartAndEnd { parts: 4 },
+            max_samples: 1000,
+            pairs_per_goal: 50,
+            train_samples: 500,
+            surprise: 30.0,
+            train: TrainConfig {
+                max_iters: 5,
+                ..TrainConfig::default()
+            },
+            step_limit: StepLimit {
+                min_rad: 0.01,
+                growth: 1.5,
+                max_rad: 1.0,
+            },
+            setpoint_limit: SetpointLimit {
+                growth: 1.5,
+                min: vec![1.0, 1.0, 1e-4],
+            },
+            seed: 1,
+        }
+    }
+
+    fn obs(goal: u32, frame: u32) -> Observation {
+        let t = f64::from(frame);
+        Observation {
+            header: Header::now(0),
+            goal,
+            step: frame / 5,
+            frame,
+            settled: frame % 5 == 4,
+            sim_time_s: t,
+            joints_rad: vec![0.01 * t, 0.5 + 0.02 * t, 1.0 - 0.01 * t, 0.0, 0.0, 0.0],
+            visible: true,
+            touches_border: frame == 3,
+            xi: Xi {
+                x_px: 10.0 - t,
+                y_px: 2.0 * t,
+                area_px: 300.0 + 10.0 * t,
+            },
+        }
+    }
+
+    #[test]
+    fn a_goal_ends_with_the_first_frame_of_the_next_and_becomes_samples() {
+        let mut l = Learner::new(cfg(), None);
+        for f in 0..10 {
+            assert!(l.on_observation(obs(0, f)).is_none());
+        }
+        let (goal, frames) = l.on_observation(obs(1, 0)).unwrap();
+        assert_eq!((goal, frames.len()), (0, 10));
+        let (w, r) = l.learn(goal, &frames);
+        // 9 usable frames (one touches the border): 36 pairs, all offered.
+        assert_eq!(r.pairs, 36);
+        assert!(r.samples > 0 && r.samples <= 36);
+        assert_eq!(w.trained_through_goal, Some(0));
+        assert_eq!(w.version, 1);
+        let net = Mlp::from_wire(w.net.as_ref().unwrap()).unwrap();
+        assert_eq!(net.difference_inputs, vec![3, 4, 5]);
+        // Every sample's target is the hand rotation between its two frames.
+        for s in l.state.bins.samples() {
+            assert_eq!(s.output.len(), 3);
+            assert!((s.output[1] - 2.0 * s.output[0]).abs() < 1e-12, "{s:?}");
+        }
+    }
+
+    #[test]
+    fn a_resumed_learner_skips_goals_it_already_learned() {
+        let mut l = Learner::new(cfg(), None);
+        for f in 0..10 {
+            l.on_observation(obs(0, f));
+        }
+        let (g, frames) = l.on_observation(obs(1, 0)).unwrap();
+        l.learn(g, &frames);
+        let saved = l.state.clone();
+        let mut again = Learner::new(cfg(), Some(saved.clone()));
+        assert_eq!(again.weights().version, saved.version);
+        // A replay of goal 0 is ignored; goal 1 and 2 are learned as new.
+        for f in 0..10 {
+            assert!(again.on_observation(obs(0, f)).is_none());
+        }
+        for f in 0..10 {
+            assert!(again.on_observation(obs(1, f)).is_none());
+        }
+        let (g, frames) = again.on_observation(obs(2, 0)).unwrap();
+        assert_eq!((g, frames.len()), (1, 10));
+    }
+}
