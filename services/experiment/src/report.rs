@@ -245,6 +245,14 @@ pub fn fig8(path: &Path, r: &Report) -> Result<(), Box<dyn std::error::Error>> {
                 Circle::new((g.index + 1, e), 1, BLUE.filled())
             }))?;
             chart.draw_series(LineSeries::new([(x0, 0.5), (x1, 0.5)], RED.stroke_width(1)))?;
+            // Mean over the last 20 goals: the trend behind the scatter.
+            let errs: Vec<f64> = goals.iter().map(|g| g.error_after(step) * 100.0).collect();
+            let trend = goals.iter().enumerate().map(|(i, g)| {
+                let w = &errs[i.saturating_sub(19)..=i];
+                let m = w.iter().sum::<f64>() / w.len() as f64;
+                (g.index + 1, m.clamp(0.001, 30.0))
+            });
+            chart.draw_series(LineSeries::new(trend, BLACK.stroke_width(2)))?;
         }
     }
     root.present()?;
