@@ -1,6 +1,8 @@
 //! The `gannet` binary's library: flags to configurations ([`setup`]), `gannet up` ([`up`])
-//! and the bus-free lockstep loop used by tests and sweeps ([`lockstep`]).
+//! the bus-free lockstep loop used by tests and sweeps ([`lockstep`]), and each service as
+//! its own process ([`procs`]).
 
 pub mod lockstep;
+pub mod procs;
 pub mod setup;
 pub mod up;

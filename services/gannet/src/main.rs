@@ -4,7 +4,11 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Debug, Parser)]
-#[command(name = "gannet", version, about, long_about = None)]
+#[command(
+    name = "gannet",
+    version,
+    about = "A self-learning eye-in-hand arm over Zenoh: `gannet up` runs the whole loop in one process; the service commands run one service each, for a loop of many processes or hosts."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -15,6 +19,10 @@ enum Command {
     /// Run the whole loop (plant, vision, controller, learner, experiment) in one process,
     /// each service with its own Zenoh session, and write a run folder.
     Up(gannet::up::UpArgs),
+    #[command(flatten)]
+    Service(gannet::procs::ServiceCommand),
+    /// Zenoh's router, for services on more than one host (upstream zenohd works too).
+    Router(gannet::procs::ZenohArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -31,5 +39,7 @@ fn main() -> anyhow::Result<()> {
         .build()?;
     match cli.command {
         Command::Up(a) => rt.block_on(gannet::up::up(a)),
+        Command::Router(z) => rt.block_on(gannet::procs::run_router(z)),
+        Command::Service(s) => rt.block_on(gannet::procs::run_service(s)),
     }
 }

@@ -1,7 +1,7 @@
 //! `gannet up`: the five services in one process, each with its own Zenoh session, talking
 //! through an in-process Zenoh router on a loopback port (multicast scouting off).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, Context, Result};
@@ -150,6 +150,28 @@ pub async fn run_over_zenoh(
     Ok(result?)
 }
 
+/// Creates the run folder, refusing one that holds a report already.
+pub fn prepare_run_folder(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("creating the run folder {}", out.display()))?;
+    if out.join("report.json").exists() {
+        anyhow::bail!(
+            "{} already holds a report.json; pick another --out",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// The default run folder: runs/<unix time>/.
+pub fn default_run_folder() -> PathBuf {
+    let ts = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from(format!("runs/{ts}"))
+}
+
 /// Plays one experiment the way the flags ask (over Zenoh unless --no-bus).
 async fn play(
     a: &UpArgs,
@@ -204,13 +226,7 @@ pub async fn up(a: UpArgs) -> Result<()> {
         );
     }
     let setup = Setup::load(&a.robot, a.profile.as_deref(), a.seed, a.tuning.clone())?;
-    let out = a.out.clone().unwrap_or_else(|| {
-        let ts = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_secs())
-            .unwrap_or(0);
-        PathBuf::from(format!("runs/{ts}"))
-    });
+    let out = a.out.clone().unwrap_or_else(default_run_folder);
     std::fs::create_dir_all(&out)
         .with_context(|| format!("creating the run folder {}", out.display()))?;
     if out.join("report.json").exists() {
@@ -224,7 +240,6 @@ pub async fn up(a: UpArgs) -> Result<()> {
         ControllerArg::Oracle => "oracle",
     };
     let (records, wall_s) = play(&a, &setup, a.controller, a.goals, label, &out).await?;
-    let steps: u64 = records.iter().map(|r| u64::from(r.steps)).sum();
     let oracle = if a.controller == ControllerArg::Learned && a.oracle_goals > 0 {
         let n = a.oracle_goals.min(a.rotate_camera_at.max(1));
         let (o, _) = play(&a, &setup, ControllerArg::Oracle, n, "oracle", &out).await?;
@@ -242,12 +257,37 @@ pub async fn up(a: UpArgs) -> Result<()> {
     } else {
         None
     };
+    finish(
+        &out,
+        &setup,
+        label,
+        a.rotate_camera_at,
+        a.rotate_camera_deg,
+        records,
+        oracle,
+        wall_s,
+    )
+}
+
+/// Builds the report of a run, writes the run folder and prints the summary.
+#[allow(clippy::too_many_arguments)]
+pub fn finish(
+    out: &Path,
+    setup: &Setup,
+    label: &str,
+    rotate_camera_at: u32,
+    rotate_camera_deg: f64,
+    records: Vec<GoalRecord>,
+    oracle: Option<Floor>,
+    wall_s: f64,
+) -> Result<()> {
+    let steps: u64 = records.iter().map(|r| u64::from(r.steps)).sum();
     let report = Report {
         robot: setup.robot.clone(),
         controller: label.into(),
-        seed: a.seed,
-        rotate_camera_at: a.rotate_camera_at,
-        rotate_camera_deg: a.rotate_camera_deg,
+        seed: setup.seed,
+        rotate_camera_at,
+        rotate_camera_deg,
         max_steps: setup.spec.max_steps,
         figures: figures(&records, setup.spec.max_steps),
         goals: records,
@@ -258,7 +298,7 @@ pub async fn up(a: UpArgs) -> Result<()> {
             steps_per_s: steps as f64 / wall_s.max(1e-9),
         },
     };
-    write_run_folder(&out, &report).map_err(|e| anyhow!(e))?;
+    write_run_folder(out, &report).map_err(|e| anyhow!(e))?;
     println!("{}", summary_table(&report, 100));
     let f = &report.figures;
     if let Some(e) = f.mean_error_701_800_m {

@@ -1,0 +1,110 @@
+//! Every service as its own process on this machine, joined by `gannet router` on loopback:
+//! the run folder is written and its records equal those of the same seed run in one thread.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+
+use gannet::lockstep;
+use gannet::setup::{ControllerArg, Setup, Tuning};
+use gannet_experiment::GoalRecord;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+struct Kill(Vec<Child>);
+
+impl Drop for Kill {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(args)
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("gannet starts")
+}
+
+#[derive(Debug, Parser)]
+struct Defaults {
+    #[command(flatten)]
+    tuning: Tuning,
+}
+
+#[test]
+fn five_processes_and_a_router_play_the_same_run() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let out = std::env::temp_dir().join(format!("gannet-procs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let client = [
+        "--mode",
+        "client",
+        "-e",
+        endpoint.as_str(),
+        "--no-multicast-scouting",
+        "--seed",
+        "5",
+    ];
+    let mut kids = Kill(vec![spawn(&[
+        "router",
+        "-l",
+        &endpoint,
+        "--no-multicast-scouting",
+    ])]);
+    for svc in ["plant", "vision", "controller", "learner"] {
+        let mut a = vec![svc];
+        a.extend(client);
+        kids.0.push(spawn(&a));
+    }
+    let mut a = vec![
+        "experiment",
+        "--goals",
+        "10",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    a.extend(client);
+    let mut exp = spawn(&a);
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = exp.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "the experiment did not finish"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success());
+    drop(kids);
+
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let over_processes: Vec<GoalRecord> = serde_json::from_value(report["goals"].clone()).unwrap();
+    std::env::set_current_dir(root()).unwrap();
+    let tuning = Defaults::parse_from(["gannet"]).tuning;
+    let setup = Setup::load(&root().join("deploy/robots/oscar6.urdf"), None, 5, tuning).unwrap();
+    let direct = lockstep::run(&setup, ControllerArg::Learned, 10, 800, 45.0, |_| {}).unwrap();
+    assert_eq!(over_processes, direct);
+    std::fs::remove_dir_all(&out).ok();
+}
