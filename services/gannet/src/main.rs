@@ -23,6 +23,10 @@ enum Command {
     Service(gannet::procs::ServiceCommand),
     /// Zenoh's router, for services on more than one host (upstream zenohd works too).
     Router(gannet::procs::ZenohArgs),
+    /// Print every gannet message on matching keys, decoded (--json: one object a line).
+    Echo(gannet::tools::EchoArgs),
+    /// Message rates per key, like `ros2 topic hz`.
+    Hz(gannet::tools::HzArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -41,5 +45,7 @@ fn main() -> anyhow::Result<()> {
         Command::Up(a) => rt.block_on(gannet::up::up(a)),
         Command::Router(z) => rt.block_on(gannet::procs::run_router(z)),
         Command::Service(s) => rt.block_on(gannet::procs::run_service(s)),
+        Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
+        Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
     }
 }
