@@ -152,7 +152,7 @@ pub async fn hz(a: HzArgs) -> Result<()> {
                 last = Instant::now();
                 println!("{:>10.1} s", start.elapsed().as_secs_f64());
                 for (k, (n, b)) in &counts {
-                    let avg = if *n > 0 { *b / *n } else { 0 };
+                    let avg = b.checked_div(*n).unwrap_or(0);
                     println!("  {k:<48} {:>9.1} msg/s {avg:>8} B/msg", *n as f64 / dt);
                 }
                 counts.values_mut().for_each(|v| *v = (0, 0));
