@@ -100,6 +100,15 @@ impl ZenohOptions {
         if !self.connect.is_empty() {
             c.insert_json5("connect/endpoints", &list(&self.connect))
                 .map_err(|e| cfgerr("connect", &e))?;
+            if self.config.is_none() {
+                // A client started before its router waits for it (30 s) instead of failing
+                // at once, so the processes of a run can start in any order.
+                c.insert_json5(
+                    "connect/timeout_ms",
+                    "{ router: -1, peer: -1, client: 30000 }",
+                )
+                .map_err(|e| cfgerr("connect", &e))?;
+            }
         }
         if !self.listen.is_empty() {
             c.insert_json5("listen/endpoints", &list(&self.listen))

@@ -2,6 +2,7 @@
 //! the bus-free lockstep loop used by tests and sweeps ([`lockstep`]), and each service as
 //! its own process ([`procs`]), and the monitoring tools ([`tools`]).
 
+pub mod launch;
 pub mod lockstep;
 pub mod procs;
 pub mod setup;

@@ -23,6 +23,9 @@ enum Command {
     Service(gannet::procs::ServiceCommand),
     /// Zenoh's router, for services on more than one host (upstream zenohd works too).
     Router(gannet::procs::ZenohArgs),
+    /// Start the processes of a launch file (deploy/local.toml), restart any that dies, stop
+    /// them all when the experiment finishes or on Ctrl-C.
+    Launch(gannet::launch::LaunchArgs),
     /// Print every gannet message on matching keys, decoded (--json: one object a line).
     Echo(gannet::tools::EchoArgs),
     /// Message rates per key, like `ros2 topic hz`.
@@ -45,6 +48,7 @@ fn main() -> anyhow::Result<()> {
         Command::Up(a) => rt.block_on(gannet::up::up(a)),
         Command::Router(z) => rt.block_on(gannet::procs::run_router(z)),
         Command::Service(s) => rt.block_on(gannet::procs::run_service(s)),
+        Command::Launch(a) => gannet::launch::launch(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
     }

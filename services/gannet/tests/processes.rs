@@ -108,3 +108,58 @@ fn five_processes_and_a_router_play_the_same_run() {
     assert_eq!(over_processes, direct);
     std::fs::remove_dir_all(&out).ok();
 }
+
+/// `gannet launch` with a launch file like deploy/local.toml (on a free port): the run equals
+/// the in-thread one, and a process that dies is restarted with a line that says so.
+#[test]
+fn launch_runs_the_loop_and_restarts_what_dies() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let shipped = std::fs::read_to_string(root().join("deploy/local.toml")).unwrap();
+    let dir = std::env::temp_dir().join(format!("gannet-launch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // The shipped file on another port, plus a process that always fails at once.
+    let text = shipped.replace("7447", &port.to_string())
+        + "\n[[process]]\nname = \"flaky\"\nargs = [\"hz\", \"gannet/**\", \"--window\", \"-1\"]\ncommon = false\n";
+    let file = dir.join("launch.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args([
+            "launch",
+            file.to_str().unwrap(),
+            "--seed",
+            "6",
+            "--goals",
+            "8",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{stdout}\n{stderr}");
+    assert!(
+        stdout.contains("[experiment]"),
+        "logs are prefixed: {stdout}"
+    );
+    assert!(
+        stderr.contains("[launch] flaky exited") && stderr.contains("restarting in"),
+        "{stderr}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let launched: Vec<GoalRecord> = serde_json::from_value(report["goals"].clone()).unwrap();
+    std::env::set_current_dir(root()).unwrap();
+    let tuning = Defaults::parse_from(["gannet"]).tuning;
+    let setup = Setup::load(&root().join("deploy/robots/oscar6.urdf"), None, 6, tuning).unwrap();
+    let direct = lockstep::run(&setup, ControllerArg::Learned, 8, 800, 45.0, |_| {}).unwrap();
+    assert_eq!(launched, direct);
+    std::fs::remove_dir_all(&dir).ok();
+}

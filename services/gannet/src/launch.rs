@@ -1,0 +1,264 @@
+//! `gannet launch FILE`: starts the processes a launch file names, prefixes their logs with
+//! their names, restarts one that dies (with backoff, saying so), and stops them all on
+//! Ctrl-C or when the experiment finishes.
+//!
+//! A launch file (TOML) has `common`, arguments appended to every process whose `common` is
+//! not false, and `[[process]]` tables with `name` and `args` (a gannet command line). The
+//! process whose first argument is `experiment` ends the launch when it exits.
+
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchFile {
+    #[serde(default)]
+    pub common: Vec<String>,
+    pub process: Vec<Process>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Process {
+    pub name: String,
+    pub args: Vec<String>,
+    #[serde(default = "yes")]
+    pub common: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct LaunchArgs {
+    /// The launch file (TOML), e.g. deploy/local.toml.
+    pub file: PathBuf,
+    /// Overrides the seed of every service process.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Overrides the experiment's number of goals.
+    #[arg(long)]
+    pub goals: Option<u32>,
+    /// Overrides the experiment's run folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Sets `flag` to `value` in `args`: replaces its value where it is given, appends it where not.
+pub fn set_flag(args: &mut Vec<String>, flag: &str, value: String) {
+    match args.iter().position(|a| a == flag) {
+        Some(i) if i + 1 < args.len() => args[i + 1] = value,
+        _ => {
+            args.push(flag.to_string());
+            args.push(value);
+        }
+    }
+}
+
+impl LaunchFile {
+    pub fn load(path: &std::path::Path) -> Result<Self> {
+        let text =
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        let f: Self = toml::from_str(&text)
+            .with_context(|| format!("{}: not a valid launch file", path.display()))?;
+        if f.process.is_empty() {
+            bail!("{}: names no [[process]]", path.display());
+        }
+        if let Some(p) = f.process.iter().find(|p| p.args.is_empty()) {
+            bail!("{}: process {:?} has no args", path.display(), p.name);
+        }
+        Ok(f)
+    }
+
+    /// The command line of every process, with the overrides applied.
+    pub fn command_lines(&self, a: &LaunchArgs) -> Vec<(String, Vec<String>, bool)> {
+        self.process
+            .iter()
+            .map(|p| {
+                let mut args = p.args.clone();
+                let experiment = args[0] == "experiment";
+                if p.common {
+                    args.extend(self.common.iter().cloned());
+                    if let Some(s) = a.seed {
+                        set_flag(&mut args, "--seed", s.to_string());
+                    }
+                }
+                if experiment {
+                    if let Some(g) = a.goals {
+                        set_flag(&mut args, "--goals", g.to_string());
+                    }
+                    if let Some(o) = &a.out {
+                        set_flag(&mut args, "--out", o.display().to_string());
+                    }
+                }
+                (p.name.clone(), args, experiment)
+            })
+            .collect()
+    }
+}
+
+fn spawn(name: &str, args: &[String]) -> Result<Child> {
+    let exe = std::env::current_exe().context("finding the gannet executable")?;
+    let mut child = Command::new(exe)
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .with_context(|| format!("starting {name}"))?;
+    for (pipe, err) in [
+        (
+            child
+                .stdout
+                .take()
+                .map(|p| Box::new(p) as Box<dyn std::io::Read + Send>),
+            false,
+        ),
+        (
+            child
+                .stderr
+                .take()
+                .map(|p| Box::new(p) as Box<dyn std::io::Read + Send>),
+            true,
+        ),
+    ] {
+        let Some(pipe) = pipe else { continue };
+        let name = name.to_string();
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                if err {
+                    eprintln!("[{name}] {line}");
+                } else {
+                    println!("[{name}] {line}");
+                }
+            }
+        });
+    }
+    Ok(child)
+}
+
+struct Running {
+    name: String,
+    args: Vec<String>,
+    experiment: bool,
+    child: Child,
+    restarts: u32,
+    restart_at: Option<Instant>,
+}
+
+/// Runs a launch file to the end of its experiment (or Ctrl-C).
+pub fn launch(a: LaunchArgs) -> Result<()> {
+    let file = LaunchFile::load(&a.file)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            if let Ok(rt) = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+            {
+                rt.block_on(async {
+                    let _ = tokio::signal::ctrl_c().await;
+                });
+                stop.store(true, Ordering::SeqCst);
+            }
+        });
+    }
+    let mut procs = Vec::new();
+    for (i, (name, args, experiment)) in file.command_lines(&a).into_iter().enumerate() {
+        if i == 1 {
+            // Give the first process (the router, as a rule) a moment to listen.
+            std::thread::sleep(Duration::from_millis(300));
+        }
+        let child = spawn(&name, &args)?;
+        procs.push(Running {
+            name,
+            args,
+            experiment,
+            child,
+            restarts: 0,
+            restart_at: None,
+        });
+    }
+    let mut result: Option<ExitStatus> = None;
+    while !stop.load(Ordering::SeqCst) && result.is_none() {
+        for p in procs.iter_mut() {
+            if let Some(at) = p.restart_at {
+                if Instant::now() >= at {
+                    p.child = spawn(&p.name, &p.args)?;
+                    p.restart_at = None;
+                }
+                continue;
+            }
+            if let Some(status) = p.child.try_wait()? {
+                if p.experiment {
+                    result = Some(status);
+                    break;
+                }
+                p.restarts += 1;
+                let backoff = Duration::from_millis(500 * 2u64.pow(p.restarts.min(5)));
+                eprintln!(
+                    "[launch] {} exited ({status}); restarting in {:.1} s (restart {})",
+                    p.name,
+                    backoff.as_secs_f64(),
+                    p.restarts
+                );
+                p.restart_at = Some(Instant::now() + backoff);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for p in procs.iter_mut() {
+        let _ = p.child.kill();
+        let _ = p.child.wait();
+    }
+    match result {
+        Some(s) if s.success() => Ok(()),
+        Some(s) => bail!("the experiment ended with {s}"),
+        None => bail!("stopped before the experiment finished"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_replace_or_append() {
+        let mut a = vec!["x".to_string(), "--seed".into(), "1".into()];
+        set_flag(&mut a, "--seed", "9".into());
+        set_flag(&mut a, "--goals", "3".into());
+        assert_eq!(a, vec!["x", "--seed", "9", "--goals", "3"]);
+    }
+
+    #[test]
+    fn the_shipped_launch_file_loads() {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/local.toml");
+        let f = LaunchFile::load(&p).unwrap();
+        let a = LaunchArgs {
+            file: p,
+            seed: Some(4),
+            goals: Some(7),
+            out: Some("/tmp/x".into()),
+        };
+        let lines = f.command_lines(&a);
+        assert_eq!(lines.len(), 6);
+        let (_, router, _) = &lines[0];
+        assert!(!router.contains(&"--seed".to_string()));
+        let (_, exp, is_exp) = &lines[5];
+        assert!(*is_exp);
+        let s = exp.join(" ");
+        assert!(
+            s.contains("--goals 7") && s.contains("--seed 4") && s.contains("--out /tmp/x"),
+            "{s}"
+        );
+        assert!(!s.contains("--goals 1200"));
+    }
+}
