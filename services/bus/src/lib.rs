@@ -216,6 +216,67 @@ impl Bus {
         Ok(Subscriber { rx, bad, _sub: sub })
     }
 
+    /// Answers queries on `key` with the latest message handed to [`Latest::set`], so a
+    /// service that starts late gets it at once instead of waiting for the next put.
+    pub async fn latest<M: Message>(&self, key: &str) -> Result<Latest<M>, BusError> {
+        let slot: Arc<std::sync::Mutex<Option<Vec<u8>>>> = Arc::default();
+        let slot2 = slot.clone();
+        let ke = key.to_string();
+        let q = self
+            .session
+            .declare_queryable(key.to_string())
+            .callback(move |query| {
+                let latest = slot2.lock().ok().and_then(|g| g.clone());
+                if let Some(bytes) = latest {
+                    let ke = ke.clone();
+                    // The reply is sent from Zenoh's own thread: `wait` does not block on I/O.
+                    use zenoh::Wait;
+                    if let Err(e) = query
+                        .reply(ke, bytes)
+                        .encoding(
+                            Encoding::APPLICATION_OCTET_STREAM.with_schema(M::encoding_schema()),
+                        )
+                        .wait()
+                    {
+                        tracing::warn!("could not answer a query for the latest message: {e}");
+                    }
+                }
+            })
+            .await
+            .map_err(zerr)?;
+        Ok(Latest {
+            slot,
+            _q: q,
+            _m: PhantomData,
+        })
+    }
+
+    /// Asks the queryables on `key` for their latest message (decoded; bad replies are
+    /// logged and skipped).
+    pub async fn query<M: Message>(
+        &self,
+        key: &str,
+        timeout: std::time::Duration,
+    ) -> Result<Vec<M>, BusError> {
+        let replies = self
+            .session
+            .get(key.to_string())
+            .timeout(timeout)
+            .await
+            .map_err(zerr)?;
+        let mut out = Vec::new();
+        while let Ok(r) = replies.recv_async().await {
+            match r.result() {
+                Ok(sample) => match decode::<M>(&sample.payload().to_bytes()) {
+                    Ok(m) => out.push(m),
+                    Err(e) => tracing::warn!(key, "dropped a reply: {e}"),
+                },
+                Err(e) => tracing::warn!(key, "query error: {:?}", e.payload().to_bytes()),
+            }
+        }
+        Ok(out)
+    }
+
     /// Declares `gannet/<robot>/alive/<service>`; dropped when the returned token is.
     pub async fn alive(&self) -> Result<zenoh::liveliness::LivelinessToken, BusError> {
         self.session
@@ -240,6 +301,22 @@ pub struct Publisher<M> {
 impl<M: Message> Publisher<M> {
     pub async fn put(&self, msg: &M) -> Result<(), BusError> {
         self.inner.put(encode(msg)).await.map_err(zerr)
+    }
+}
+
+/// The latest message of one type, served to queries (see [`Bus::latest`]).
+#[derive(Debug)]
+pub struct Latest<M> {
+    slot: Arc<std::sync::Mutex<Option<Vec<u8>>>>,
+    _q: zenoh::query::Queryable<()>,
+    _m: PhantomData<fn(M)>,
+}
+
+impl<M: Message> Latest<M> {
+    pub fn set(&self, msg: &M) {
+        if let Ok(mut g) = self.slot.lock() {
+            *g = Some(encode(msg));
+        }
     }
 }
 

@@ -23,6 +23,16 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     let out = bus.publisher::<JointCommand>(&keys.command()).await?;
     let _alive = bus.alive().await?;
     let mut ctl = Controller::new(cfg);
+    // A controller that starts late asks for the learner's latest weights at once.
+    for w in bus
+        .query::<Weights>(&keys.weights(), std::time::Duration::from_secs(2))
+        .await?
+    {
+        let v = w.version;
+        if let Err(e) = ctl.on_weights(w) {
+            tracing::warn!(version = v, "controller refused the queried weights: {e:?}");
+        }
+    }
     loop {
         let cmds = tokio::select! {
             _ = shutdown.wait() => break,

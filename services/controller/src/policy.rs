@@ -86,7 +86,10 @@ impl Controller {
     /// older than ones already held; the old weights stay in use then.
     pub fn on_weights(&mut self, w: Weights) -> Result<Vec<JointCommand>, Rejected> {
         if let Some(have) = self.newest_version {
-            if w.version <= have {
+            if w.version == have {
+                return Ok(Vec::new()); // the same weights again (a query and a put crossed)
+            }
+            if w.version < have {
                 return Err(Rejected::Older {
                     have,
                     got: w.version,
@@ -396,9 +399,14 @@ mod tests {
         nan.net.as_mut().unwrap().params[0] = f64::NAN;
         assert!(matches!(c.on_weights(nan), Err(Rejected::Shape(_))));
         assert!(matches!(
-            c.on_weights(weights(1, Some(1), Some(&net))),
+            c.on_weights(weights(0, Some(1), Some(&net))),
             Err(Rejected::Older { .. })
         ));
+        assert_eq!(
+            c.on_weights(weights(1, Some(0), Some(&net))),
+            Ok(vec![]),
+            "a repeat is no news"
+        );
         assert_eq!(c.weights_version(), Some(1));
     }
 

@@ -8,7 +8,8 @@
 //! warm-starts from the current weights. The state (bins, weights) lives in a state directory,
 //! written atomically after every retrain, and a restarted learner resumes from it.
 //!
-//! [`learn`] is the pure logic, [`store`] the state directory, [`run`] the service.
+//! The latest weights are also answered on query, so a controller that starts late gets them
+//! at once. [`learn`] is the pure logic, [`store`] the state directory, [`run`] the service.
 
 pub mod learn;
 pub mod store;
@@ -47,6 +48,7 @@ pub async fn run(
     let mut learner = Learner::new(cfg, resumed);
     let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
     let out = bus.publisher::<Weights>(&keys.weights()).await?;
+    let latest = bus.latest::<Weights>(&keys.weights()).await?;
     let _alive = bus.alive().await?;
     if was_resumed {
         tracing::info!(
@@ -56,6 +58,7 @@ pub async fn run(
         );
         let mut w = learner.weights();
         w.header = bus.header();
+        latest.set(&w);
         out.put(&w).await?;
     }
     loop {
@@ -82,6 +85,7 @@ pub async fn run(
         tracing::debug!(?r, "retrained");
         let mut w = w;
         w.header = bus.header();
+        latest.set(&w);
         out.put(&w).await?;
     }
     Ok(())

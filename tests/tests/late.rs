@@ -1,0 +1,101 @@
+//! A controller started after the learner has trained gets the current weights before its
+//! first command (the learner answers queries with its latest weights).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::Duration;
+
+use gannet::setup::ControllerArg;
+use gannet::up::run_over_zenoh;
+use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
+use gannet_schema::{Goal, JointCommand, Observation, Xi};
+use gannet_tests::setup;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn a_late_controller_gets_the_latest_weights_at_once() {
+    let s = setup("deploy/robots/oscar6.urdf", 3);
+    let state = std::env::temp_dir().join(format!("gannet-late-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&state);
+    // A short run leaves a learner state trained through goal 2.
+    run_over_zenoh(
+        &s,
+        ControllerArg::Learned,
+        4,
+        100,
+        0.0,
+        &[],
+        Some(state.clone()),
+        |_| {},
+    )
+    .await
+    .unwrap();
+
+    let port = free_port().unwrap();
+    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap())
+        .await
+        .unwrap();
+    let client = ZenohOptions::loopback_client(port);
+    let (stop, stopped) = shutdown();
+    let learner_bus = Bus::open(&client, &s.robot, "learner").await.unwrap();
+    let learner = tokio::spawn(gannet_learner::run(
+        learner_bus,
+        s.learner(),
+        Some(state.clone()),
+        stopped.clone(),
+    ));
+    // The learner resumes and publishes its weights before any controller exists.
+    tokio::time::sleep(Duration::from_millis(800)).await;
+
+    let tester = Bus::open(&client, &s.robot, "experiment").await.unwrap();
+    let keys = tester.keys().clone();
+    let mut cmds = tester
+        .subscribe::<JointCommand>(&keys.command())
+        .await
+        .unwrap();
+    let goals = tester.publisher::<Goal>(&keys.goal()).await.unwrap();
+    let obs = tester
+        .publisher::<Observation>(&keys.observation())
+        .await
+        .unwrap();
+    let ctl_bus = Bus::open(&client, &s.robot, "controller").await.unwrap();
+    let ctl = tokio::spawn(gannet_controller::run(
+        ctl_bus,
+        s.controller(ControllerArg::Learned),
+        stopped.clone(),
+    ));
+    tokio::time::sleep(Duration::from_millis(500)).await;
+
+    // Goal 4 runs on weights trained through goal 2: only the queried ones can serve it.
+    let mut goal = s.experiment(5, 100, 0.0).start().unwrap();
+    goal.index = 4;
+    goals.put(&goal).await.unwrap();
+    let scene = goal.scene.clone().unwrap();
+    obs.put(&Observation {
+        header: tester.header(),
+        goal: 4,
+        step: 0,
+        frame: 0,
+        settled: true,
+        sim_time_s: 0.0,
+        joints_rad: scene.start_joints_rad.clone(),
+        visible: true,
+        touches_border: false,
+        xi: Xi {
+            x_px: 30.0,
+            y_px: -20.0,
+            area_px: 900.0,
+        },
+    })
+    .await
+    .unwrap();
+    let c = tokio::time::timeout(Duration::from_secs(10), cmds.recv())
+        .await
+        .expect("the late controller commanded: it had the weights")
+        .unwrap();
+    assert_eq!((c.goal, c.step), (4, 1));
+    stop.fire();
+    learner.await.unwrap().unwrap();
+    ctl.await.unwrap().unwrap();
+    router.close().await.unwrap();
+    std::fs::remove_dir_all(&state).ok();
+}
