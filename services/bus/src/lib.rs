@@ -368,3 +368,42 @@ impl Shutdown {
         *self.0.borrow()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_zenoh_configs_load() {
+        let deploy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy");
+        for f in ["zenohd.json5", "client.json5"] {
+            let o = ZenohOptions {
+                config: Some(deploy.join(f)),
+                ..ZenohOptions::default()
+            };
+            o.to_config().unwrap_or_else(|e| panic!("{f}: {e}"));
+        }
+    }
+
+    #[test]
+    fn bad_options_are_named() {
+        let o = ZenohOptions {
+            mode: Some("server".into()),
+            ..ZenohOptions::default()
+        };
+        let e = o.to_config().unwrap_err().to_string();
+        assert!(
+            e.contains("server") && e.contains("peer, client or router"),
+            "{e}"
+        );
+        let o = ZenohOptions {
+            config: Some("no/such.json5".into()),
+            ..ZenohOptions::default()
+        };
+        assert!(o
+            .to_config()
+            .unwrap_err()
+            .to_string()
+            .contains("no/such.json5"));
+    }
+}
