@@ -26,7 +26,7 @@ pub mod wire;
 
 pub use keys::{KeyError, Keys, SERVICES};
 pub use messages::*;
-pub use wire::{decode, encode, DecodeError, Message};
+pub use wire::{decode, decode_header, encode, DecodeError, Message};
 
 /// The version written in every [`Header`]; decoders reject any other.
 pub const SCHEMA_VERSION: u16 = 1;

@@ -59,6 +59,20 @@ fn map_err(ty: &'static str, len: usize, e: postcard::Error) -> DecodeError {
     }
 }
 
+/// Reads only the header of a payload of any message type (for monitors).
+pub fn decode_header(bytes: &[u8]) -> Result<Header, DecodeError> {
+    let (h, _) = postcard::take_from_bytes::<Header>(bytes)
+        .map_err(|e| map_err("Header", bytes.len(), e))?;
+    if h.version != SCHEMA_VERSION {
+        return Err(DecodeError::UnknownVersion {
+            ty: "Header",
+            found: h.version,
+            expected: SCHEMA_VERSION,
+        });
+    }
+    Ok(h)
+}
+
 /// Decodes a message: header first (version checked before anything else is read), then the
 /// whole message, which must use every byte, then [`Message::validate`].
 pub fn decode<M: Message>(bytes: &[u8]) -> Result<M, DecodeError> {
@@ -278,6 +292,13 @@ mod tests {
         .concat();
         assert_eq!(encode(&obs), want);
         assert_eq!(decode::<Observation>(&want).unwrap(), obs);
+    }
+
+    #[test]
+    fn any_header_reads_alone() {
+        let h = decode_header(&encode(&command())).unwrap();
+        assert_eq!(h, header());
+        assert!(decode_header(&[1]).is_err());
     }
 
     #[test]

@@ -30,6 +30,8 @@ enum Command {
     Echo(gannet::tools::EchoArgs),
     /// Message rates per key, like `ros2 topic hz`.
     Hz(gannet::tools::HzArgs),
+    /// A live view: services alive, rate and latency per key, weights, latest goals.
+    Monitor(gannet::tools::MonitorArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -51,5 +53,6 @@ fn main() -> anyhow::Result<()> {
         Command::Launch(a) => gannet::launch::launch(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
+        Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),
     }
 }

@@ -166,3 +166,125 @@ pub async fn hz(a: HzArgs) -> Result<()> {
     session.close().await.map_err(|e| anyhow!("{e}"))?;
     Ok(())
 }
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct MonitorArgs {
+    /// The robot to watch (its name in the keys); all robots when not given.
+    #[arg(long)]
+    pub robot_name: Option<String>,
+    /// Seconds between views.
+    #[arg(long, default_value_t = 1.0)]
+    pub window: f64,
+    /// Stop after this many seconds.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+}
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * p).round() as usize]
+}
+
+/// `gannet monitor`: which services are alive, message rate per key, the latest goal
+/// results, the weights' version and age, and the latency from each message's header stamp
+/// to its arrival here (p50, p99).
+pub async fn monitor(a: MonitorArgs) -> Result<()> {
+    if !(a.window > 0.0) {
+        anyhow::bail!("--window must be positive");
+    }
+    let root = match &a.robot_name {
+        Some(r) => gannet_schema::Keys::new(r)?.everything(),
+        None => "gannet/**".to_string(),
+    };
+    let session = zenoh::open(a.zenoh.options().to_config()?)
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
+    let sub = session
+        .declare_subscriber(root.clone())
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
+    let alive_sub = session
+        .liveliness()
+        .declare_subscriber(root.clone())
+        .history(true)
+        .await
+        .map_err(|e| anyhow!("{e}"))?;
+    let mut alive = std::collections::BTreeSet::new();
+    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
+    let mut latency_ms: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut results: Vec<String> = Vec::new();
+    let mut weights: Option<(u64, Instant)> = None;
+    let start = Instant::now();
+    let mut last = Instant::now();
+    let mut tick = tokio::time::interval(Duration::from_secs_f64(a.window));
+    tick.tick().await;
+    loop {
+        tokio::select! {
+            s = sub.recv_async() => {
+                let Ok(s) = s else { break };
+                let key = s.key_expr().as_str().to_string();
+                let bytes = s.payload().to_bytes();
+                *counts.entry(key.clone()).or_default() += 1;
+                if let Ok(h) = gannet_schema::decode_header(&bytes) {
+                    let now = std::time::SystemTime::now()
+                        .duration_since(std::time::UNIX_EPOCH)
+                        .map(|d| d.as_nanos() as u64)
+                        .unwrap_or(0);
+                    latency_ms.entry(key.clone()).or_default().push(now.saturating_sub(h.stamp_ns) as f64 / 1e6);
+                }
+                if key.ends_with("/experiment/result") {
+                    if let Ok(r) = decode::<GoalResult>(&bytes) {
+                        let e: Vec<String> = r.errors_m.iter().map(|e| format!("{:.2}", e * 1e3)).collect();
+                        results.push(format!("goal {} {:?} in {} steps, errors [{}] mm", r.index + 1, r.end, r.steps, e.join(", ")));
+                        if results.len() > 3 {
+                            results.remove(0);
+                        }
+                    }
+                } else if key.ends_with("/learner/weights") {
+                    if let Ok(w) = decode::<Weights>(&bytes) {
+                        weights = Some((w.version, Instant::now()));
+                    }
+                }
+            }
+            t = alive_sub.recv_async() => {
+                let Ok(t) = t else { break };
+                let k = t.key_expr().as_str().to_string();
+                match t.kind() {
+                    zenoh::sample::SampleKind::Put => { alive.insert(k); }
+                    zenoh::sample::SampleKind::Delete => { alive.remove(&k); }
+                }
+            }
+            _ = tick.tick() => {
+                let dt = last.elapsed().as_secs_f64();
+                last = Instant::now();
+                println!("== gannet monitor {root} at {:.1} s", start.elapsed().as_secs_f64());
+                let names: Vec<&str> = alive.iter().map(|k| k.rsplit('/').next().unwrap_or(k)).collect();
+                println!("alive: {}", if names.is_empty() { "none".to_string() } else { names.join(", ") });
+                for (k, n) in &counts {
+                    let l = latency_ms.get_mut(k).map(|v| (percentile(v, 0.5), percentile(v, 0.99))).unwrap_or((f64::NAN, f64::NAN));
+                    println!("  {k:<44} {:>8.1} msg/s  latency p50 {:>7.2} ms p99 {:>7.2} ms", *n as f64 / dt, l.0, l.1);
+                }
+                match weights {
+                    Some((v, t)) => println!("weights: version {v}, {:.1} s old", t.elapsed().as_secs_f64()),
+                    None => println!("weights: none seen"),
+                }
+                for r in &results {
+                    println!("  {r}");
+                }
+                counts.values_mut().for_each(|v| *v = 0);
+                latency_ms.values_mut().for_each(Vec::clear);
+                if a.duration.is_some_and(|d| start.elapsed().as_secs_f64() >= d) {
+                    break;
+                }
+            }
+            _ = tokio::signal::ctrl_c() => break,
+        }
+    }
+    session.close().await.map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}

@@ -93,3 +93,68 @@ fn echo_json_names_the_right_types() {
     }
     std::fs::remove_dir_all(&out).ok();
 }
+
+#[test]
+fn monitor_sees_the_services_and_their_rates() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let out = std::env::temp_dir().join(format!("gannet-monitor-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut up = Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args([
+            "up",
+            "--goals",
+            "400",
+            "--oracle-goals",
+            "0",
+            "--quiet",
+            "-l",
+            &endpoint,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    let text = loop {
+        let o = Command::new(env!("CARGO_BIN_EXE_gannet"))
+            .args([
+                "monitor",
+                "--duration",
+                "2",
+                "--mode",
+                "client",
+                "-e",
+                &endpoint,
+                "--no-multicast-scouting",
+            ])
+            .output()
+            .unwrap();
+        if o.status.success() {
+            break String::from_utf8(o.stdout).unwrap();
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "monitor never connected"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let _ = up.kill();
+    let _ = up.wait();
+    assert!(
+        text.contains("alive: controller, experiment, learner, plant, vision"),
+        "{text}"
+    );
+    assert!(
+        text.contains("gannet/oscar6/vision/observation") && text.contains("msg/s"),
+        "{text}"
+    );
+    assert!(text.contains("weights: version"), "{text}");
+    std::fs::remove_dir_all(&out).ok();
+}
