@@ -221,6 +221,7 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
     }
     match result {
         Some(s) if s.success() => Ok(()),
+        None if !procs.iter().any(|p| p.experiment) => Ok(()), // a host without an experiment
         Some(s) => bail!("the experiment ended with {s}"),
         None => bail!("stopped before the experiment finished"),
     }
@@ -236,6 +237,25 @@ mod tests {
         set_flag(&mut a, "--seed", "9".into());
         set_flag(&mut a, "--goals", "3".into());
         assert_eq!(a, vec!["x", "--seed", "9", "--goals", "3"]);
+    }
+
+    #[test]
+    fn the_remote_learner_launch_files_load() {
+        let d =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/remote-learner");
+        let a = LaunchFile::load(&d.join("host-a.toml")).unwrap();
+        assert!(a.process.iter().any(|p| p.args[0] == "experiment"));
+        assert!(!a.process.iter().any(|p| p.args[0] == "learner"));
+        let b = LaunchFile::load(&d.join("host-b.toml")).unwrap();
+        assert_eq!(b.process.len(), 1);
+        assert_eq!(b.process[0].args[0], "learner");
+        for f in ["host-a-client.json5", "host-b-client.json5"] {
+            let o = gannet_bus::ZenohOptions {
+                config: Some(d.join(f)),
+                ..Default::default()
+            };
+            o.to_config().unwrap_or_else(|e| panic!("{f}: {e}"));
+        }
     }
 
     #[test]
