@@ -56,6 +56,24 @@ pub fn decode_any(
     }
 }
 
+/// The received samples of a subscriber.
+type Samples = zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>;
+
+/// A session of a monitoring tool, subscribed to `keyexpr`.
+async fn watch(
+    z: &ZenohArgs,
+    keyexpr: &str,
+) -> Result<(zenoh::Session, zenoh::pubsub::Subscriber<Samples>)> {
+    let session = zenoh::open(z.options().to_config()?)
+        .await
+        .map_err(|e| anyhow!("opening a Zenoh session: {e}"))?;
+    let sub = session
+        .declare_subscriber(keyexpr.to_string())
+        .await
+        .map_err(|e| anyhow!("subscribing to {keyexpr}: {e}"))?;
+    Ok((session, sub))
+}
+
 #[derive(Debug, Clone, clap::Args)]
 pub struct EchoArgs {
     /// Key expression to watch, e.g. 'gannet/**' or 'gannet/oscar6/vision/observation'.
@@ -73,13 +91,7 @@ pub struct EchoArgs {
 
 /// `gannet echo`: every message on matching keys, decoded.
 pub async fn echo(a: EchoArgs) -> Result<()> {
-    let session = zenoh::open(a.zenoh.options().to_config()?)
-        .await
-        .map_err(|e| anyhow!("{e}"))?;
-    let sub = session
-        .declare_subscriber(a.keyexpr.clone())
-        .await
-        .map_err(|e| anyhow!("subscribing to {}: {e}", a.keyexpr))?;
+    let (session, sub) = watch(&a.zenoh, &a.keyexpr).await?;
     let mut n = 0u64;
     loop {
         let sample = tokio::select! {
@@ -127,13 +139,7 @@ pub async fn hz(a: HzArgs) -> Result<()> {
     if !(a.window > 0.0) {
         anyhow::bail!("--window must be positive");
     }
-    let session = zenoh::open(a.zenoh.options().to_config()?)
-        .await
-        .map_err(|e| anyhow!("{e}"))?;
-    let sub = session
-        .declare_subscriber(a.keyexpr.clone())
-        .await
-        .map_err(|e| anyhow!("subscribing to {}: {e}", a.keyexpr))?;
+    let (session, sub) = watch(&a.zenoh, &a.keyexpr).await?;
     let start = Instant::now();
     let mut tick = tokio::time::interval(Duration::from_secs_f64(a.window));
     tick.tick().await;
@@ -201,13 +207,7 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
         Some(r) => gannet_schema::Keys::new(r)?.everything(),
         None => "gannet/**".to_string(),
     };
-    let session = zenoh::open(a.zenoh.options().to_config()?)
-        .await
-        .map_err(|e| anyhow!("{e}"))?;
-    let sub = session
-        .declare_subscriber(root.clone())
-        .await
-        .map_err(|e| anyhow!("{e}"))?;
+    let (session, sub) = watch(&a.zenoh, &root).await?;
     let alive_sub = session
         .liveliness()
         .declare_subscriber(root.clone())

@@ -11,21 +11,22 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-#[test]
-fn echo_json_names_the_right_types() {
+/// Runs the tool `args` (its Zenoh options appended) against a `gannet up` of `goals` goals
+/// that listens on a free port, retrying until the tool connects; returns the tool's stdout.
+fn tool_against_up(goals: &str, args: &[&str]) -> String {
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
         .unwrap()
         .port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let out = std::env::temp_dir().join(format!("gannet-echo-{}", std::process::id()));
+    let out = std::env::temp_dir().join(format!("gannet-tool-{}-{port}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let mut up = Command::new(env!("CARGO_BIN_EXE_gannet"))
         .args([
             "up",
             "--goals",
-            "60",
+            goals,
             "--oracle-goals",
             "0",
             "--quiet",
@@ -41,12 +42,8 @@ fn echo_json_names_the_right_types() {
     let t0 = Instant::now();
     let text = loop {
         let o = Command::new(env!("CARGO_BIN_EXE_gannet"))
+            .args(args)
             .args([
-                "echo",
-                "gannet/**",
-                "--json",
-                "--count",
-                "200",
                 "--mode",
                 "client",
                 "-e",
@@ -60,12 +57,19 @@ fn echo_json_names_the_right_types() {
         }
         assert!(
             t0.elapsed() < Duration::from_secs(60),
-            "echo never connected"
+            "{args:?} never connected"
         );
         std::thread::sleep(Duration::from_millis(50));
     };
     let _ = up.kill();
     let _ = up.wait();
+    std::fs::remove_dir_all(&out).ok();
+    text
+}
+
+#[test]
+fn echo_json_names_the_right_types() {
+    let text = tool_against_up("60", &["echo", "gannet/**", "--json", "--count", "200"]);
     let want = |key: &str| match key.rsplit('/').next().unwrap() {
         "goal" => "Goal",
         "state" => "JointState",
@@ -91,62 +95,11 @@ fn echo_json_names_the_right_types() {
     for t in ["CameraFrame", "Observation", "JointCommand"] {
         assert!(types.contains(t), "{types:?}");
     }
-    std::fs::remove_dir_all(&out).ok();
 }
 
 #[test]
 fn monitor_sees_the_services_and_their_rates() {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let out = std::env::temp_dir().join(format!("gannet-monitor-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let mut up = Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args([
-            "up",
-            "--goals",
-            "400",
-            "--oracle-goals",
-            "0",
-            "--quiet",
-            "-l",
-            &endpoint,
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .current_dir(root())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = Instant::now();
-    let text = loop {
-        let o = Command::new(env!("CARGO_BIN_EXE_gannet"))
-            .args([
-                "monitor",
-                "--duration",
-                "2",
-                "--mode",
-                "client",
-                "-e",
-                &endpoint,
-                "--no-multicast-scouting",
-            ])
-            .output()
-            .unwrap();
-        if o.status.success() {
-            break String::from_utf8(o.stdout).unwrap();
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "monitor never connected"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let _ = up.kill();
-    let _ = up.wait();
+    let text = tool_against_up("400", &["monitor", "--duration", "2"]);
     assert!(
         text.contains("alive: controller, experiment, learner, plant, vision"),
         "{text}"
@@ -156,5 +109,4 @@ fn monitor_sees_the_services_and_their_rates() {
         "{text}"
     );
     assert!(text.contains("weights: version"), "{text}");
-    std::fs::remove_dir_all(&out).ok();
 }
