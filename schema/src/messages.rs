@@ -259,5 +259,4 @@ pub struct GoalResult {
     /// True distance between hand and grasp point after each step, metres, first step first.
     pub errors_m: Vec<f64>,
     pub end: EndReason,
-    pub weights_version: Option<u64>,
 }

@@ -45,7 +45,6 @@ struct Loaded {
     net: Option<Mlp>,
     step_limit: Vec<f64>,
     setpoint_limit: Vec<f64>,
-    version: u64,
 }
 
 #[derive(Debug)]
@@ -130,7 +129,6 @@ impl Controller {
                 net,
                 step_limit: w.step_limit_rad.clone(),
                 setpoint_limit: w.setpoint_limit.clone(),
-                version: w.version,
             },
         );
         // Keep what goals still to come may need.
@@ -263,11 +261,6 @@ impl Controller {
         (0..self.cfg.reach.outputs())
             .map(|_| rng.random_range(-e..=e))
             .collect()
-    }
-
-    /// Version of the weights goal `goal` runs on.
-    pub fn version_for(&self, goal: u32) -> Option<u64> {
-        self.weights_for(goal).map(|l| l.version)
     }
 }
 

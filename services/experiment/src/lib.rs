@@ -185,7 +185,6 @@ pub async fn run(
                     steps: rec.steps,
                     errors_m: rec.errors_m.clone(),
                     end: rec.end,
-                    weights_version: None,
                 })
                 .await?;
             match next {
