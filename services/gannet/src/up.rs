@@ -163,13 +163,33 @@ pub fn prepare_run_folder(out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The default run folder: runs/<unix time>/.
+/// The default run folder: runs/<UTC date-time>/, e.g. runs/20261213-082900/.
 pub fn default_run_folder() -> PathBuf {
-    let ts = std::time::SystemTime::now()
+    let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs())
         .unwrap_or(0);
-    PathBuf::from(format!("runs/{ts}"))
+    PathBuf::from(format!("runs/{}", utc_stamp(secs)))
+}
+
+/// YYYYMMDD-HHMMSS of a Unix time (days to civil date after H. Hinnant).
+pub fn utc_stamp(secs: u64) -> String {
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1_460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
 }
 
 /// Plays one experiment the way the flags ask (over Zenoh unless --no-bus).
@@ -327,4 +347,14 @@ pub fn finish(
         out.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_stamps() {
+        assert_eq!(super::utc_stamp(0), "19700101-000000");
+        assert_eq!(super::utc_stamp(951_782_400), "20000229-000000");
+        assert_eq!(super::utc_stamp(1_797_150_633), "20261213-083033");
+    }
 }
