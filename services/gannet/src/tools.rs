@@ -120,28 +120,49 @@ pub async fn echo(a: EchoArgs) -> Result<()> {
     Ok(())
 }
 
+/// How often a periodic tool reports, and for how long it runs.
 #[derive(Debug, Clone, clap::Args)]
-pub struct HzArgs {
-    /// Key expression to watch.
-    pub keyexpr: String,
+pub struct Every {
     /// Seconds between reports.
     #[arg(long, default_value_t = 1.0)]
     pub window: f64,
     /// Stop after this many seconds.
     #[arg(long)]
     pub duration: Option<f64>,
+}
+
+impl Every {
+    fn check(&self) -> Result<()> {
+        if !(self.window > 0.0) {
+            anyhow::bail!("--window must be positive");
+        }
+        Ok(())
+    }
+    fn interval(&self) -> tokio::time::Interval {
+        tokio::time::interval(Duration::from_secs_f64(self.window))
+    }
+    fn over(&self, start: Instant) -> bool {
+        self.duration
+            .is_some_and(|d| start.elapsed().as_secs_f64() >= d)
+    }
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct HzArgs {
+    /// Key expression to watch.
+    pub keyexpr: String,
+    #[command(flatten)]
+    pub every: Every,
     #[command(flatten)]
     pub zenoh: ZenohArgs,
 }
 
 /// `gannet hz`: messages per second and bytes per message, per key, like `ros2 topic hz`.
 pub async fn hz(a: HzArgs) -> Result<()> {
-    if !(a.window > 0.0) {
-        anyhow::bail!("--window must be positive");
-    }
+    a.every.check()?;
     let (session, sub) = watch(&a.zenoh, &a.keyexpr).await?;
     let start = Instant::now();
-    let mut tick = tokio::time::interval(Duration::from_secs_f64(a.window));
+    let mut tick = a.every.interval();
     tick.tick().await;
     let mut counts: BTreeMap<String, (u64, u64)> = BTreeMap::new();
     let mut last = Instant::now();
@@ -162,7 +183,7 @@ pub async fn hz(a: HzArgs) -> Result<()> {
                     println!("  {k:<48} {:>9.1} msg/s {avg:>8} B/msg", *n as f64 / dt);
                 }
                 counts.values_mut().for_each(|v| *v = (0, 0));
-                if a.duration.is_some_and(|d| start.elapsed().as_secs_f64() >= d) {
+                if a.every.over(start) {
                     break;
                 }
             }
@@ -178,12 +199,8 @@ pub struct MonitorArgs {
     /// The robot to watch (its name in the keys); all robots when not given.
     #[arg(long)]
     pub robot_name: Option<String>,
-    /// Seconds between views.
-    #[arg(long, default_value_t = 1.0)]
-    pub window: f64,
-    /// Stop after this many seconds.
-    #[arg(long)]
-    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub every: Every,
     #[command(flatten)]
     pub zenoh: ZenohArgs,
 }
@@ -200,9 +217,7 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
 /// results, the weights' version and age, and the latency from each message's header stamp
 /// to its arrival here (p50, p99).
 pub async fn monitor(a: MonitorArgs) -> Result<()> {
-    if !(a.window > 0.0) {
-        anyhow::bail!("--window must be positive");
-    }
+    a.every.check()?;
     let root = match &a.robot_name {
         Some(r) => gannet_schema::Keys::new(r)?.everything(),
         None => "gannet/**".to_string(),
@@ -221,7 +236,7 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
     let mut weights: Option<(u64, Instant)> = None;
     let start = Instant::now();
     let mut last = Instant::now();
-    let mut tick = tokio::time::interval(Duration::from_secs_f64(a.window));
+    let mut tick = a.every.interval();
     tick.tick().await;
     loop {
         tokio::select! {
@@ -278,7 +293,7 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
                 }
                 counts.values_mut().for_each(|v| *v = 0);
                 latency_ms.values_mut().for_each(Vec::clear);
-                if a.duration.is_some_and(|d| start.elapsed().as_secs_f64() >= d) {
+                if a.every.over(start) {
                     break;
                 }
             }

@@ -14,11 +14,7 @@ fn root() -> PathBuf {
 /// Runs the tool `args` (its Zenoh options appended) against a `gannet up` of `goals` goals
 /// that listens on a free port, retrying until the tool connects; returns the tool's stdout.
 fn tool_against_up(goals: &str, args: &[&str]) -> String {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = gannet_bus::free_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let out = std::env::temp_dir().join(format!("gannet-tool-{}-{port}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);

@@ -46,11 +46,7 @@ struct Defaults {
 
 #[test]
 fn five_processes_and_a_router_play_the_same_run() {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = gannet_bus::free_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let out = std::env::temp_dir().join(format!("gannet-procs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
@@ -113,11 +109,7 @@ fn five_processes_and_a_router_play_the_same_run() {
 /// the in-thread one, and a process that dies is restarted with a line that says so.
 #[test]
 fn launch_runs_the_loop_and_restarts_what_dies() {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = gannet_bus::free_port().unwrap();
     let shipped = std::fs::read_to_string(root().join("deploy/local.toml")).unwrap();
     let dir = std::env::temp_dir().join(format!("gannet-launch-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
