@@ -19,7 +19,7 @@ async fn a_service_survives_undecodable_payloads() {
     let tester = Bus::open(&client, "testbot", "plant").await.unwrap();
     let keys = tester.keys().clone();
     let (stop, stopped) = shutdown();
-    let task = tokio::spawn(gannet_vision::run(vision, stopped));
+    let task = tokio::spawn(gannet_vision::run(vision, 100, stopped));
     let mut obs = tester
         .subscribe::<Observation>(&keys.observation())
         .await

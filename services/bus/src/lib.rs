@@ -6,6 +6,13 @@
 //!   stamp a header and an encoding on every put, typed subscribers that decode, count and log
 //!   bad payloads and go on, and the service's liveliness token.
 //! - [`Shutdown`]: the signal every service's `run` loop selects on.
+//!
+//! A stream that must not lose data across a restart or a short disconnect (observations, on
+//! their way to the learner) uses Zenoh's advanced publisher and subscriber (zenoh-ext): the
+//! publisher keeps its last samples in a cache and announces its sequence numbers by
+//! heartbeat; the subscriber asks the cache for history when it starts, recovers gaps it
+//! sees, and counts what it could not recover ([`Bus::cached_publisher`],
+//! [`Bus::subscribe_recovering`]).
 
 use std::marker::PhantomData;
 use std::path::PathBuf;
@@ -16,6 +23,10 @@ use thiserror::Error;
 use tokio::sync::{mpsc, watch};
 use zenoh::bytes::Encoding;
 use zenoh::qos::CongestionControl;
+use zenoh_ext::{
+    AdvancedPublisherBuilderExt, AdvancedSubscriberBuilderExt, CacheConfig, HistoryConfig,
+    MissDetectionConfig, RecoveryConfig,
+};
 
 use gannet_schema::{decode, encode, Header, KeyError, Keys, Message};
 
@@ -181,7 +192,32 @@ impl Bus {
             .await
             .map_err(zerr)?;
         Ok(Publisher {
-            inner: p,
+            inner: Inner::Plain(p),
+            _m: PhantomData,
+        })
+    }
+
+    /// A reliable, blocking publisher of `M` on `key` that keeps its last `cache` messages for
+    /// subscribers made by [`Bus::subscribe_recovering`]: one that starts (or restarts) late
+    /// gets them as history, one that misses some (a short disconnect) learns it from the
+    /// heartbeat and gets them back.
+    pub async fn cached_publisher<M: Message>(
+        &self,
+        key: &str,
+        cache: usize,
+    ) -> Result<Publisher<M>, BusError> {
+        let p = self
+            .session
+            .declare_publisher(key.to_string())
+            .congestion_control(CongestionControl::Block)
+            .encoding(Encoding::APPLICATION_OCTET_STREAM.with_schema(M::encoding_schema()))
+            .cache(CacheConfig::default().max_samples(cache.max(1)))
+            .sample_miss_detection(MissDetectionConfig::default().sporadic_heartbeat(HEARTBEAT))
+            .publisher_detection()
+            .await
+            .map_err(zerr)?;
+        Ok(Publisher {
+            inner: Inner::Cached(p),
             _m: PhantomData,
         })
     }
@@ -199,21 +235,65 @@ impl Bus {
         let sub = self
             .session
             .declare_subscriber(key.to_string())
-            .callback(move |sample| {
-                let bytes = sample.payload().to_bytes();
-                match decode::<M>(&bytes) {
-                    Ok(m) => {
-                        let _ = tx.send(m);
-                    }
-                    Err(e) => {
-                        let n = bad2.fetch_add(1, Ordering::Relaxed) + 1;
-                        tracing::warn!(service, key = %sample.key_expr(), bad = n, "dropped a payload: {e}");
-                    }
-                }
+            .callback(move |sample| deliver(&tx, &bad2, service, &sample))
+            .await
+            .map_err(zerr)?;
+        Ok(Subscriber {
+            rx,
+            bad,
+            missed: Arc::default(),
+            _sub: Sub::Plain { _sub: sub },
+        })
+    }
+
+    /// A subscriber of `M` on `key` that gets the history of [`Bus::cached_publisher`]s when it
+    /// starts (and of any that appear later), in order, and recovers messages it missed from
+    /// their caches. Messages that could not be recovered are counted
+    /// ([`Subscriber::missed`]) and logged.
+    pub async fn subscribe_recovering<M: Message + Send + 'static>(
+        &self,
+        key: &str,
+    ) -> Result<Subscriber<M>, BusError> {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let bad = Arc::new(AtomicU64::new(0));
+        let missed = Arc::new(AtomicU64::new(0));
+        let (bad2, missed2) = (bad.clone(), missed.clone());
+        let service = self.service;
+        let sub = self
+            .session
+            .declare_subscriber(key.to_string())
+            .history(HistoryConfig::default().detect_late_publishers())
+            .recovery(RecoveryConfig::default().heartbeat())
+            .subscriber_detection()
+            .callback(move |sample| deliver(&tx, &bad2, service, &sample))
+            .await
+            .map_err(zerr)?;
+        let ke = key.to_string();
+        let listener = sub
+            .sample_miss_listener()
+            .callback(move |miss| {
+                let n = missed2.fetch_add(u64::from(miss.nb()), Ordering::Relaxed)
+                    + u64::from(miss.nb());
+                tracing::warn!(
+                    service,
+                    key = %ke,
+                    source = ?miss.source(),
+                    missed = miss.nb(),
+                    total = n,
+                    "messages lost for good (gone from the publisher's cache)"
+                );
             })
             .await
             .map_err(zerr)?;
-        Ok(Subscriber { rx, bad, _sub: sub })
+        Ok(Subscriber {
+            rx,
+            bad,
+            missed,
+            _sub: Sub::Recovering {
+                _sub: sub,
+                _misses: listener,
+            },
+        })
     }
 
     /// Answers queries on `key` with the latest message handed to [`Latest::set`], so a
@@ -277,6 +357,23 @@ impl Bus {
         Ok(out)
     }
 
+    /// Watches the liveliness token `key` (for instance `Keys::alive("learner")`): `true`
+    /// when it appears (or already exists), `false` when it goes.
+    pub async fn presence(&self, key: &str) -> Result<Presence, BusError> {
+        let (tx, rx) = mpsc::unbounded_channel();
+        let sub = self
+            .session
+            .liveliness()
+            .declare_subscriber(key.to_string())
+            .history(true)
+            .callback(move |sample| {
+                let _ = tx.send(sample.kind() == zenoh::sample::SampleKind::Put);
+            })
+            .await
+            .map_err(zerr)?;
+        Ok(Presence { rx, _sub: sub })
+    }
+
     /// Declares `gannet/<robot>/alive/<service>`; dropped when the returned token is.
     pub async fn alive(&self) -> Result<zenoh::liveliness::LivelinessToken, BusError> {
         self.session
@@ -291,16 +388,58 @@ impl Bus {
     }
 }
 
+/// How often a cached publisher tells its subscribers its last sequence number (only when it
+/// changed), so that they notice a lost tail.
+const HEARTBEAT: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// Decodes one sample for a subscriber; counts and logs what does not decode.
+fn deliver<M: Message>(
+    tx: &mpsc::UnboundedSender<M>,
+    bad: &AtomicU64,
+    service: &str,
+    sample: &zenoh::sample::Sample,
+) {
+    match decode::<M>(&sample.payload().to_bytes()) {
+        Ok(m) => {
+            let _ = tx.send(m);
+        }
+        Err(e) => {
+            let n = bad.fetch_add(1, Ordering::Relaxed) + 1;
+            tracing::warn!(service, key = %sample.key_expr(), bad = n, "dropped a payload: {e}");
+        }
+    }
+}
+
 /// Publishes messages of one type.
-#[derive(Debug)]
 pub struct Publisher<M> {
-    inner: zenoh::pubsub::Publisher<'static>,
+    inner: Inner,
     _m: PhantomData<fn(M)>,
+}
+
+enum Inner {
+    Plain(zenoh::pubsub::Publisher<'static>),
+    Cached(zenoh_ext::AdvancedPublisher<'static>),
+}
+
+impl<M> std::fmt::Debug for Publisher<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (kind, key) = match &self.inner {
+            Inner::Plain(p) => ("plain", p.key_expr().as_str()),
+            Inner::Cached(p) => ("cached", p.key_expr().as_str()),
+        };
+        f.debug_struct("Publisher")
+            .field("kind", &kind)
+            .field("key", &key)
+            .finish()
+    }
 }
 
 impl<M: Message> Publisher<M> {
     pub async fn put(&self, msg: &M) -> Result<(), BusError> {
-        self.inner.put(encode(msg)).await.map_err(zerr)
+        match &self.inner {
+            Inner::Plain(p) => p.put(encode(msg)).await.map_err(zerr),
+            Inner::Cached(p) => p.put(encode(msg)).await.map_err(zerr),
+        }
     }
 }
 
@@ -321,11 +460,36 @@ impl<M: Message> Latest<M> {
 }
 
 /// Receives decoded messages of one type.
-#[derive(Debug)]
 pub struct Subscriber<M> {
     rx: mpsc::UnboundedReceiver<M>,
     bad: Arc<AtomicU64>,
-    _sub: zenoh::pubsub::Subscriber<()>,
+    missed: Arc<AtomicU64>,
+    _sub: Sub,
+}
+
+/// Held for its `Drop`, which undeclares the subscription.
+enum Sub {
+    Plain {
+        _sub: zenoh::pubsub::Subscriber<()>,
+    },
+    Recovering {
+        _sub: zenoh_ext::AdvancedSubscriber<()>,
+        _misses: zenoh_ext::SampleMissListener<()>,
+    },
+}
+
+impl<M> std::fmt::Debug for Subscriber<M> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = match &self._sub {
+            Sub::Plain { .. } => "plain",
+            Sub::Recovering { .. } => "recovering",
+        };
+        f.debug_struct("Subscriber")
+            .field("kind", &kind)
+            .field("undecodable", &self.undecodable())
+            .field("missed", &self.missed())
+            .finish()
+    }
 }
 
 impl<M> Subscriber<M> {
@@ -336,6 +500,24 @@ impl<M> Subscriber<M> {
     /// Payloads on this key that did not decode.
     pub fn undecodable(&self) -> u64 {
         self.bad.load(Ordering::Relaxed)
+    }
+    /// Messages a recovering subscriber knows it lost for good (0 for a plain one).
+    pub fn missed(&self) -> u64 {
+        self.missed.load(Ordering::Relaxed)
+    }
+}
+
+/// Appearances (`true`) and departures (`false`) of a liveliness token, see [`Bus::presence`].
+#[derive(Debug)]
+pub struct Presence {
+    rx: mpsc::UnboundedReceiver<bool>,
+    _sub: zenoh::pubsub::Subscriber<()>,
+}
+
+impl Presence {
+    /// The next change; `None` when the session closed.
+    pub async fn recv(&mut self) -> Option<bool> {
+        self.rx.recv().await
     }
 }
 

@@ -31,6 +31,10 @@ pub struct ControllerConfig {
     pub seed: u64,
     /// Lockstep: goal k runs on the weights trained on goals up to k − lag.
     pub weights_lag: u32,
+    /// The service's patience: with no learner alive for this long (at the start, or after
+    /// it went), the controller stops waiting for the weights of goal k − lag and goes on with
+    /// the newest it holds.
+    pub learner_grace_s: f64,
 }
 
 /// Why weights were refused.
@@ -55,6 +59,8 @@ pub struct Controller {
     weights: BTreeMap<Option<u32>, Loaded>,
     pending: VecDeque<Observation>,
     newest_version: Option<u64>,
+    /// Wait for the weights of goal k − lag (a learner is there to make them).
+    wait_for_learner: bool,
 }
 
 impl Controller {
@@ -65,7 +71,16 @@ impl Controller {
             weights: BTreeMap::new(),
             pending: VecDeque::new(),
             newest_version: None,
+            wait_for_learner: true,
         }
+    }
+
+    /// Whether a learner is there to wait for. Without one, every goal runs on the newest
+    /// weights held (or explores, before any); with one, goal k waits for the weights trained
+    /// through k − lag. Returns the commands that became possible.
+    pub fn set_learner_present(&mut self, present: bool) -> Vec<JointCommand> {
+        self.wait_for_learner = present;
+        self.drain()
     }
 
     /// Version of the newest weights accepted.
@@ -182,7 +197,7 @@ impl Controller {
                 Readiness::Drop
             };
         }
-        if matches!(self.cfg.policy, Policy::Oracle { .. }) {
+        if matches!(self.cfg.policy, Policy::Oracle { .. }) || !self.wait_for_learner {
             return Readiness::Go;
         }
         match o.goal.checked_sub(self.cfg.weights_lag) {
@@ -203,6 +218,9 @@ impl Controller {
     }
 
     fn weights_for(&self, goal: u32) -> Option<&Loaded> {
+        if !self.wait_for_learner {
+            return self.weights.values().next_back();
+        }
         let need = goal.checked_sub(self.cfg.weights_lag)?;
         self.weights
             .range(..=Some(need))
@@ -297,6 +315,7 @@ mod tests {
             explore_rad: 0.05,
             seed: 1,
             weights_lag: 2,
+            learner_grace_s: 5.0,
         }
     }
 
@@ -376,6 +395,34 @@ mod tests {
         ));
         limit(&mut want, &[0.1; 3]);
         assert_eq!(cmds[0].values, want);
+    }
+
+    #[test]
+    fn without_a_learner_goals_run_on_the_newest_weights() {
+        let mut c = Controller::new(cfg());
+        let net = Mlp::new(&[8, 4, 3], 0).unwrap();
+        c.on_weights(weights(1, Some(0), Some(&net))).unwrap();
+        c.on_goal(goal(9));
+        assert!(
+            c.on_observation(obs(9, 0)).is_empty(),
+            "goal 9 waits for the weights of goal 7 while a learner is there"
+        );
+        let cmds = c.set_learner_present(false);
+        assert_eq!(cmds.len(), 1, "the learner went: the waiting step goes on");
+        let mut want = net.eval(&c.cfg.reach.input(
+            &obs(9, 0).xi,
+            &goal(9).desired,
+            &obs(9, 0).joints_rad,
+        ));
+        limit(&mut want, &[0.1; 3]);
+        assert_eq!(
+            cmds[0].values, want,
+            "on the last weights, not a random move"
+        );
+        // Back again: the next goal waits for its weights once more.
+        assert!(c.set_learner_present(true).is_empty());
+        c.on_goal(goal(10));
+        assert!(c.on_observation(obs(10, 0)).is_empty());
     }
 
     #[test]

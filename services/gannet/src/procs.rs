@@ -146,7 +146,9 @@ pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
     let stop = ctrl_c();
     match cmd {
         ServiceCommand::Plant(_) => gannet_plant::run(bus, setup.plant(), stop).await?,
-        ServiceCommand::Vision(_) => gannet_vision::run(bus, stop).await?,
+        ServiceCommand::Vision(_) => {
+            gannet_vision::run(bus, setup.tuning.observation_cache, stop).await?
+        }
         ServiceCommand::Controller { controller, .. } => {
             gannet_controller::run(bus, setup.controller(controller), stop).await?
         }

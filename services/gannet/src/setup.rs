@@ -80,6 +80,14 @@ pub struct Tuning {
     /// Gaussian noise on the observed area, relative (standard deviation).
     #[arg(long, default_value_t = 0.0)]
     pub noise_area: f64,
+    /// Seconds the controller waits for a learner that is not alive (at the start, or after
+    /// it went) before it goes on with the newest weights it holds.
+    #[arg(long, default_value_t = 5.0)]
+    pub learner_grace: f64,
+    /// Observations vision keeps for a learner that restarts or briefly loses the network
+    /// (≈ 100 bytes each; 50000 cover ~15 s of the loop at full speed).
+    #[arg(long, default_value_t = 50_000)]
+    pub observation_cache: usize,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -128,6 +136,12 @@ impl Setup {
         if tuning.bins_xi == 0 || tuning.bins_area == 0 || tuning.bins_joint == 0 {
             bail!("--bins-xi, --bins-area and --bins-joint must be at least 1");
         }
+        if !(tuning.learner_grace >= 0.0) {
+            bail!("--learner-grace must be zero or more seconds");
+        }
+        if tuning.observation_cache == 0 {
+            bail!("--observation-cache must be at least 1");
+        }
         if tuning.noise_px < 0.0 || tuning.noise_area < 0.0 {
             bail!("--noise-px and --noise-area cannot be negative");
         }
@@ -173,6 +187,7 @@ impl Setup {
             explore_rad: self.tuning.explore_rad,
             seed: self.seed,
             weights_lag: 2,
+            learner_grace_s: self.tuning.learner_grace,
         }
     }
 

@@ -117,7 +117,11 @@ pub async fn run_over_zenoh(
     let learner_bus = Bus::open(&client, robot, "learner").await?;
     let exp_bus = Bus::open(&client, robot, "experiment").await?;
     let plant = tokio::spawn(gannet_plant::run(plant_bus, setup.plant(), stopped.clone()));
-    let vision = tokio::spawn(gannet_vision::run(vision_bus, stopped.clone()));
+    let vision = tokio::spawn(gannet_vision::run(
+        vision_bus,
+        setup.tuning.observation_cache,
+        stopped.clone(),
+    ));
     let ctl = tokio::spawn(gannet_controller::run(
         ctl_bus,
         setup.controller(which),

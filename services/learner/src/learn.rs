@@ -69,8 +69,14 @@ pub struct LearnerState {
     pub net: Option<NetParams>,
     pub version: u64,
     pub trained_through_goal: Option<u32>,
-    /// Observations taken in, over the learner's whole life.
+    /// Observations of the goals learned so far (through `trained_through_goal`), over the
+    /// learner's whole life, each counted once however often it was replayed.
     pub observations: u64,
+    /// Observations of those goals that never arrived: gaps in the frame numbers of a goal
+    /// (each goal's frames are numbered from 0).
+    pub missed_frames: u64,
+    /// Goals that never arrived at all (gaps in the goal numbers).
+    pub missed_goals: u64,
     pub last_cost: f64,
     /// Largest change of each observation feature over any pair taken in.
     pub feature_span: [f64; 3],
@@ -82,6 +88,17 @@ pub struct LearnerState {
     pub changes: u32,
     /// Goals in a row whose samples surprised the network.
     pub surprised_in_a_row: u32,
+}
+
+/// The goal whose observations are coming in.
+#[derive(Debug)]
+struct Current {
+    goal: u32,
+    frames: Vec<Observation>,
+    /// Frames of this goal that never arrived.
+    missed_frames: u64,
+    /// Goals that never arrived between the one before and this one.
+    missed_goals: u64,
 }
 
 /// One retraining, for the logs and the bench.
@@ -103,7 +120,10 @@ pub struct Retrain {
 pub struct Learner {
     pub cfg: LearnerConfig,
     pub state: LearnerState,
-    current: Option<(u32, Vec<Observation>)>,
+    current: Option<Current>,
+    /// (goal, frame) of the last observation taken in; `u32::MAX` as the frame stands for
+    /// "the whole goal", after a resume.
+    last: Option<(u32, u32)>,
     /// With [`BinKey::StartAndEnd`]: the partition of the end ξ[k], whose cell number becomes
     /// one more entry of the bin key.
     end_bins: Option<Bins>,
@@ -128,6 +148,8 @@ impl Learner {
             version: 0,
             trained_through_goal: None,
             observations: 0,
+            missed_frames: 0,
+            missed_goals: 0,
             last_cost: f64::NAN,
             feature_span: [0.0; 3],
             last_fit: f64::NAN,
@@ -145,32 +167,60 @@ impl Learner {
                     .collect(),
             )),
         };
+        let last = state.trained_through_goal.map(|g| (g, u32::MAX));
         Self {
             cfg,
             state,
             current: None,
+            last,
             end_bins,
         }
     }
 
     /// Takes one observation. When it is the first of a new goal, the previous goal is over
-    /// and is returned with its frames, for [`Learner::learn`].
+    /// and is returned with its frames, for [`Learner::learn`]. An observation at or before the
+    /// last one taken in is a replay (history after a restart, a recovered duplicate) and is
+    /// ignored; a gap in the goal or frame numbers is counted as missed.
     pub fn on_observation(&mut self, o: Observation) -> Option<(u32, Vec<Observation>)> {
-        self.state.observations += 1;
-        if let Some(done) = self.state.trained_through_goal {
-            if o.goal <= done {
-                return None; // already learned (a replay after a restart)
-            }
+        let at = (o.goal, o.frame);
+        if self.last.is_some_and(|last| at <= last) {
+            return None;
         }
+        let (missed_goals, missed_frames) = match self.last {
+            None => (o.goal, o.frame),
+            Some((g, f)) if g == o.goal => (0, o.frame - f - 1),
+            Some((g, _)) => (o.goal - g - 1, o.frame),
+        };
+        if missed_goals > 0 || missed_frames > 0 {
+            tracing::warn!(
+                goal = o.goal,
+                frame = o.frame,
+                missed_goals,
+                missed_frames,
+                "learner: observations missing before this one"
+            );
+        }
+        self.last = Some(at);
+        // The counts enter the state with their goal, when it is learned (and saved), so a
+        // resumed learner that replays the goal does not count it twice.
         match &mut self.current {
-            Some((g, frames)) if *g == o.goal => {
-                frames.push(o);
+            Some(c) if c.goal == o.goal => {
+                c.frames.push(o);
+                c.missed_frames += u64::from(missed_frames);
                 None
             }
-            Some((g, _)) if o.goal < *g => None,
             _ => {
-                let goal = o.goal;
-                self.current.replace((goal, vec![o]))
+                let next = Current {
+                    goal: o.goal,
+                    frames: vec![o],
+                    missed_frames: u64::from(missed_frames),
+                    missed_goals: u64::from(missed_goals),
+                };
+                let done = self.current.replace(next)?;
+                self.state.observations += done.frames.len() as u64;
+                self.state.missed_frames += done.missed_frames;
+                self.state.missed_goals += done.missed_goals;
+                Some((done.goal, done.frames))
             }
         }
     }
@@ -460,5 +510,59 @@ mod tests {
         }
         let (g, frames) = again.on_observation(obs(2, 0)).unwrap();
         assert_eq!((g, frames.len()), (1, 10));
+        assert_eq!(
+            (again.state.observations, again.state.missed_frames),
+            (20, 0)
+        );
+    }
+
+    #[test]
+    fn replays_count_once_and_gaps_count_as_missed() {
+        let mut l = Learner::new(cfg(), None);
+        // Goal 0 with frame 4 lost, and two frames delivered twice.
+        for f in [0, 1, 2, 2, 3, 5, 6, 6] {
+            assert!(l.on_observation(obs(0, f)).is_none());
+        }
+        // Goal 1 never arrives; goal 2 arrives from its frame 2.
+        let (g, frames) = l.on_observation(obs(2, 2)).unwrap();
+        assert_eq!((g, frames.len()), (0, 6));
+        assert_eq!(
+            (
+                l.state.observations,
+                l.state.missed_frames,
+                l.state.missed_goals
+            ),
+            (6, 1, 0),
+            "counts enter with their goal"
+        );
+        l.learn(g, &frames);
+        let saved = l.state.clone();
+        l.on_observation(obs(2, 3));
+        l.on_observation(obs(3, 0));
+        assert_eq!(
+            (
+                l.state.observations,
+                l.state.missed_frames,
+                l.state.missed_goals
+            ),
+            (8, 3, 1)
+        );
+        // A learner resumed from the state saved after goal 0 replays goal 2 and counts the
+        // same, not twice.
+        let mut again = Learner::new(cfg(), Some(saved));
+        for f in [0, 1, 2, 2, 3] {
+            again.on_observation(obs(0, f));
+        }
+        again.on_observation(obs(2, 2));
+        again.on_observation(obs(2, 3));
+        again.on_observation(obs(3, 0));
+        assert_eq!(
+            (
+                again.state.observations,
+                again.state.missed_frames,
+                again.state.missed_goals
+            ),
+            (8, 3, 1)
+        );
     }
 }

@@ -8,6 +8,11 @@
 //! warm-starts from the current weights. The state (bins, weights) lives in a state directory,
 //! written atomically after every retrain, and a restarted learner resumes from it.
 //!
+//! Observations come through a recovering subscriber: on start it gets vision's cache as
+//! history (a restarted learner catches up on what came while it was down), and a short
+//! disconnect is repaired from the same cache. Replays are taken once; gaps in the goal and
+//! frame numbers are counted in the state (`missed_frames`, `missed_goals`) and logged.
+//!
 //! The latest weights are also answered on query, so a controller that starts late gets them
 //! at once. [`learn`] is the pure logic, [`store`] the state directory, [`run`] the service.
 
@@ -46,7 +51,11 @@ pub async fn run(
     };
     let was_resumed = resumed.is_some();
     let mut learner = Learner::new(cfg, resumed);
-    let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
+    // History from vision's cache on start (what came while this learner was down), and
+    // recovery of what a short disconnect loses.
+    let mut obs = bus
+        .subscribe_recovering::<Observation>(&keys.observation())
+        .await?;
     let out = bus.publisher::<Weights>(&keys.weights()).await?;
     let latest = bus.latest::<Weights>(&keys.weights()).await?;
     let _alive = bus.alive().await?;
@@ -83,10 +92,30 @@ pub async fn run(
             tracing::error!("learner could not save its state: {e}");
         }
         tracing::debug!(?r, "retrained");
+        if goal % 100 == 0 {
+            tracing::info!(
+                goal,
+                version = learner.state.version,
+                observations = learner.state.observations,
+                missed_frames = learner.state.missed_frames,
+                missed_goals = learner.state.missed_goals,
+                lost_in_transport = obs.missed(),
+                "learner"
+            );
+        }
         let mut w = w;
         w.header = bus.header();
         latest.set(&w);
         out.put(&w).await?;
     }
+    tracing::info!(
+        version = learner.state.version,
+        trained_through_goal = ?learner.state.trained_through_goal,
+        observations = learner.state.observations,
+        missed_frames = learner.state.missed_frames,
+        missed_goals = learner.state.missed_goals,
+        lost_in_transport = obs.missed(),
+        "learner stops"
+    );
     Ok(())
 }

@@ -9,7 +9,7 @@ use crate::learn::LearnerState;
 
 const FILE: &str = "learner-state.postcard";
 /// Bumped when [`LearnerState`]'s layout changes.
-const FORMAT: u16 = 1;
+const FORMAT: u16 = 2;
 
 #[derive(Debug, Error)]
 pub enum StoreError {
@@ -87,6 +87,8 @@ mod tests {
             version: 4,
             trained_through_goal: Some(3),
             observations: 99,
+            missed_frames: 1,
+            missed_goals: 0,
             last_cost: 0.5,
             feature_span: [1.0, 2.0, 3.0],
             last_fit: 0.1,

@@ -3,7 +3,9 @@
 //! The logic ([`blob`]) is pure: the largest 8-connected blob of white pixels, its centroid
 //! relative to the image centre and its area, both in pixels, and whether it touches the
 //! border. The service ([`run`]) subscribes to `plant/frame` and publishes
-//! `vision/observation`; it knows nothing about robots.
+//! `vision/observation` through a cached publisher, so that a learner that restarts or loses
+//! the network for a moment gets the observations it missed (the last `cache` of them); it
+//! knows nothing about robots.
 
 pub mod blob;
 
@@ -13,10 +15,12 @@ use gannet_bus::{Bus, BusError, Shutdown};
 use gannet_schema::{CameraFrame, Observation};
 
 /// Runs the vision service until `shutdown` fires or its input closes.
-pub async fn run(bus: Bus, mut shutdown: Shutdown) -> Result<(), BusError> {
+pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), BusError> {
     let keys = bus.keys().clone();
     let mut frames = bus.subscribe::<CameraFrame>(&keys.frame()).await?;
-    let out = bus.publisher::<Observation>(&keys.observation()).await?;
+    let out = bus
+        .cached_publisher::<Observation>(&keys.observation(), cache)
+        .await?;
     let _alive = bus.alive().await?;
     loop {
         tokio::select! {
