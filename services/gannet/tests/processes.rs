@@ -3,46 +3,14 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+mod common;
 
-use clap::Parser;
+use std::process::Command;
+use std::time::Duration;
 
+use common::{default_setup, records, root, spawn, wait, Kill};
 use gannet::lockstep;
-use gannet::setup::{ControllerArg, Setup, Tuning};
-use gannet_experiment::GoalRecord;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-struct Kill(Vec<Child>);
-
-impl Drop for Kill {
-    fn drop(&mut self) {
-        for c in &mut self.0 {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(args)
-        .current_dir(root())
-        .stdout(Stdio::null())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .expect("gannet starts")
-}
-
-#[derive(Debug, Parser)]
-struct Defaults {
-    #[command(flatten)]
-    tuning: Tuning,
-}
+use gannet::setup::ControllerArg;
 
 #[test]
 fn five_processes_and_a_router_play_the_same_run() {
@@ -80,26 +48,12 @@ fn five_processes_and_a_router_play_the_same_run() {
     ];
     a.extend(client);
     let mut exp = spawn(&a);
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = exp.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "the experiment did not finish"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = wait(&mut exp, Duration::from_secs(120), "the experiment");
     assert!(status.success());
     drop(kids);
 
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let over_processes: Vec<GoalRecord> = serde_json::from_value(report["goals"].clone()).unwrap();
-    std::env::set_current_dir(root()).unwrap();
-    let tuning = Defaults::parse_from(["gannet"]).tuning;
-    let setup = Setup::load(&root().join("deploy/robots/oscar6.urdf"), None, 5, tuning).unwrap();
+    let over_processes = records(&out);
+    let setup = default_setup(5);
     let direct = lockstep::run(&setup, ControllerArg::Learned, 10, 800, 45.0, |_| {}).unwrap();
     assert_eq!(over_processes, direct);
     std::fs::remove_dir_all(&out).ok();
@@ -145,12 +99,8 @@ fn launch_runs_the_loop_and_restarts_what_dies() {
         stderr.contains("[launch] flaky exited") && stderr.contains("restarting in"),
         "{stderr}"
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let launched: Vec<GoalRecord> = serde_json::from_value(report["goals"].clone()).unwrap();
-    std::env::set_current_dir(root()).unwrap();
-    let tuning = Defaults::parse_from(["gannet"]).tuning;
-    let setup = Setup::load(&root().join("deploy/robots/oscar6.urdf"), None, 6, tuning).unwrap();
+    let launched = records(&out);
+    let setup = default_setup(6);
     let direct = lockstep::run(&setup, ControllerArg::Learned, 8, 800, 45.0, |_| {}).unwrap();
     assert_eq!(launched, direct);
     std::fs::remove_dir_all(&dir).ok();

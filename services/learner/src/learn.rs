@@ -225,6 +225,26 @@ impl Learner {
         }
     }
 
+    /// Goals before the current one that never arrived (they were lost, or came while this
+    /// learner was down and are gone from vision's cache) will never be learned. Declares the
+    /// weights trained through the goal before the current one, so that a controller waiting
+    /// for the weights of those goals goes on; `None` when nothing is missing. Call it after
+    /// learning the goal [`Learner::on_observation`] returned, if any.
+    pub fn close_missing(&mut self) -> Option<Weights> {
+        let through = self.current.as_ref()?.goal.checked_sub(1)?;
+        if self.state.trained_through_goal >= Some(through) {
+            return None;
+        }
+        tracing::warn!(
+            through,
+            had = ?self.state.trained_through_goal,
+            "learner: goals never arrived; the weights stand for them"
+        );
+        self.state.trained_through_goal = Some(through);
+        self.state.version += 1;
+        Some(self.weights())
+    }
+
     /// Turns a finished goal into samples (every pair of usable frames j < k), bins them,
     /// retrains from the current weights and returns the new weights.
     pub fn learn(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
@@ -335,7 +355,7 @@ impl Learner {
             self.state.net = Some(net.to_wire());
         }
         self.state.version += 1;
-        self.state.trained_through_goal = Some(goal);
+        self.state.trained_through_goal = self.state.trained_through_goal.max(Some(goal));
         self.state.last_cost = cost;
         let retrain = Retrain {
             goal,
@@ -564,5 +584,30 @@ mod tests {
             ),
             (8, 3, 1)
         );
+    }
+
+    #[test]
+    fn goals_that_never_arrive_are_closed_so_the_controller_can_go_on() {
+        let mut l = Learner::new(cfg(), None);
+        for f in 0..10 {
+            l.on_observation(obs(0, f));
+        }
+        let (g, frames) = l.on_observation(obs(1, 0)).unwrap();
+        let (w, _) = l.learn(g, &frames);
+        assert_eq!(l.close_missing(), None, "nothing missing");
+        // Goals 1 (from frame 1) to 4 lost: goal 5 arrives. Goal 1's one frame is learned,
+        // then the weights stand for goals through 4.
+        let (g, frames) = l.on_observation(obs(5, 0)).unwrap();
+        assert_eq!((g, frames.len()), (1, 1));
+        l.learn(g, &frames);
+        let closed = l.close_missing().unwrap();
+        assert_eq!(closed.trained_through_goal, Some(4));
+        assert_eq!(closed.version, w.version + 2);
+        assert_eq!(l.close_missing(), None);
+        // A learner resumed from that state takes goal 5 as new, and nothing before it.
+        let mut again = Learner::new(cfg(), Some(l.state.clone()));
+        assert!(again.on_observation(obs(4, 3)).is_none());
+        assert!(again.on_observation(obs(5, 0)).is_none());
+        assert_eq!(again.close_missing(), None);
     }
 }

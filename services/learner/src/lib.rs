@@ -59,54 +59,59 @@ pub async fn run(
     let out = bus.publisher::<Weights>(&keys.weights()).await?;
     let latest = bus.latest::<Weights>(&keys.weights()).await?;
     let _alive = bus.alive().await?;
+    let publish = |mut w: Weights| {
+        w.header = bus.header();
+        latest.set(&w);
+        let out = &out;
+        async move { out.put(&w).await }
+    };
     if was_resumed {
         tracing::info!(
             version = learner.state.version,
             samples = learner.state.bins.len(),
             "learner resumed from its state directory"
         );
-        let mut w = learner.weights();
-        w.header = bus.header();
-        latest.set(&w);
-        out.put(&w).await?;
+        publish(learner.weights()).await?;
     }
     loop {
         let o = tokio::select! {
             _ = shutdown.wait() => break,
             o = obs.recv() => match o { Some(o) => o, None => break },
         };
-        let Some((goal, frames)) = learner.on_observation(o) else {
-            continue;
-        };
-        let dir = state_dir.clone();
-        let (back, w, r) = tokio::task::spawn_blocking(move || {
-            let (w, r) = learner.learn(goal, &frames);
-            let saved = dir.as_deref().map(|d| store::save(d, &learner.state));
-            (learner, w, (r, saved))
-        })
-        .await
-        .map_err(|e| LearnerError::Task(e.to_string()))?;
-        learner = back;
-        let (r, saved) = r;
-        if let Some(Err(e)) = saved {
-            tracing::error!("learner could not save its state: {e}");
+        if let Some((goal, frames)) = learner.on_observation(o) {
+            let dir = state_dir.clone();
+            let (back, w, r) = tokio::task::spawn_blocking(move || {
+                let (w, r) = learner.learn(goal, &frames);
+                let saved = dir.as_deref().map(|d| store::save(d, &learner.state));
+                (learner, w, (r, saved))
+            })
+            .await
+            .map_err(|e| LearnerError::Task(e.to_string()))?;
+            learner = back;
+            let (r, saved) = r;
+            if let Some(Err(e)) = saved {
+                tracing::error!("learner could not save its state: {e}");
+            }
+            tracing::debug!(?r, "retrained");
+            if goal % 100 == 0 {
+                tracing::info!(
+                    goal,
+                    version = learner.state.version,
+                    observations = learner.state.observations,
+                    missed_frames = learner.state.missed_frames,
+                    missed_goals = learner.state.missed_goals,
+                    lost_in_transport = obs.missed(),
+                    "learner"
+                );
+            }
+            publish(w).await?;
         }
-        tracing::debug!(?r, "retrained");
-        if goal % 100 == 0 {
-            tracing::info!(
-                goal,
-                version = learner.state.version,
-                observations = learner.state.observations,
-                missed_frames = learner.state.missed_frames,
-                missed_goals = learner.state.missed_goals,
-                lost_in_transport = obs.missed(),
-                "learner"
-            );
+        if let Some(w) = learner.close_missing() {
+            if let Some(Err(e)) = state_dir.as_deref().map(|d| store::save(d, &learner.state)) {
+                tracing::error!("learner could not save its state: {e}");
+            }
+            publish(w).await?;
         }
-        let mut w = w;
-        w.header = bus.header();
-        latest.set(&w);
-        out.put(&w).await?;
     }
     tracing::info!(
         version = learner.state.version,

@@ -1,0 +1,80 @@
+//! What the process tests share: the checkout, spawning `gannet`, killing what was spawned.
+
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+
+use gannet::setup::{Setup, Tuning};
+
+/// The checkout (the shipped `deploy/` is found from it).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Children killed (and reaped) when dropped, so a failing test leaves nothing behind.
+pub struct Kill(pub Vec<Child>);
+
+impl Drop for Kill {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// `gannet ARGS` from the checkout, its stdout dropped, its stderr shown.
+pub fn spawn(args: &[&str]) -> Child {
+    spawn_with(Command::new(env!("CARGO_BIN_EXE_gannet")).args(args))
+}
+
+/// Spawns a prepared command from the checkout, stdout dropped, stderr shown.
+pub fn spawn_with(cmd: &mut Command) -> Child {
+    cmd.current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .expect("gannet starts")
+}
+
+/// Waits for `child` to exit, at most `limit`.
+pub fn wait(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
+    let t0 = Instant::now();
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        assert!(t0.elapsed() < limit, "{what} did not finish in {limit:?}");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[derive(Debug, Parser)]
+struct Defaults {
+    #[command(flatten)]
+    tuning: Tuning,
+}
+
+/// The default setup of the shipped OSCAR-6 with `seed`.
+pub fn default_setup(seed: u64) -> Setup {
+    std::env::set_current_dir(root()).unwrap();
+    let tuning = Defaults::parse_from(["gannet"]).tuning;
+    Setup::load(
+        &root().join("deploy/robots/oscar6.urdf"),
+        None,
+        seed,
+        tuning,
+    )
+    .unwrap()
+}
+
+/// The goal records of a run folder's report.json.
+pub fn records(out: &Path) -> Vec<gannet_experiment::GoalRecord> {
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    serde_json::from_value(report["goals"].clone()).unwrap()
+}
