@@ -1,9 +1,11 @@
 //! The `gannet` binary's library: flags to configurations ([`setup`]), `gannet up` ([`up`])
 //! the bus-free lockstep loop used by tests and sweeps ([`lockstep`]), and each service as
-//! its own process ([`procs`]), and the monitoring tools ([`tools`]).
+//! its own process ([`procs`]), the monitoring tools ([`tools`]) and two hosts on one machine
+//! for tests and benchmarks ([`netns`]).
 
 pub mod launch;
 pub mod lockstep;
+pub mod netns;
 pub mod procs;
 pub mod setup;
 pub mod tools;

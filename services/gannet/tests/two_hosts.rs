@@ -1,0 +1,132 @@
+//! Two hosts for real: two network namespaces joined by a veth pair, the router, plant,
+//! vision, controller and experiment in one, the learner in the other, connected only by TCP
+//! through the router. The run learns, equals the in-thread run of its seed, survives its
+//! link going down for a moment without losing an observation, and `gannet echo` on host A
+//! sees the weights versions advance. Needs root and `ip`; skips with a message elsewhere.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::Duration;
+
+use common::{default_setup, records, root, spawn_with, wait, Kill};
+use gannet::lockstep;
+use gannet::netns::TwoHosts;
+use gannet::setup::ControllerArg;
+use gannet_experiment::report::mean_errors;
+
+const GOALS: u32 = 100;
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+const SEED: &str = "9";
+
+#[test]
+fn the_learner_on_another_host_teaches_the_controller() {
+    if let Some(why) = TwoHosts::unavailable() {
+        eprintln!("skipped: {why}");
+        return;
+    }
+    let hosts = TwoHosts::create(std::process::id()).unwrap();
+    let bin = Path::new(env!("CARGO_BIN_EXE_gannet"));
+    let dir = std::env::temp_dir().join(format!("gannet-two-hosts-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let endpoint = format!("tcp/{}:7447", hosts.addr_a);
+    let client = [
+        "--mode",
+        "client",
+        "-e",
+        endpoint.as_str(),
+        "--no-multicast-scouting",
+        "--seed",
+        SEED,
+    ];
+    let on =
+        |ns: &str, args: &[&str]| -> Child { spawn_with(TwoHosts::command(ns, bin).args(args)) };
+    let with =
+        |a: &[&str]| -> Vec<String> { a.iter().chain(&client).map(|s| s.to_string()).collect() };
+    let mut kids = Kill(vec![on(
+        &hosts.a,
+        &["router", "-l", &endpoint, "--no-multicast-scouting"],
+    )]);
+    for svc in ["plant", "vision", "controller"] {
+        kids.0.push(on(&hosts.a, &strs(&with(&[svc]))));
+    }
+    let state = dir.join("learner");
+    kids.0.push(on(
+        &hosts.b,
+        &strs(&with(&["learner", "--state-dir", state.to_str().unwrap()])),
+    ));
+    // A tool on host A watches the weights as they reach the controller's host.
+    let weights_log = dir.join("weights.jsonl");
+    let mut echo = TwoHosts::command(&hosts.a, bin);
+    echo.args(["echo", "gannet/oscar6/learner/weights", "--json"])
+        .args(&client[..5])
+        .stdout(std::fs::File::create(&weights_log).unwrap())
+        .stderr(Stdio::inherit())
+        .current_dir(root());
+    kids.0.push(echo.spawn().unwrap());
+    let out = dir.join("run");
+    let mut exp = Kill(vec![on(
+        &hosts.a,
+        &strs(&with(&[
+            "experiment",
+            "--goals",
+            &GOALS.to_string(),
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ])),
+    )]);
+    // Mid-run, the link goes down for two seconds.
+    std::thread::sleep(Duration::from_secs(4));
+    let flapped = exp.0[0].try_wait().unwrap().is_none();
+    hosts.set_link_b(false).unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    hosts.set_link_b(true).unwrap();
+    assert!(wait(&mut exp.0[0], Duration::from_secs(240), "the experiment").success());
+    assert!(
+        flapped,
+        "the run ended before the link went down; make it longer"
+    );
+    std::thread::sleep(Duration::from_millis(1500)); // the learner saves its last retrain
+    drop(kids);
+
+    // The weights reached host A, version after version.
+    let versions: Vec<u64> = std::fs::read_to_string(&weights_log)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let v: serde_json::Value = serde_json::from_str(l).unwrap();
+            assert_eq!(v["type"], "Weights", "{l}");
+            v["message"]["version"].as_u64().unwrap()
+        })
+        .collect();
+    assert!(
+        versions.len() as u32 >= GOALS / 2 && versions.windows(2).all(|w| w[0] < w[1]),
+        "weights versions seen on host A: {versions:?}"
+    );
+    // The run is the in-thread run of the same seed: nothing was lost on the way, and it
+    // learns as `gannet up` does.
+    let two_hosts = records(&out);
+    let setup = default_setup(SEED.parse().unwrap());
+    let direct = lockstep::run(&setup, ControllerArg::Learned, GOALS, 800, 45.0, |_| {}).unwrap();
+    assert_eq!(two_hosts, direct);
+    let early = mean_errors(&two_hosts[..20].iter().collect::<Vec<_>>()).unwrap();
+    let late = mean_errors(&two_hosts[80..].iter().collect::<Vec<_>>()).unwrap();
+    assert!(
+        late[1] < early[1] / 3.0 && late[1] < 2e-3,
+        "error after step 2: goals 1–20 {:.2} mm, 81–100 {:.2} mm",
+        early[1] * 1e3,
+        late[1] * 1e3
+    );
+    let s = gannet_learner::store::load(&state).unwrap().unwrap();
+    assert_eq!((s.missed_frames, s.missed_goals), (0, 0));
+    assert!(s.trained_through_goal >= Some(GOALS - 3));
+    std::fs::remove_dir_all(&dir).ok();
+}
