@@ -262,7 +262,11 @@ impl Bus {
         let sub = self
             .session
             .declare_subscriber(key.to_string())
-            .history(HistoryConfig::default().detect_late_publishers())
+            // History once, at the start. Not `detect_late_publishers`: in zenoh-ext 1.10 a
+            // publisher found that way has its live samples delivered before its history
+            // arrives, and the history is then dropped as old (seen as whole goals lost by a
+            // restarted learner, in about two runs of three of tests/faults.rs).
+            .history(HistoryConfig::default())
             .recovery(RecoveryConfig::default().heartbeat())
             .subscriber_detection()
             .callback(move |sample| deliver(&tx, &bad2, service, &sample))
@@ -372,6 +376,35 @@ impl Bus {
             .await
             .map_err(zerr)?;
         Ok(Presence { rx, _sub: sub })
+    }
+
+    /// What the [`Bus::cached_publisher`]s of `key` hold now, every message of their caches,
+    /// decoded (bad ones are logged and skipped), in no particular order. A service that
+    /// needs the past (a restarted learner) asks for it after subscribing, so that history and
+    /// live messages overlap rather than leave a gap, and drops what it has already seen.
+    pub async fn history<M: Message>(
+        &self,
+        key: &str,
+        timeout: std::time::Duration,
+    ) -> Result<Vec<M>, BusError> {
+        let replies = self
+            .session
+            .get(format!("{key}/@adv/pub/**"))
+            .consolidation(zenoh::query::ConsolidationMode::None)
+            .accept_replies(zenoh::query::ReplyKeyExpr::Any)
+            .timeout(timeout)
+            .await
+            .map_err(zerr)?;
+        let mut out = Vec::new();
+        while let Ok(r) = replies.recv_async().await {
+            if let Ok(sample) = r.result() {
+                match decode::<M>(&sample.payload().to_bytes()) {
+                    Ok(m) => out.push(m),
+                    Err(e) => tracing::warn!(key, "dropped a cached message: {e}"),
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// Declares `gannet/<robot>/alive/<service>`; dropped when the returned token is.

@@ -15,6 +15,9 @@ pub struct Timing {
     /// Commands executed over the run.
     pub steps: u64,
     pub steps_per_s: f64,
+    /// Camera frames over the run (each one a frame and an observation on the bus).
+    #[serde(default)]
+    pub frames: u64,
 }
 
 /// The oracle's errors: the floor that perception allows.
@@ -272,6 +275,7 @@ mod tests {
             end: EndReason::Reached,
             start_error_m: 0.1,
             camera_rotation_deg: 0.0,
+            frames: 1,
         }
     }
 

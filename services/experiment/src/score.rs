@@ -20,6 +20,9 @@ pub struct GoalRecord {
     /// Distance at the start of the goal.
     pub start_error_m: f64,
     pub camera_rotation_deg: f64,
+    /// Camera frames of the goal, the settled ones and those grabbed during its moves.
+    #[serde(default)]
+    pub frames: u32,
 }
 
 impl GoalRecord {
@@ -106,6 +109,7 @@ impl Scoring {
                     end,
                     start_error_m: self.start_error,
                     camera_rotation_deg: rot.to_degrees(),
+                    frames: o.frame + 1,
                 });
             }
             self.next_step += 1;

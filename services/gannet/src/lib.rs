@@ -3,6 +3,7 @@
 //! its own process ([`procs`]), the monitoring tools ([`tools`]) and two hosts on one machine
 //! for tests and benchmarks ([`netns`]).
 
+pub mod bench;
 pub mod launch;
 pub mod lockstep;
 pub mod netns;

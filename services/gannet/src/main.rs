@@ -32,6 +32,9 @@ enum Command {
     Hz(gannet::tools::HzArgs),
     /// A live view: services alive, rate and latency per key, weights, latest goals.
     Monitor(gannet::tools::MonitorArgs),
+    /// Benchmarks: `gannet bench loop` (loop steps per second in each deployment, beside a
+    /// Zenoh ping-pong).
+    Bench(gannet::bench::BenchArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -54,5 +57,6 @@ fn main() -> anyhow::Result<()> {
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),
+        Command::Bench(a) => rt.block_on(gannet::bench::bench(a)),
     }
 }

@@ -90,6 +90,18 @@ pub struct Tuning {
     pub observation_cache: usize,
 }
 
+impl Tuning {
+    /// The defaults, as `gannet up` runs them.
+    pub fn defaults() -> Self {
+        #[derive(clap::Parser)]
+        struct Flags {
+            #[command(flatten)]
+            tuning: Tuning,
+        }
+        <Flags as clap::Parser>::parse_from(["gannet"]).tuning
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum AreaArg {
     Raw,
@@ -168,6 +180,22 @@ impl Setup {
             tuning,
             spec,
         })
+    }
+
+    /// The first camera frame of this setup's first goal (for payload sizes and tests).
+    pub fn sample_frame(&self) -> Result<gannet_schema::CameraFrame> {
+        let goal = self
+            .experiment(1, u32::MAX, 0.0)
+            .start()
+            .map_err(|e| anyhow::anyhow!(e))?;
+        self.plant()
+            .on_goal(&goal)?
+            .into_iter()
+            .find_map(|o| match o {
+                gannet_plant::Out::Frame(f) => Some(f),
+                _ => None,
+            })
+            .context("the plant grabbed no frame at the start of a goal")
     }
 
     pub fn plant(&self) -> Plant {

@@ -306,6 +306,7 @@ pub fn finish(
     wall_s: f64,
 ) -> Result<()> {
     let steps: u64 = records.iter().map(|r| u64::from(r.steps)).sum();
+    let frames: u64 = records.iter().map(|r| u64::from(r.frames)).sum();
     let report = Report {
         robot: setup.robot.clone(),
         controller: label.into(),
@@ -320,6 +321,7 @@ pub fn finish(
             wall_s,
             steps,
             steps_per_s: steps as f64 / wall_s.max(1e-9),
+            frames,
         },
     };
     write_run_folder(out, &report).map_err(|e| anyhow!(e))?;

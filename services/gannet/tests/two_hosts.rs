@@ -9,10 +9,11 @@
 mod common;
 
 use std::path::Path;
-use std::process::{Child, Stdio};
+use std::process::Stdio;
 use std::time::Duration;
 
 use common::{default_setup, records, root, spawn_with, wait, Kill};
+use gannet::bench::{client_args, two_host_loop};
 use gannet::lockstep;
 use gannet::netns::TwoHosts;
 use gannet::setup::ControllerArg;
@@ -20,9 +21,6 @@ use gannet_experiment::report::mean_errors;
 
 const GOALS: u32 = 100;
 
-fn strs(v: &[String]) -> Vec<&str> {
-    v.iter().map(String::as_str).collect()
-}
 const SEED: &str = "9";
 
 #[test]
@@ -31,58 +29,42 @@ fn the_learner_on_another_host_teaches_the_controller() {
         eprintln!("skipped: {why}");
         return;
     }
+    std::env::set_current_dir(root()).unwrap(); // the services find deploy/ from here
     let hosts = TwoHosts::create(std::process::id()).unwrap();
     let bin = Path::new(env!("CARGO_BIN_EXE_gannet"));
     let dir = std::env::temp_dir().join(format!("gannet-two-hosts-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let endpoint = format!("tcp/{}:7447", hosts.addr_a);
-    let client = [
-        "--mode",
-        "client",
-        "-e",
-        endpoint.as_str(),
-        "--no-multicast-scouting",
-        "--seed",
-        SEED,
-    ];
-    let on =
-        |ns: &str, args: &[&str]| -> Child { spawn_with(TwoHosts::command(ns, bin).args(args)) };
-    let with =
-        |a: &[&str]| -> Vec<String> { a.iter().chain(&client).map(|s| s.to_string()).collect() };
-    let mut kids = Kill(vec![on(
-        &hosts.a,
-        &["router", "-l", &endpoint, "--no-multicast-scouting"],
-    )]);
-    for svc in ["plant", "vision", "controller"] {
-        kids.0.push(on(&hosts.a, &strs(&with(&[svc]))));
-    }
     let state = dir.join("learner");
-    kids.0.push(on(
-        &hosts.b,
-        &strs(&with(&["learner", "--state-dir", state.to_str().unwrap()])),
-    ));
+    let mut kids = Kill(
+        two_host_loop(
+            bin,
+            &hosts,
+            &endpoint,
+            &["--seed", SEED],
+            &[],
+            &["--state-dir", state.to_str().unwrap()],
+        )
+        .unwrap(),
+    );
     // A tool on host A watches the weights as they reach the controller's host.
     let weights_log = dir.join("weights.jsonl");
     let mut echo = TwoHosts::command(&hosts.a, bin);
     echo.args(["echo", "gannet/oscar6/learner/weights", "--json"])
-        .args(&client[..5])
+        .args(client_args(&endpoint))
         .stdout(std::fs::File::create(&weights_log).unwrap())
         .stderr(Stdio::inherit())
         .current_dir(root());
     kids.0.push(echo.spawn().unwrap());
     let out = dir.join("run");
-    let mut exp = Kill(vec![on(
-        &hosts.a,
-        &strs(&with(&[
-            "experiment",
-            "--goals",
-            &GOALS.to_string(),
-            "--quiet",
-            "--out",
-            out.to_str().unwrap(),
-        ])),
-    )]);
+    let mut exp = TwoHosts::command(&hosts.a, bin);
+    exp.args(["experiment", "--quiet", "--seed", SEED, "--goals"])
+        .arg(GOALS.to_string())
+        .args(client_args(&endpoint))
+        .arg("--out")
+        .arg(&out);
+    let mut exp = Kill(vec![spawn_with(&mut exp)]);
     // Mid-run, the link goes down for two seconds.
     std::thread::sleep(Duration::from_secs(4));
     let flapped = exp.0[0].try_wait().unwrap().is_none();

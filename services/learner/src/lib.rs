@@ -8,9 +8,9 @@
 //! warm-starts from the current weights. The state (bins, weights) lives in a state directory,
 //! written atomically after every retrain, and a restarted learner resumes from it.
 //!
-//! Observations come through a recovering subscriber: on start it gets vision's cache as
-//! history (a restarted learner catches up on what came while it was down), and a short
-//! disconnect is repaired from the same cache. Replays are taken once; gaps in the goal and
+//! Observations come through a recovering subscriber (a short disconnect is repaired from
+//! vision's cache), and on start the learner reads that cache whole (a restarted learner
+//! catches up on what came while it was down). Replays are taken once; gaps in the goal and
 //! frame numbers are counted in the state (`missed_frames`, `missed_goals`) and logged.
 //!
 //! The latest weights are also answered on query, so a controller that starts late gets them
@@ -73,10 +73,28 @@ pub async fn run(
         );
         publish(learner.weights()).await?;
     }
+    // What vision still holds of the past (all of it when this learner comes late or back
+    // after a crash), in order, before the live stream; overlaps are dropped as replays.
+    let mut backlog: std::collections::VecDeque<Observation> = {
+        let mut h = bus
+            .history::<Observation>(&keys.observation(), std::time::Duration::from_secs(10))
+            .await?;
+        h.sort_by_key(|o| (o.goal, o.frame));
+        h.into()
+    };
+    if !backlog.is_empty() {
+        tracing::info!(
+            cached = backlog.len(),
+            "learner: took vision's cached observations"
+        );
+    }
     loop {
-        let o = tokio::select! {
-            _ = shutdown.wait() => break,
-            o = obs.recv() => match o { Some(o) => o, None => break },
+        let o = match backlog.pop_front() {
+            Some(o) => o,
+            None => tokio::select! {
+                _ = shutdown.wait() => break,
+                o = obs.recv() => match o { Some(o) => o, None => break },
+            },
         };
         if let Some((goal, frames)) = learner.on_observation(o) {
             let dir = state_dir.clone();
