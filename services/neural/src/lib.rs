@@ -6,10 +6,13 @@
 //!   `NonlinearConjugateGradient` with a Moré–Thuente line search), warm-started.
 //! - [`bins`]: the hypercube of bins that decides which learning samples are kept.
 //! - [`reach`]: Setup I's inputs and outputs, shared by the learner and the controller.
+//! - [`land`]: Setup II's scale-free features, local polynomial fit and time-to-contact
+//!   constraint.
 //!
 //! The learner service trains with it; the controller evaluates it.
 
 pub mod bins;
+pub mod land;
 pub mod mlp;
 pub mod reach;
 pub mod train;

@@ -1,0 +1,215 @@
+//! Setup II's representation (landing by time-to-contact, the paper's section 3.2), the parts
+//! that do not depend on the network: the scale-free features of equation 9, the local
+//! polynomial fit that gives a0[i] and a1[i] per feature, and the time-dependent constraint
+//! of equation 18, a0[i]/a1[i] = −(τd − t[i])/n, as r[i] = a0[i]/a1[i] + (τd − t[i])/n = 0.
+//! (The paper's control loop, step 4, prints r = a0/a1 − (τd − t)/n; with equation 18 and
+//! time running forward to τd the sign is +, which the tests below check on the trajectory
+//! that lands.)
+//!
+//! Why these features: the camera sees ξx = f·dx/dz, ξy = f·dy/dz and ξA = f²A/dz², with the
+//! object's area A and the focal length f unknown. ξ'x = ξx/√ξA = dx/√A, ξ'y = ξy/√ξA = dy/√A
+//! and ξ'z = 1/√ξA = dz/(f√A) are the distance components, each scaled by a constant. A
+//! polynomial fit of a feature over time has coefficients v_j = c·a_j of the distance's, so
+//! the ratio a0/a1 (the time it would take to close the distance at the present rate, with a
+//! minus sign) is the same from the features as from the true distance: depth is not needed,
+//! and neither is the object's size.
+//!
+//! Why n = 2 (the paper's practical case): a trajectory that meets r = 0 at every moment is
+//! d(t) = d0·((τd − t)/τd)^n. With n = 2 it is constant deceleration: the controller commands
+//! accelerations held over a tick, so a piecewise-constant command can follow it exactly, and
+//! speed falls linearly to zero at τd. With n = 1 the speed would be constant and still
+//! non-zero at τd (a crash). With n = 3 the acceleration must change within each tick, and
+//! the approach ends so slowly that noise in a0/a1 dominates the last ticks.
+
+use gannet_schema::Xi;
+use nalgebra::{DMatrix, DVector};
+
+/// The scale-free features (ξ'x, ξ'y, ξ'z) of equation 9, or `None` when nothing is seen (an
+/// area that is not positive and finite).
+pub fn scale_free(xi: &Xi) -> Option<[f64; 3]> {
+    if !(xi.area_px > 0.0) || !xi.area_px.is_finite() {
+        return None;
+    }
+    let s = xi.area_px.sqrt();
+    Some([xi.x_px / s, xi.y_px / s, 1.0 / s])
+}
+
+/// The local polynomial of one feature at the newest frame: value a0 and slope a1 there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalFit {
+    pub a0: f64,
+    pub a1: f64,
+}
+
+impl LocalFit {
+    /// The time-dependent constraint of equation 18 at the newest frame, time `t`:
+    /// r = a0/a1 + (τd − t)/n. Zero on the trajectory that reaches the object at rest at τd.
+    /// `None` when the feature does not change (a1 = 0: no time-to-contact).
+    pub fn constraint(&self, tau_d: f64, t: f64, n: u32) -> Option<f64> {
+        if self.a1 == 0.0 || !self.a1.is_finite() {
+            return None;
+        }
+        Some(self.a0 / self.a1 + (tau_d - t) / f64::from(n))
+    }
+}
+
+/// Fits a polynomial of degree `order` to the samples (t, v) by least squares, in time
+/// relative to the newest sample (the last one), and returns its value and slope there.
+/// `None` with fewer samples than coefficients, times not increasing, or values that are not
+/// finite.
+pub fn local_fit(t: &[f64], v: &[f64], order: usize) -> Option<LocalFit> {
+    let m = t.len();
+    if m != v.len() || m < order + 1 || order == 0 {
+        return None;
+    }
+    if t.windows(2).any(|w| !(w[1] > w[0])) || v.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let now = t[m - 1];
+    // Scale time by the window's span so the columns are of one size.
+    let span = now - t[0];
+    let a = DMatrix::from_fn(m, order + 1, |r, c| ((t[r] - now) / span).powi(c as i32));
+    let b = DVector::from_column_slice(v);
+    let coef = a.svd(true, true).solve(&b, 1e-12).ok()?;
+    Some(LocalFit {
+        a0: coef[0],
+        a1: coef[1] / span,
+    })
+}
+
+/// The constraint r for each of (x, y, z) at the newest of `frames` (time, ξ), from a fit of
+/// degree `order` over them; `None` if the features cannot be fitted (too few frames, the
+/// object not seen). A component that does not change over the window has no
+/// time-to-contact and gets `None` on its own.
+pub fn constraints(
+    frames: &[(f64, Xi)],
+    order: usize,
+    tau_d: f64,
+    n: u32,
+) -> Option<[Option<f64>; 3]> {
+    let t: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
+    let feats: Vec<[f64; 3]> = frames
+        .iter()
+        .map(|(_, xi)| scale_free(xi))
+        .collect::<Option<_>>()?;
+    let now = *t.last()?;
+    let span = now - t.first()?;
+    let mut r = [None; 3];
+    for (c, out) in r.iter_mut().enumerate() {
+        let v: Vec<f64> = feats.iter().map(|f| f[c]).collect();
+        let fit = local_fit(&t, &v, order)?;
+        let scale = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        // Still, to rounding: no time-to-contact for this component.
+        if (fit.a1 * span).abs() > 1e-12 * scale {
+            *out = fit.constraint(tau_d, now, n);
+        }
+    }
+    Some(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fit_recovers_value_and_slope_of_exact_polynomials() {
+        // Quadratic and cubic trajectories, fitted at their own degree, any time origin.
+        for (order, coef) in [(2, vec![3.0, -2.0, 0.5]), (3, vec![0.2, 0.7, -0.3, 0.05])] {
+            let now = 1.7;
+            let t: Vec<f64> = (0..9).map(|k| now - 0.04 * f64::from(8 - k)).collect();
+            let p = |x: f64| -> f64 {
+                coef.iter()
+                    .enumerate()
+                    .map(|(j, c)| c * (x - now).powi(j as i32))
+                    .sum()
+            };
+            let v: Vec<f64> = t.iter().map(|&x| p(x)).collect();
+            let f = local_fit(&t, &v, order).unwrap();
+            assert!((f.a0 - coef[0]).abs() < 1e-9, "{f:?}");
+            assert!((f.a1 - coef[1]).abs() < 1e-7, "{f:?}");
+        }
+        // Too few samples, or time not increasing: no fit.
+        assert_eq!(local_fit(&[0.0, 1.0], &[1.0, 2.0], 2), None);
+        assert_eq!(local_fit(&[0.0, 0.0, 1.0], &[1.0, 2.0, 3.0], 2), None);
+    }
+
+    #[test]
+    fn the_features_cancel_the_objects_size() {
+        // Two objects, one twice the size and twice as far: the same ξ', hence the same r.
+        let seen = |dx: f64, dz: f64, area_m2: f64| Xi {
+            x_px: 500.0 * dx / dz,
+            y_px: 0.0,
+            area_px: 500.0 * 500.0 * area_m2 / (dz * dz),
+        };
+        let small: Vec<(f64, Xi)> = (0..6)
+            .map(|k| {
+                let t = 0.1 * f64::from(k);
+                (t, seen(0.05 - 0.01 * t, 0.4 - 0.1 * t, 1e-3))
+            })
+            .collect();
+        let big: Vec<(f64, Xi)> = small
+            .iter()
+            .map(|(t, _)| {
+                (
+                    *t,
+                    seen(2.0 * (0.05 - 0.01 * t), 2.0 * (0.4 - 0.1 * t), 4e-3),
+                )
+            })
+            .collect();
+        let a = constraints(&small, 2, 3.0, 2).unwrap();
+        let b = constraints(&big, 2, 3.0, 2).unwrap();
+        assert_eq!(a[1], None, "ξy does not change");
+        for c in [0, 2] {
+            assert!((a[c].unwrap() - b[c].unwrap()).abs() < 1e-9, "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn on_the_landing_trajectory_the_constraint_is_zero() {
+        // d(t) = d0 ((τd − t)/τd)², seen through the camera: r = 0 at every frame.
+        let (tau, n) = (2.0, 2);
+        let d = |t: f64, d0: f64| d0 * ((tau - t) / tau).powi(2);
+        let frames: Vec<(f64, Xi)> = (0..40)
+            .map(|k| {
+                let t = 0.04 * f64::from(k);
+                let (dx, dz) = (d(t, 0.03), d(t, 0.3));
+                (
+                    t,
+                    Xi {
+                        x_px: 400.0 * dx / dz,
+                        y_px: 0.0,
+                        area_px: 400.0 * 400.0 * 2e-3 / (dz * dz),
+                    },
+                )
+            })
+            .collect();
+        for end in 6..frames.len() {
+            let r = constraints(&frames[end - 6..end], 2, tau, n).unwrap();
+            assert!(r[0].unwrap().abs() < 1e-6, "x at frame {end}: {r:?}");
+            assert!(r[2].unwrap().abs() < 1e-6, "z at frame {end}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn keeping_the_constraint_at_every_tick_stops_at_tau_d() {
+        // A double integrator commanded, once per tick, with the acceleration that makes the
+        // next tick meet r = 0 (n = 2): it arrives at τd at rest.
+        let (tau_d, tick, n) = (2.0, 0.02, 2.0);
+        let (mut d, mut v, mut t) = (0.3_f64, 0.0_f64, 0.0_f64);
+        let mut peak = 0.0_f64;
+        while t < tau_d - tick / 2.0 {
+            let s = (tau_d - t - tick) / n;
+            // Next tick on the constraint, d' = −s·v':  d + vT + uT²/2 = −s (v + uT)  →  u.
+            let u = -(d + v * tick + s * v) / (tick * tick / 2.0 + s * tick);
+            d += v * tick + u * tick * tick / 2.0;
+            v += u * tick;
+            t += tick;
+            peak = peak.max(v.abs());
+        }
+        assert!(d.abs() < 1e-9, "distance at τd: {d}");
+        assert!(
+            v.abs() < 0.05 * peak,
+            "speed at τd {v} against a peak of {peak}"
+        );
+    }
+}
