@@ -88,6 +88,29 @@ impl JointState {
     }
 }
 
+impl JointState {
+    /// Advances one substep following a reference trajectory (stream mode): the drive
+    /// commands the reference acceleration plus PD feedback on the tracking error, and
+    /// compensates its own friction (computed torque on a unit inertia). Limits hold.
+    pub fn track(&mut self, g: &JointGains, q_ref: f64, qd_ref: f64, a_ref: f64, lim: &Limits) {
+        let wn = g.natural_freq_rad_s;
+        let (kp, kd) = (wn * wn, 2.0 * g.damping_ratio * wn);
+        self.integral = 0.0;
+        self.qdd = a_ref + kp * (q_ref - self.q) + kd * (qd_ref - self.qd);
+        let qd = (self.qd + self.qdd * SUBSTEP_S).clamp(-lim.velocity, lim.velocity);
+        self.qdd = (qd - self.qd) / SUBSTEP_S;
+        self.qd = qd;
+        self.q += self.qd * SUBSTEP_S;
+        if self.q < lim.lower {
+            self.q = lim.lower;
+            self.qd = self.qd.max(0.0);
+        } else if self.q > lim.upper {
+            self.q = lim.upper;
+            self.qd = self.qd.min(0.0);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -24,6 +24,7 @@ pub struct Frame {
     pub settled: bool,
     pub joints_rad: Vec<f64>,
     pub velocities_rad_s: Vec<f64>,
+    pub accelerations_rad_s2: Vec<f64>,
     pub bits: Vec<u8>,
     pub hand_in_world_m: [f64; 3],
     pub tilt_rad: f64,
@@ -67,6 +68,8 @@ pub struct Simulator {
     limits: Vec<Limits>,
     joints: Vec<JointState>,
     setpoint: Vec<f64>,
+    /// Stream mode's reference trajectory per joint: (position, velocity).
+    reference: Vec<(f64, f64)>,
     lock: Vec<f64>,
     time_s: f64,
     scene: Option<Active>,
@@ -99,6 +102,7 @@ impl Simulator {
             limits,
             joints: vec![JointState::default(); n],
             setpoint: vec![0.0; n],
+            reference: vec![(0.0, 0.0); n],
             lock: vec![0.0; n],
             time_s: 0.0,
             scene: None,
@@ -126,6 +130,7 @@ impl Simulator {
         self.model.chain.clamp(&mut q);
         self.joints = q.iter().map(|&v| JointState::at(v)).collect();
         self.setpoint = q.clone();
+        self.reference = q.iter().map(|&v| (v, 0.0)).collect();
         self.lock = q;
         self.scene = Some(Active {
             target: scene.target,
@@ -185,6 +190,7 @@ impl Simulator {
             settled,
             joints_rad: q,
             velocities_rad_s: self.joints.iter().map(|j| j.qd).collect(),
+            accelerations_rad_s2: self.joints.iter().map(|j| j.qdd).collect(),
             bits,
             hand_in_world_m: hand.coords.into(),
             tilt_rad,
@@ -196,6 +202,32 @@ impl Simulator {
             let (j, sp, lim) = (&mut self.joints[h], self.setpoint[h], &self.limits[h]);
             j.step(&self.gains, sp, lim);
         }
+        self.wrist_substep();
+    }
+
+    /// One substep of stream mode: the reference of each hand joint advances with its
+    /// commanded acceleration, and the joint tracks it.
+    fn stream_substep(&mut self, accel: &[f64]) {
+        for (&h, &a) in self.model.hand.iter().zip(accel) {
+            let lim = self.limits[h];
+            let (q, qd) = &mut self.reference[h];
+            *qd = (*qd + a * SUBSTEP_S).clamp(-lim.velocity, lim.velocity);
+            *q += *qd * SUBSTEP_S;
+            let mut a_ref = a;
+            if *q < lim.lower || *q > lim.upper {
+                *q = q.clamp(lim.lower, lim.upper);
+                *qd = 0.0;
+                a_ref = 0.0;
+            }
+            let (q_ref, qd_ref) = (*q, *qd);
+            self.joints[h].track(&self.gains, q_ref, qd_ref, a_ref, &lim);
+            self.setpoint[h] = q_ref;
+        }
+        self.wrist_substep();
+    }
+
+    /// The wrist follows the hand, and time advances.
+    fn wrist_substep(&mut self) {
         // Orientation lock, as an industrial controller's: the wrist joints follow the hand
         // joints kinematically (within their velocity limits) so the optical axis stays down.
         for &h in &self.model.hand {
@@ -256,6 +288,21 @@ impl Simulator {
             }
         }
         on_frame(self.grab(true));
+        // A stream that follows starts from rest where the move ended.
+        for (r, j) in self.reference.iter_mut().zip(&self.joints) {
+            *r = (j.q, 0.0);
+        }
         frames + 1
+    }
+
+    /// Stream mode: holds the joint accelerations `accel` (rad/s², profile order of the hand
+    /// joints) over one control period, the camera's, while the joints track the reference
+    /// they integrate to, and returns the frame grabbed at the period's end with θ, θ̇ and θ̈.
+    pub fn execute_acceleration(&mut self, accel: &[f64]) -> Frame {
+        let per_frame = ((self.period_s / SUBSTEP_S).round() as u64).max(1);
+        for _ in 0..per_frame {
+            self.stream_substep(accel);
+        }
+        self.grab(false)
     }
 }

@@ -132,3 +132,58 @@ fn missing_and_malformed_inputs_name_the_file() {
     assert!(e.contains("arm.toml") && e.contains("knee"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Stream mode: accelerations held over a period each, frames at the period, and the joints
+/// follow — accelerate for ten periods, decelerate for ten, and the arm stops where a double
+/// integrator would, reporting θ, θ̇ and θ̈ with each frame.
+#[test]
+fn stream_mode_follows_acceleration_commands() {
+    let (model, prof) = load_robot(
+        &root().join("deploy/robots/oscar6.urdf"),
+        None,
+        &root().join("deploy/robots"),
+    )
+    .unwrap();
+    let mut sim = Simulator::new(model, &prof);
+    let hand0 = [0.1, 0.6, 1.5];
+    let sc = scene(&sim, &hand0, &prof.start.wrist_seed_rad);
+    sim.reset(&sc).unwrap();
+    let accel = [0.5, -0.3, 0.4];
+    let (k, period) = (10, sim.period_s);
+    let mut frames = Vec::new();
+    for i in 0..2 * k {
+        let a: Vec<f64> = accel.iter().map(|a| if i < k { *a } else { -*a }).collect();
+        frames.push(sim.execute_acceleration(&a));
+    }
+    for (f, g) in frames.iter().zip(&frames[1..]) {
+        assert!(
+            (g.time_s - f.time_s - period).abs() < 1e-9,
+            "one frame a period"
+        );
+    }
+    let t = period * f64::from(k);
+    let (mid, last) = (&frames[k as usize / 2], frames.last().unwrap());
+    for (i, (&h, &a)) in sim.model.hand.iter().zip(&accel).enumerate() {
+        // Triangle velocity profile: Δθ = a t², at rest at the end.
+        let want = hand0[i] + a * t * t;
+        assert!(
+            (last.joints_rad[h] - want).abs() < 2e-3,
+            "joint {h}: {} want {want}",
+            last.joints_rad[h]
+        );
+        assert!(
+            last.velocities_rad_s[h].abs() < 5e-3,
+            "joint {h} still moving"
+        );
+        assert!(
+            (mid.accelerations_rad_s2[h] - a).abs() < 0.05 * a.abs(),
+            "joint {h}: θ̈ {} while commanded {a}",
+            mid.accelerations_rad_s2[h]
+        );
+    }
+    let worst = frames.iter().map(|f| f.tilt_rad).fold(0.0, f64::max);
+    assert!(
+        worst < 0.02,
+        "the wrist lock holds in stream mode too: {worst}"
+    );
+}
