@@ -73,8 +73,12 @@ impl JointState {
         }
         let torque = kp * e + ki * self.integral - kd * self.qd;
         let friction = g.viscous * self.qd + g.coulomb * (self.qd / 1e-3).tanh();
-        self.qdd = torque - friction;
-        let qd = (self.qd + self.qdd * SUBSTEP_S).clamp(-lim.velocity, lim.velocity);
+        self.integrate(torque - friction, lim);
+    }
+
+    /// Semi-implicit Euler over one substep with acceleration `qdd`, within the limits.
+    fn integrate(&mut self, qdd: f64, lim: &Limits) {
+        let qd = (self.qd + qdd * SUBSTEP_S).clamp(-lim.velocity, lim.velocity);
         self.qdd = (qd - self.qd) / SUBSTEP_S;
         self.qd = qd;
         self.q += self.qd * SUBSTEP_S;
@@ -96,18 +100,7 @@ impl JointState {
         let wn = g.natural_freq_rad_s;
         let (kp, kd) = (wn * wn, 2.0 * g.damping_ratio * wn);
         self.integral = 0.0;
-        self.qdd = a_ref + kp * (q_ref - self.q) + kd * (qd_ref - self.qd);
-        let qd = (self.qd + self.qdd * SUBSTEP_S).clamp(-lim.velocity, lim.velocity);
-        self.qdd = (qd - self.qd) / SUBSTEP_S;
-        self.qd = qd;
-        self.q += self.qd * SUBSTEP_S;
-        if self.q < lim.lower {
-            self.q = lim.lower;
-            self.qd = self.qd.max(0.0);
-        } else if self.q > lim.upper {
-            self.q = lim.upper;
-            self.qd = self.qd.min(0.0);
-        }
+        self.integrate(a_ref + kp * (q_ref - self.q) + kd * (qd_ref - self.qd), lim);
     }
 }
 

@@ -348,17 +348,7 @@ impl Bus {
             .timeout(timeout)
             .await
             .map_err(zerr)?;
-        let mut out = Vec::new();
-        while let Ok(r) = replies.recv_async().await {
-            match r.result() {
-                Ok(sample) => match decode::<M>(&sample.payload().to_bytes()) {
-                    Ok(m) => out.push(m),
-                    Err(e) => tracing::warn!(key, "dropped a reply: {e}"),
-                },
-                Err(e) => tracing::warn!(key, "query error: {:?}", e.payload().to_bytes()),
-            }
-        }
-        Ok(out)
+        Ok(decode_replies(key, replies).await)
     }
 
     /// Watches the liveliness token `key` (for instance `Keys::alive("learner")`): `true`
@@ -395,16 +385,7 @@ impl Bus {
             .timeout(timeout)
             .await
             .map_err(zerr)?;
-        let mut out = Vec::new();
-        while let Ok(r) = replies.recv_async().await {
-            if let Ok(sample) = r.result() {
-                match decode::<M>(&sample.payload().to_bytes()) {
-                    Ok(m) => out.push(m),
-                    Err(e) => tracing::warn!(key, "dropped a cached message: {e}"),
-                }
-            }
-        }
-        Ok(out)
+        Ok(decode_replies(key, replies).await)
     }
 
     /// Declares `gannet/<robot>/alive/<service>`; dropped when the returned token is.
@@ -424,6 +405,24 @@ impl Bus {
 /// How often a cached publisher tells its subscribers its last sequence number (only when it
 /// changed), so that they notice a lost tail.
 const HEARTBEAT: std::time::Duration = std::time::Duration::from_millis(250);
+
+/// Every reply to a query, decoded; bad payloads and error replies are logged and skipped.
+async fn decode_replies<M: Message>(
+    key: &str,
+    replies: zenoh::handlers::FifoChannelHandler<zenoh::query::Reply>,
+) -> Vec<M> {
+    let mut out = Vec::new();
+    while let Ok(r) = replies.recv_async().await {
+        match r.result() {
+            Ok(sample) => match decode::<M>(&sample.payload().to_bytes()) {
+                Ok(m) => out.push(m),
+                Err(e) => tracing::warn!(key, "dropped a reply: {e}"),
+            },
+            Err(e) => tracing::warn!(key, "query error: {:?}", e.payload().to_bytes()),
+        }
+    }
+    out
+}
 
 /// Decodes one sample for a subscriber; counts and logs what does not decode.
 fn deliver<M: Message>(
