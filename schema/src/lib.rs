@@ -29,4 +29,8 @@ pub use messages::*;
 pub use wire::{decode, decode_header, encode, DecodeError, Message};
 
 /// The version written in every [`Header`]; decoders reject any other.
-pub const SCHEMA_VERSION: u16 = 1;
+///
+/// - 1: Setup I (step mode).
+/// - 2: stream mode for Setup II: [`CommandKind::Acceleration`]; [`CameraFrame`] and
+///   [`Observation`] end with the joints' velocities and accelerations.
+pub const SCHEMA_VERSION: u16 = 2;

@@ -151,6 +151,10 @@ pub struct CameraFrame {
     pub height: u32,
     /// Row-major pixels, one bit each, least significant bit first; 1 = object.
     pub bits: Vec<u8>,
+    /// Every joint's velocity, rad/s, when the frame was grabbed.
+    pub velocities_rad_s: Vec<f64>,
+    /// Every joint's acceleration, rad/s², when the frame was grabbed (over the last substep).
+    pub accelerations_rad_s2: Vec<f64>,
 }
 
 impl CameraFrame {
@@ -194,6 +198,9 @@ pub struct Observation {
     /// The object touches the image border: its area and centroid are cut.
     pub touches_border: bool,
     pub xi: Xi,
+    /// The frame's joint velocities and accelerations, as the plant reported them.
+    pub velocities_rad_s: Vec<f64>,
+    pub accelerations_rad_s2: Vec<f64>,
 }
 
 /// What a command's values mean.
@@ -201,6 +208,9 @@ pub struct Observation {
 pub enum CommandKind {
     /// Move the hand joints by these amounts (radians) and settle (step mode).
     DeltaPosition,
+    /// Hold these accelerations of the hand joints (rad/s²) over one control period and grab
+    /// a frame at its end (stream mode, Setup II).
+    Acceleration,
 }
 
 /// controller → plant.

@@ -161,14 +161,26 @@ message!(CameraFrame, |m| {
             ),
         ));
     }
-    finite("CameraFrame", "joints_rad", &m.joints_rad)
+    finite("CameraFrame", "joints_rad", &m.joints_rad)?;
+    finite("CameraFrame", "velocities_rad_s", &m.velocities_rad_s)?;
+    finite(
+        "CameraFrame",
+        "accelerations_rad_s2",
+        &m.accelerations_rad_s2,
+    )
 });
 message!(GroundTruth, |m| {
     finite("GroundTruth", "hand_in_world_m", &m.hand_in_world_m)
 });
 message!(Observation, |m| {
     finite("Observation", "xi", &m.xi.to_array())?;
-    finite("Observation", "joints_rad", &m.joints_rad)
+    finite("Observation", "joints_rad", &m.joints_rad)?;
+    finite("Observation", "velocities_rad_s", &m.velocities_rad_s)?;
+    finite(
+        "Observation",
+        "accelerations_rad_s2",
+        &m.accelerations_rad_s2,
+    )
 });
 message!(JointCommand, |m| {
     finite("JointCommand", "values", &m.values)
@@ -253,7 +265,7 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = encode(&command());
         let want: Vec<u8> = [
-            vec![1, 0xac, 0x02, 5], // header: version 1, seq 300 (varint), stamp 5
+            vec![2, 0xac, 0x02, 5], // header: version 2, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
             vec![2],                // two values
             0.5f64.to_le_bytes().to_vec(),
@@ -261,6 +273,19 @@ mod tests {
         ]
         .concat();
         assert_eq!(bytes, want);
+    }
+
+    #[test]
+    fn golden_bytes_of_an_acceleration_command() {
+        let mut c = command();
+        c.kind = CommandKind::Acceleration;
+        let bytes = encode(&c);
+        assert_eq!(
+            bytes[4..7],
+            [2, 1, 1],
+            "goal, step, kind Acceleration (variant 1)"
+        );
+        assert_eq!(decode::<JointCommand>(&bytes).unwrap(), c);
     }
 
     #[test]
@@ -280,14 +305,19 @@ mod tests {
                 y_px: 0.0,
                 area_px: 2.0,
             },
+            velocities_rad_s: vec![0.25],
+            accelerations_rad_s2: vec![],
         };
         let want: Vec<u8> = [
-            vec![1, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![2, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),
             0.0f64.to_le_bytes().to_vec(),
             2.0f64.to_le_bytes().to_vec(),
+            vec![1], // one velocity
+            0.25f64.to_le_bytes().to_vec(),
+            vec![0], // no accelerations
         ]
         .concat();
         assert_eq!(encode(&obs), want);
@@ -335,6 +365,8 @@ mod tests {
             width: 3,
             height: 3,
             bits: vec![0b0000_0001, 1],
+            velocities_rad_s: vec![0.0; 6],
+            accelerations_rad_s2: vec![-2.0; 6],
         };
         let back = decode::<CameraFrame>(&encode(&f)).unwrap();
         assert!(back.pixel(0, 0) && back.pixel(2, 2) && !back.pixel(1, 0));
@@ -396,6 +428,8 @@ mod tests {
             width: 16,
             height: 16,
             bits: vec![0; 3],
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
         };
         assert!(matches!(
             decode::<CameraFrame>(&encode(&f)),
@@ -453,6 +487,8 @@ mod tests {
                 y_px: -0.4,
                 area_px: 1009.0,
             },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
         };
         assert_eq!(goal.verdict(&obs), Some(EndReason::Reached));
         obs.xi.area_px = 1020.0;

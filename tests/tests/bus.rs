@@ -51,6 +51,8 @@ async fn a_service_survives_undecodable_payloads() {
         width: 16,
         height: 16,
         bits,
+        velocities_rad_s: vec![0.5; 6],
+        accelerations_rad_s2: vec![-1.0; 6],
     };
     raw.put(encode(&frame)).await.unwrap();
     let o = tokio::time::timeout(Duration::from_secs(10), obs.recv())
@@ -58,6 +60,11 @@ async fn a_service_survives_undecodable_payloads() {
         .unwrap()
         .unwrap();
     assert_eq!((o.goal, o.step, o.frame), (3, 1, 9));
+    assert_eq!(
+        (o.velocities_rad_s, o.accelerations_rad_s2),
+        (vec![0.5; 6], vec![-1.0; 6]),
+        "vision passes the joint rates on"
+    );
     assert!(o.visible && o.xi.area_px == 8.0);
     let f = tokio::time::timeout(Duration::from_secs(10), frames.recv())
         .await

@@ -85,6 +85,8 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
             y_px: -20.0,
             area_px: 900.0,
         },
+        velocities_rad_s: vec![],
+        accelerations_rad_s2: vec![],
     })
     .await
     .unwrap();

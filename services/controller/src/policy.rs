@@ -353,6 +353,8 @@ mod tests {
                 y_px: -10.0,
                 area_px: 500.0,
             },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
         }
     }
 

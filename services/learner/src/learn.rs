@@ -484,6 +484,8 @@ mod tests {
                 y_px: 2.0 * t,
                 area_px: 300.0 + 10.0 * t,
             },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
         }
     }
 

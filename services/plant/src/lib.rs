@@ -6,10 +6,17 @@
 //! publishing a frame every camera period on the way (the learner uses them all) and a settled
 //! one at the end (the controller acts on it), with the joint state and, in simulation, the
 //! ground truth. Simulated time advances only when a command arrives, so a run is
-//! deterministic and as fast as the machine allows. [`Plant`] is the logic, [`run`] the service.
+//! deterministic and as fast as the machine allows.
+//!
+//! Stream mode (Setup II): an [`CommandKind::Acceleration`] command is held over one control
+//! period (the camera's; the "tick" of the paper's figures), and the frame grabbed at its end
+//! is published with the joint state and the truth: every frame is one the controller acts
+//! on, while the arm moves. [`Plant`] is the logic, [`run`] the service.
 
 use gannet_bus::{Bus, BusError, Shutdown};
-use gannet_schema::{CameraFrame, Goal, GroundTruth, Header, JointCommand, JointState};
+use gannet_schema::{
+    CameraFrame, CommandKind, Goal, GroundTruth, Header, JointCommand, JointState,
+};
 use gannet_sim::{Frame, SimError, Simulator};
 
 /// What the plant publishes.
@@ -38,10 +45,12 @@ impl Plant {
         }
     }
 
-    fn publish(&mut self, f: Frame, out: &mut Vec<Out>) {
+    /// Adds the frame to `out`, after the joint state and truth when `with_state` (the frames
+    /// the controller acts on).
+    fn publish(&mut self, f: Frame, with_state: bool, out: &mut Vec<Out>) {
         let goal = self.goal.unwrap_or(0);
         let h = Header::now(0);
-        if f.settled {
+        if with_state {
             out.push(Out::State(JointState {
                 header: h,
                 goal,
@@ -73,6 +82,8 @@ impl Plant {
             width: self.sim.camera.width,
             height: self.sim.camera.height,
             bits: f.bits,
+            velocities_rad_s: f.velocities_rad_s,
+            accelerations_rad_s2: f.accelerations_rad_s2,
         }));
         self.frame += 1;
     }
@@ -88,7 +99,7 @@ impl Plant {
         self.frame = 0;
         let mut out = Vec::new();
         let f = self.sim.grab(true);
-        self.publish(f, &mut out);
+        self.publish(f, true, &mut out);
         Ok(out)
     }
 
@@ -99,11 +110,20 @@ impl Plant {
             return None;
         }
         self.step = c.step;
-        let mut frames = Vec::new();
-        self.sim.execute_delta(&c.values, |f| frames.push(f));
-        let mut out = Vec::with_capacity(frames.len() + 2);
-        for f in frames {
-            self.publish(f, &mut out);
+        let mut out = Vec::new();
+        match c.kind {
+            CommandKind::DeltaPosition => {
+                let mut frames = Vec::new();
+                self.sim.execute_delta(&c.values, |f| frames.push(f));
+                for f in frames {
+                    let settled = f.settled;
+                    self.publish(f, settled, &mut out);
+                }
+            }
+            CommandKind::Acceleration => {
+                let f = self.sim.execute_acceleration(&c.values);
+                self.publish(f, true, &mut out);
+            }
         }
         Some(out)
     }
@@ -166,4 +186,92 @@ pub async fn run(bus: Bus, mut plant: Plant, mut shutdown: Shutdown) -> Result<(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_schema::{Disc, Scene, Tolerance, Xi};
+    use std::path::Path;
+
+    fn plant_and_goal() -> (Plant, Goal) {
+        let deploy = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/robots");
+        let (model, profile) =
+            gannet_sim::profile::load_robot(&deploy.join("oscar6.urdf"), None, &deploy).unwrap();
+        let sim = Simulator::new(model, &profile);
+        let mut start = vec![0.0; sim.model.chain.dof()];
+        for (&w, &s) in sim.model.wrist.iter().zip(&profile.start.wrist_seed_rad) {
+            start[w] = s;
+        }
+        let (q, _) = sim.model.pose_with_hand(&start, &[0.1, 0.6, 1.5]);
+        let goal = Goal {
+            header: Header::now(0),
+            index: 4,
+            desired: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 500.0,
+            },
+            tolerance: Tolerance {
+                centroid_px: 0.5,
+                area_frac: 0.01,
+            },
+            max_steps: 50,
+            scene: Some(Scene {
+                start_joints_rad: q,
+                target: Disc {
+                    centre_in_world_m: [0.6, 0.0, 0.0],
+                    radius_m: 0.02,
+                },
+                camera_rotation_rad: 0.0,
+                noise_centroid_px: 0.0,
+                noise_area_frac: 0.0,
+                noise_seed: 0,
+            }),
+        };
+        (Plant::new(sim), goal)
+    }
+
+    #[test]
+    fn stream_commands_give_one_frame_a_period_with_state_and_truth() {
+        let (mut plant, goal) = plant_and_goal();
+        plant.on_goal(&goal).unwrap();
+        let period = plant.sim.period_s;
+        let mut last_time = 0.0;
+        for step in 1..=3 {
+            let c = JointCommand {
+                header: Header::now(0),
+                goal: 4,
+                step,
+                kind: CommandKind::Acceleration,
+                values: vec![0.5, 0.0, 0.0],
+            };
+            let out = plant.on_command(&c).unwrap();
+            assert_eq!(out.len(), 3, "state, truth and one frame");
+            let Some(Out::Frame(f)) = out.last() else {
+                panic!("the frame comes last: {out:?}")
+            };
+            assert!(!f.settled, "the arm is moving");
+            assert_eq!((f.step, f.frame), (step, step));
+            assert!((f.sim_time_s - last_time - period).abs() < 1e-9 || step == 1);
+            last_time = f.sim_time_s;
+            let h = plant.sim.model.hand[0];
+            assert!(
+                (f.velocities_rad_s[h] - 0.5 * period * f64::from(step)).abs() < 0.02,
+                "θ̇ {} after {step} ticks at 0.5 rad/s²",
+                f.velocities_rad_s[h]
+            );
+        }
+        // A stale command (wrong step) is ignored.
+        let mut c = JointCommand {
+            header: Header::now(0),
+            goal: 4,
+            step: 9,
+            kind: CommandKind::Acceleration,
+            values: vec![0.0; 3],
+        };
+        assert!(plant.on_command(&c).is_none());
+        c.step = 4;
+        assert!(plant.on_command(&c).is_some());
+    }
 }

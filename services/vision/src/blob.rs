@@ -94,6 +94,8 @@ pub fn observe(frame: &CameraFrame, header: Header) -> Observation {
         visible: b.visible,
         touches_border: b.touches_border,
         xi: b.xi,
+        velocities_rad_s: frame.velocities_rad_s.clone(),
+        accelerations_rad_s2: frame.accelerations_rad_s2.clone(),
     }
 }
 
@@ -118,6 +120,8 @@ mod tests {
             width: w,
             height: h,
             bits,
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
         }
     }
 
