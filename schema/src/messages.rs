@@ -86,6 +86,16 @@ pub struct Goal {
     /// The goal ends after this many commands at the latest.
     pub max_steps: u32,
     pub scene: Option<Scene>,
+    /// A landing goal (Setup II): arrive on the object, at rest, `max_steps` control periods
+    /// after the goal's first frame; `desired` and `tolerance` do not apply.
+    pub landing: Option<Landing>,
+}
+
+/// What a landing goal asks beyond its duration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Landing {
+    /// τd − t[0]: the time from the goal's first frame to the moment of contact, seconds.
+    pub duration_s: f64,
 }
 
 /// Why a goal ended.
@@ -97,14 +107,20 @@ pub enum EndReason {
     MaxSteps,
     /// The object is no longer in view.
     Lost,
+    /// A landing goal's moment of contact, τd, came.
+    Time,
 }
 
 impl Goal {
-    /// Whether the goal is over once `obs` (a settled observation) is seen. The controller and
+    /// Whether the goal is over once `obs` (a settled observation; in a landing goal, any) is
+    /// seen. The controller and
     /// the experiment both ask this, so the plant never gets a command for a goal that ended.
     pub fn verdict(&self, obs: &Observation) -> Option<EndReason> {
         if !obs.visible {
             return Some(EndReason::Lost);
+        }
+        if self.landing.is_some() {
+            return (obs.step >= self.max_steps).then_some(EndReason::Time);
         }
         let d = &self.desired;
         let t = &self.tolerance;

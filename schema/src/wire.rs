@@ -471,6 +471,7 @@ mod tests {
             },
             max_steps: 3,
             scene: None,
+            landing: None,
         };
         let mut obs = Observation {
             header: header(),
@@ -497,5 +498,16 @@ mod tests {
         assert_eq!(goal.verdict(&obs), Some(EndReason::MaxSteps));
         obs.visible = false;
         assert_eq!(goal.verdict(&obs), Some(EndReason::Lost));
+        // A landing goal ends when its time is up, not on ξd; it round-trips.
+        let mut land = goal.clone();
+        land.landing = Some(Landing { duration_s: 2.0 });
+        land.max_steps = 50;
+        obs.visible = true;
+        obs.xi = land.desired;
+        obs.step = 49;
+        assert_eq!(land.verdict(&obs), None);
+        obs.step = 50;
+        assert_eq!(land.verdict(&obs), Some(EndReason::Time));
+        assert_eq!(decode::<Goal>(&encode(&land)).unwrap(), land);
     }
 }

@@ -334,6 +334,7 @@ mod tests {
             },
             max_steps: 5,
             scene: None,
+            landing: None,
         }
     }
 

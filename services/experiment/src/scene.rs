@@ -140,6 +140,7 @@ impl GoalMaker {
                     noise_area_frac: self.spec.noise_area_frac,
                     noise_seed: self.rng.random(),
                 }),
+                landing: None,
             });
         }
         Err(format!(

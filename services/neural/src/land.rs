@@ -1,7 +1,7 @@
 //! Setup II's representation (landing by time-to-contact, the paper's section 3.2), the parts
 //! that do not depend on the network: the scale-free features of equation 9, the local
 //! polynomial fit that gives a0[i] and a1[i] per feature, and the time-dependent constraint
-//! of equation 18, a0[i]/a1[i] = −(τd − t[i])/n, as r[i] = a0[i]/a1[i] + (τd − t[i])/n = 0.
+//! of equation 18, a0[i]/a1[i] = −(τd − t[i])/n, in a form that stays finite ([`constraints`]).
 //! (The paper's control loop, step 4, prints r = a0/a1 − (τd − t)/n; with equation 18 and
 //! time running forward to τd the sign is +, which the tests below check on the trajectory
 //! that lands.)
@@ -21,8 +21,64 @@
 //! non-zero at τd (a crash). With n = 3 the acceleration must change within each tick, and
 //! the approach ends so slowly that noise in a0/a1 dominates the last ticks.
 
-use gannet_schema::Xi;
+use gannet_schema::{Observation, Xi};
 use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+/// Setup II's network layout, shared by the learner and the controller: the learner fits
+/// N(r[i−1], r[i], θ[i−1], θ̇[i−1], θ̈[i−1]) → θ̈d[i] from what happened over a tick, the
+/// controller asks N(r[i], 0, θ[i], θ̇[i], θ̈[i]) for the command that brings r to zero. θ
+/// enters as the context joints, θ̇ and θ̈ as the hand joints'.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Land {
+    /// Joints the network drives (their accelerations are its outputs).
+    pub hand: Vec<usize>,
+    /// Joints it sees as context.
+    pub context: Vec<usize>,
+    /// The trajectory's order: d ∝ (τd − t)^n.
+    pub n: u32,
+    /// Frames in one local fit, and the fit's degree.
+    pub window: usize,
+    pub order: usize,
+}
+
+impl Land {
+    pub fn inputs(&self) -> usize {
+        6 + self.context.len() + 2 * self.hand.len()
+    }
+    pub fn outputs(&self) -> usize {
+        self.hand.len()
+    }
+
+    /// The constraint at the newest of `frames` (see [`constraints`]), over the last
+    /// `window` of them.
+    pub fn constraint(&self, frames: &[(f64, Xi)], tau_d: f64) -> Option<[f64; 3]> {
+        let from = frames.len().checked_sub(self.window)?;
+        constraints(&frames[from..], self.order, tau_d, self.n)
+    }
+
+    /// Network input: the constraint now, the constraint wanted next, and the state seen in
+    /// `o`.
+    pub fn input(&self, r_now: &[f64; 3], r_next: &[f64; 3], o: &Observation) -> Vec<f64> {
+        let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+        let mut v = Vec::with_capacity(self.inputs());
+        v.extend(r_now);
+        v.extend(r_next);
+        v.extend(self.context.iter().map(|&i| at(&o.joints_rad, i)));
+        v.extend(self.hand.iter().map(|&i| at(&o.velocities_rad_s, i)));
+        v.extend(self.hand.iter().map(|&i| at(&o.accelerations_rad_s2, i)));
+        v
+    }
+
+    /// Network target: the hand joints' accelerations over the tick that ended at `o` (with
+    /// the plant's tracking, the command that was held).
+    pub fn target(&self, o: &Observation) -> Vec<f64> {
+        self.hand
+            .iter()
+            .map(|&i| o.accelerations_rad_s2.get(i).copied().unwrap_or(0.0))
+            .collect()
+    }
+}
 
 /// The scale-free features (ξ'x, ξ'y, ξ'z) of equation 9, or `None` when nothing is seen (an
 /// area that is not positive and finite).
@@ -39,18 +95,6 @@ pub fn scale_free(xi: &Xi) -> Option<[f64; 3]> {
 pub struct LocalFit {
     pub a0: f64,
     pub a1: f64,
-}
-
-impl LocalFit {
-    /// The time-dependent constraint of equation 18 at the newest frame, time `t`:
-    /// r = a0/a1 + (τd − t)/n. Zero on the trajectory that reaches the object at rest at τd.
-    /// `None` when the feature does not change (a1 = 0: no time-to-contact).
-    pub fn constraint(&self, tau_d: f64, t: f64, n: u32) -> Option<f64> {
-        if self.a1 == 0.0 || !self.a1.is_finite() {
-            return None;
-        }
-        Some(self.a0 / self.a1 + (tau_d - t) / f64::from(n))
-    }
 }
 
 /// Fits a polynomial of degree `order` to the samples (t, v) by least squares, in time
@@ -77,34 +121,34 @@ pub fn local_fit(t: &[f64], v: &[f64], order: usize) -> Option<LocalFit> {
     })
 }
 
-/// The constraint r for each of (x, y, z) at the newest of `frames` (time, ξ), from a fit of
-/// degree `order` over them; `None` if the features cannot be fitted (too few frames, the
-/// object not seen). A component that does not change over the window has no
-/// time-to-contact and gets `None` on its own.
-pub fn constraints(
-    frames: &[(f64, Xi)],
-    order: usize,
-    tau_d: f64,
-    n: u32,
-) -> Option<[Option<f64>; 3]> {
+/// The constraint for each of (x, y, z) at the newest of `frames` (time, ξ), from a fit of
+/// degree `order` over them, in the form the network sees:
+///
+/// r_c = (a0_c + a1_c·(τd − t)/n) / a0_z.
+///
+/// It is zero exactly where the paper's a0_c/a1_c = −(τd − t)/n holds (equation 18), but it
+/// stays finite where a component stands still (a1 = 0, as at the start of every approach,
+/// from rest), which a0/a1 does not. Dividing by a0_z = ξ'z keeps it free of the object's
+/// size: every ξ' is a distance over √A, so their ratios are not. `None` if the features
+/// cannot be fitted (too few frames, the object not seen).
+pub fn constraints(frames: &[(f64, Xi)], order: usize, tau_d: f64, n: u32) -> Option<[f64; 3]> {
     let t: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
     let feats: Vec<[f64; 3]> = frames
         .iter()
         .map(|(_, xi)| scale_free(xi))
         .collect::<Option<_>>()?;
     let now = *t.last()?;
-    let span = now - t.first()?;
-    let mut r = [None; 3];
-    for (c, out) in r.iter_mut().enumerate() {
+    let ahead = (tau_d - now) / f64::from(n);
+    let mut fits = [LocalFit { a0: 0.0, a1: 0.0 }; 3];
+    for (c, fit) in fits.iter_mut().enumerate() {
         let v: Vec<f64> = feats.iter().map(|f| f[c]).collect();
-        let fit = local_fit(&t, &v, order)?;
-        let scale = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        // Still, to rounding: no time-to-contact for this component.
-        if (fit.a1 * span).abs() > 1e-12 * scale {
-            *out = fit.constraint(tau_d, now, n);
-        }
+        *fit = local_fit(&t, &v, order)?;
     }
-    Some(r)
+    let z = fits[2].a0;
+    if !(z > 0.0) {
+        return None;
+    }
+    Some(fits.map(|f| (f.a0 + f.a1 * ahead) / z))
 }
 
 #[cfg(test)]
@@ -158,10 +202,10 @@ mod tests {
             .collect();
         let a = constraints(&small, 2, 3.0, 2).unwrap();
         let b = constraints(&big, 2, 3.0, 2).unwrap();
-        assert_eq!(a[1], None, "ξy does not change");
-        for c in [0, 2] {
-            assert!((a[c].unwrap() - b[c].unwrap()).abs() < 1e-9, "{a:?} {b:?}");
+        for c in 0..3 {
+            assert!((a[c] - b[c]).abs() < 1e-9, "{a:?} {b:?}");
         }
+        assert_eq!(a[1], 0.0, "ξy is zero and still: nothing to close");
     }
 
     #[test]
@@ -185,9 +229,22 @@ mod tests {
             .collect();
         for end in 6..frames.len() {
             let r = constraints(&frames[end - 6..end], 2, tau, n).unwrap();
-            assert!(r[0].unwrap().abs() < 1e-6, "x at frame {end}: {r:?}");
-            assert!(r[2].unwrap().abs() < 1e-6, "z at frame {end}: {r:?}");
+            assert!(r[0].abs() < 1e-6, "x at frame {end}: {r:?}");
+            assert!(r[2].abs() < 1e-6, "z at frame {end}: {r:?}");
         }
+        // From rest (a1 = 0) the constraint is finite: what is left to close over ξ'z, which
+        // for x is the centroid itself (f·dx/dz = ξx, pixels) and for z is 1.
+        let still = vec![frames[0]; 6]
+            .into_iter()
+            .enumerate()
+            .map(|(k, (_, xi))| (0.04 * k as f64, xi))
+            .collect::<Vec<_>>();
+        let r = constraints(&still, 2, tau, n).unwrap();
+        assert!(
+            (r[2] - 1.0).abs() < 1e-9 && (r[0] - frames[0].1.x_px).abs() < 1e-9,
+            "{r:?}"
+        );
+        {}
     }
 
     #[test]

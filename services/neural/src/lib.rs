@@ -18,6 +18,7 @@ pub mod reach;
 pub mod train;
 
 pub use bins::{BinAxis, Bins, Sample};
+pub use land::Land;
 pub use mlp::{Mlp, NetError};
 pub use reach::{AreaFeature, Reach};
 pub use train::{train, TrainConfig, TrainReport};

@@ -228,6 +228,7 @@ mod tests {
                 noise_area_frac: 0.0,
                 noise_seed: 0,
             }),
+            landing: None,
         };
         (Plant::new(sim), goal)
     }
