@@ -10,8 +10,10 @@
 //! died) the loop goes on with the newest weights held instead of waiting; when a learner is
 //! back, goals wait for their lagged weights again.
 
+pub mod land;
 pub mod policy;
 
+pub use land::{Lander, LanderConfig, Phase};
 pub use policy::{Controller, ControllerConfig, Policy, Rejected};
 
 use gannet_bus::{Bus, BusError, Shutdown};

@@ -5,13 +5,16 @@
 //! - [`scene`]: seeded goals, a reachable start pose and a target in view.
 //! - [`score`]: settled observation + ground truth of each step → the true error; the end of
 //!   a goal ([`gannet_schema::Goal::verdict`], the same rule the controller applies).
+//! - [`land`]: Setup II's landing goals and their score at τd.
 //! - [`report`]: headline figures, the summary table, and the run folder.
 //! - [`run`]: the service.
 
+pub mod land;
 pub mod report;
 pub mod scene;
 pub mod score;
 
+pub use land::{LandMaker, LandRecord, LandScoring, LandSpec};
 pub use report::{Floor, Report, Timing};
 pub use scene::{GoalMaker, GoalSpec};
 pub use score::{GoalRecord, Scoring};

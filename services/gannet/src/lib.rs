@@ -4,6 +4,7 @@
 //! for tests and benchmarks ([`netns`]).
 
 pub mod bench;
+pub mod land;
 pub mod launch;
 pub mod lockstep;
 pub mod netns;

@@ -64,3 +64,56 @@ pub fn run(
     }
     Ok(exp.records)
 }
+
+/// Setup II in lockstep: `goals` landing goals, each retrained on when it ends; returns their
+/// records. `progress` sees each.
+pub fn run_land(
+    setup: &Setup,
+    goals: u32,
+    mut progress: impl FnMut(&gannet_experiment::LandRecord),
+) -> Result<Vec<gannet_experiment::LandRecord>> {
+    use gannet_controller::Lander;
+    use gannet_experiment::LandScoring;
+    use gannet_learner::LandLearner;
+
+    let mut plant = setup.plant();
+    let mut maker = setup.land_maker();
+    let mut lander = Lander::new(setup.lander());
+    let mut learner = LandLearner::new(setup.land_learner());
+    let mut records = Vec::new();
+    for index in 0..goals {
+        let goal = maker.next(index).map_err(|e| anyhow!(e))?;
+        lander.on_goal(goal.clone());
+        let mut scoring = LandScoring::new(goal.clone());
+        let mut frames: Vec<Observation> = Vec::new();
+        let mut outs: VecDeque<Out> = plant.on_goal(&goal)?.into();
+        let mut record = None;
+        while let Some(o) = outs.pop_front() {
+            match o {
+                Out::State(_) => {}
+                Out::Truth(t) => scoring.on_truth(&t),
+                Out::Frame(f) => {
+                    let obs = observe(&f, f.header);
+                    frames.push(obs.clone());
+                    if let Some(r) = scoring.on_observation(&obs) {
+                        record = Some(r);
+                        break;
+                    }
+                    if let Some((c, _)) = lander.on_observation(&obs) {
+                        outs.extend(plant.on_command(&c).unwrap_or_default());
+                    }
+                }
+            }
+        }
+        let record =
+            record.ok_or_else(|| anyhow!("landing goal {index} ended without a record"))?;
+        progress(&record);
+        records.push(record);
+        if let Some(tau_d) = lander.tau_d() {
+            if let Some(net) = learner.learn(&frames, tau_d) {
+                lander.on_network(net.clone());
+            }
+        }
+    }
+    Ok(records)
+}

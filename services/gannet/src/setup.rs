@@ -275,6 +275,56 @@ impl Setup {
         }
     }
 
+    /// Setup II's network layout: the same hand and context joints as Setup I, n = 2, local
+    /// quadratic fits over 5 frames.
+    pub fn land(&self) -> gannet_neural::Land {
+        gannet_neural::Land {
+            hand: self.model.hand.clone(),
+            context: self.model.context.clone(),
+            n: 2,
+            window: 5,
+            order: 2,
+        }
+    }
+
+    pub fn lander(&self) -> gannet_controller::LanderConfig {
+        gannet_controller::LanderConfig {
+            land: self.land(),
+            explore_rad_s2: 0.2,
+            max_rad_s2: 3.0,
+            seed: self.seed,
+        }
+    }
+
+    pub fn land_learner(&self) -> gannet_learner::LandLearnerConfig {
+        let t = &self.tuning;
+        gannet_learner::LandLearnerConfig {
+            land: self.land(),
+            hidden: t.hidden,
+            max_samples: 5000,
+            train: TrainConfig {
+                max_iters: t.train_iters,
+                weight_decay: t.weight_decay,
+                decay_samples: t.decay_samples,
+                ..TrainConfig::default()
+            },
+            seed: self.seed,
+        }
+    }
+
+    pub fn land_maker(&self) -> gannet_experiment::LandMaker {
+        gannet_experiment::LandMaker::new(
+            self.model.clone(),
+            self.profile.clone(),
+            gannet_experiment::LandSpec {
+                noise_centroid_px: self.tuning.noise_px,
+                noise_area_frac: self.tuning.noise_area,
+                ..gannet_experiment::LandSpec::default()
+            },
+            self.seed,
+        )
+    }
+
     pub fn experiment(&self, goals: u32, rotate_at: u32, rotate_deg: f64) -> Experiment {
         let maker = GoalMaker::new(
             self.model.clone(),

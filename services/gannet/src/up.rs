@@ -14,6 +14,12 @@ use gannet_experiment::{Floor, GoalRecord, Report, Timing};
 use crate::lockstep;
 use crate::setup::{ControllerArg, Setup, Tuning};
 
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SetupArg {
+    Reach,
+    Land,
+}
+
 #[derive(Debug, Clone, clap::Args)]
 pub struct UpArgs {
     /// Goals to play.
@@ -51,6 +57,11 @@ pub struct UpArgs {
     /// Run the same logic without Zenoh, in one thread (for quick sweeps of the levers).
     #[arg(long)]
     pub no_bus: bool,
+    /// Which task: Setup I, reaching a chosen view of the object (look and move), or Setup II,
+    /// landing on objects of unknown size at a chosen time (stream mode; runs in lockstep,
+    /// without the bus, so far).
+    #[arg(long, value_enum, default_value_t = SetupArg::Reach)]
+    pub setup: SetupArg,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -251,13 +262,9 @@ pub async fn up(a: UpArgs) -> Result<()> {
     }
     let setup = Setup::load(&a.robot, a.profile.as_deref(), a.seed, a.tuning.clone())?;
     let out = a.out.clone().unwrap_or_else(default_run_folder);
-    std::fs::create_dir_all(&out)
-        .with_context(|| format!("creating the run folder {}", out.display()))?;
-    if out.join("report.json").exists() {
-        anyhow::bail!(
-            "{} already holds a report.json; pick another --out",
-            out.display()
-        );
+    prepare_run_folder(&out)?;
+    if a.setup == SetupArg::Land {
+        return crate::land::up_land(&a, &setup, &out);
     }
     let label = match a.controller {
         ControllerArg::Learned => "learned",

@@ -16,9 +16,11 @@
 //! The latest weights are also answered on query, so a controller that starts late gets them
 //! at once. [`learn`] is the pure logic, [`store`] the state directory, [`run`] the service.
 
+pub mod land;
 pub mod learn;
 pub mod store;
 
+pub use land::{LandLearner, LandLearnerConfig};
 pub use learn::{BinKey, Learner, LearnerConfig, LearnerState, Retrain, SetpointLimit, StepLimit};
 
 use std::path::PathBuf;

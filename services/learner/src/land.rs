@@ -1,0 +1,96 @@
+//! The learner of Setup II, pure: a finished landing goal's frames become the samples
+//! (r[i−1], r[i], θ[i−1], θ̇[i−1], θ̈[i−1]) → θ̈d[i], one per tick on which both constraints
+//! could be fitted, and the network is retrained on the newest samples.
+//!
+//! θ̈d[i], the command held over tick i, is read as the acceleration the plant reports at the
+//! tick's end (its drive tracks the command), so the learner needs nothing but the frames.
+//! Frames where the object touches the border carry cut features and give no sample.
+
+use std::collections::VecDeque;
+
+use gannet_neural::{train, Land, Mlp, TrainConfig};
+use gannet_schema::{Observation, Xi};
+
+#[derive(Debug, Clone)]
+pub struct LandLearnerConfig {
+    pub land: Land,
+    pub hidden: usize,
+    /// Samples kept (the oldest go first).
+    pub max_samples: usize,
+    pub train: TrainConfig,
+    pub seed: u64,
+}
+
+#[derive(Debug)]
+pub struct LandLearner {
+    pub cfg: LandLearnerConfig,
+    samples: VecDeque<(Vec<f64>, Vec<f64>)>,
+    net: Option<Mlp>,
+    pub retrains: u64,
+}
+
+impl LandLearner {
+    pub fn new(cfg: LandLearnerConfig) -> Self {
+        Self {
+            cfg,
+            samples: VecDeque::new(),
+            net: None,
+            retrains: 0,
+        }
+    }
+
+    pub fn samples(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// The samples of one goal's frames (in order), landing at `tau_d`.
+    pub fn samples_of(&self, frames: &[Observation], tau_d: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
+        let land = &self.cfg.land;
+        let mut seen: Vec<(f64, Xi)> = Vec::with_capacity(frames.len());
+        let mut r: Vec<Option<[f64; 3]>> = Vec::with_capacity(frames.len());
+        for o in frames {
+            seen.push((o.sim_time_s, o.xi));
+            let usable = o.visible && !o.touches_border;
+            r.push(if usable {
+                land.constraint(&seen, tau_d)
+            } else {
+                None
+            });
+        }
+        (1..frames.len())
+            .filter_map(|i| {
+                let (a, b) = (r[i - 1]?, r[i]?);
+                Some((land.input(&a, &b, &frames[i - 1]), land.target(&frames[i])))
+            })
+            .collect()
+    }
+
+    /// Takes a finished goal's frames and retrains; returns the new network.
+    pub fn learn(&mut self, frames: &[Observation], tau_d: f64) -> Option<&Mlp> {
+        let fresh = self.samples_of(frames, tau_d);
+        self.samples.extend(fresh);
+        while self.samples.len() > self.cfg.max_samples {
+            self.samples.pop_front();
+        }
+        if self.samples.is_empty() {
+            return self.net.as_ref();
+        }
+        let (ins, outs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = self.samples.iter().cloned().unzip();
+        let land = &self.cfg.land;
+        let mut net = match self.net.take() {
+            Some(n) => n,
+            None => Mlp::new(
+                &[land.inputs(), self.cfg.hidden, land.outputs()],
+                self.cfg.seed,
+            )
+            .expect("layer sizes are positive"),
+        };
+        net.fit_normalisation(&ins, &outs);
+        let x = net.normalise_inputs(&ins);
+        let t = net.normalise_outputs(&outs);
+        train(&mut net, &x, &t, &self.cfg.train);
+        self.retrains += 1;
+        self.net = Some(net);
+        self.net.as_ref()
+    }
+}
