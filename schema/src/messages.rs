@@ -116,11 +116,13 @@ impl Goal {
     /// seen. The controller and
     /// the experiment both ask this, so the plant never gets a command for a goal that ended.
     pub fn verdict(&self, obs: &Observation) -> Option<EndReason> {
+        if self.landing.is_some() {
+            // The last part of an approach is flown blind (the object fills the image, or
+            // passes out of it): a landing goal ends at τd, and only then.
+            return (obs.step >= self.max_steps).then_some(EndReason::Time);
+        }
         if !obs.visible {
             return Some(EndReason::Lost);
-        }
-        if self.landing.is_some() {
-            return (obs.step >= self.max_steps).then_some(EndReason::Time);
         }
         let d = &self.desired;
         let t = &self.tolerance;

@@ -506,6 +506,8 @@ mod tests {
         obs.xi = land.desired;
         obs.step = 49;
         assert_eq!(land.verdict(&obs), None);
+        obs.visible = false;
+        assert_eq!(land.verdict(&obs), None, "flown blind to the end");
         obs.step = 50;
         assert_eq!(land.verdict(&obs), Some(EndReason::Time));
         assert_eq!(decode::<Goal>(&encode(&land)).unwrap(), land);

@@ -134,6 +134,8 @@ pub struct LandRecord {
     pub index: u32,
     /// Hand (camera) to the disc's centre at τd, metres.
     pub distance_at_tau_m: f64,
+    /// Hand minus disc centre at τd, world frame (z up), metres.
+    pub offset_at_tau_m: [f64; 3],
     /// How far the hand moved over the last tick before τd, metres.
     pub speed_at_tau_m_per_tick: f64,
     pub radius_m: f64,
@@ -182,6 +184,7 @@ impl LandScoring {
         Some(LandRecord {
             index: self.goal.index,
             distance_at_tau_m: (now - c).norm(),
+            offset_at_tau_m: (now - c).into(),
             speed_at_tau_m_per_tick: (now - before).norm(),
             radius_m: target.radius_m,
             end,

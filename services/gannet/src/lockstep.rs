@@ -88,6 +88,7 @@ pub fn run_land(
         let mut frames: Vec<Observation> = Vec::new();
         let mut outs: VecDeque<Out> = plant.on_goal(&goal)?.into();
         let mut record = None;
+        let mut phases = Vec::new();
         while let Some(o) = outs.pop_front() {
             match o {
                 Out::State(_) => {}
@@ -99,7 +100,8 @@ pub fn run_land(
                         record = Some(r);
                         break;
                     }
-                    if let Some((c, _)) = lander.on_observation(&obs) {
+                    if let Some((c, phase)) = lander.on_observation(&obs) {
+                        phases.push(phase);
                         outs.extend(plant.on_command(&c).unwrap_or_default());
                     }
                 }
@@ -107,6 +109,16 @@ pub fn run_land(
         }
         let record =
             record.ok_or_else(|| anyhow!("landing goal {index} ended without a record"))?;
+        let count = |p| phases.iter().filter(|&&q| q == p).count();
+        tracing::debug!(
+            goal = index,
+            explore = count(gannet_controller::Phase::Explore),
+            track = count(gannet_controller::Phase::Track),
+            finish = count(gannet_controller::Phase::Finish),
+            distance_mm = record.distance_at_tau_m * 1e3,
+            speed_mm_per_tick = record.speed_at_tau_m_per_tick * 1e3,
+            "landing goal"
+        );
         progress(&record);
         records.push(record);
         if let Some(tau_d) = lander.tau_d() {

@@ -80,6 +80,10 @@ pub struct Tuning {
     /// Gaussian noise on the observed area, relative (standard deviation).
     #[arg(long, default_value_t = 0.0)]
     pub noise_area: f64,
+    /// Setup II: how much of the time-to-contact constraint one tick asks to close (1: all
+    /// of it, the paper's N(r[i], 0, …)).
+    #[arg(long, default_value_t = 1.0)]
+    pub land_gain: f64,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
@@ -147,6 +151,9 @@ impl Setup {
         }
         if tuning.bins_xi == 0 || tuning.bins_area == 0 || tuning.bins_joint == 0 {
             bail!("--bins-xi, --bins-area and --bins-joint must be at least 1");
+        }
+        if !(tuning.land_gain > 0.0 && tuning.land_gain <= 1.0) {
+            bail!("--land-gain must be in (0, 1]");
         }
         if !(tuning.learner_grace >= 0.0) {
             bail!("--learner-grace must be zero or more seconds");
@@ -292,6 +299,7 @@ impl Setup {
             land: self.land(),
             explore_rad_s2: 0.2,
             max_rad_s2: 3.0,
+            gain: self.tuning.land_gain,
             seed: self.seed,
         }
     }

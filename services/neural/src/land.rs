@@ -57,6 +57,21 @@ impl Land {
         constraints(&frames[from..], self.order, tau_d, self.n)
     }
 
+    /// The time until contact at the present rate, from the depth feature's fit over the
+    /// last `window` of `frames`: −a0_z/a1_z (positive while closing in).
+    pub fn time_to_contact(&self, frames: &[(f64, Xi)]) -> Option<f64> {
+        let from = frames.len().checked_sub(self.window)?;
+        let (t, z): (Vec<f64>, Vec<f64>) = frames[from..]
+            .iter()
+            .map(|(t, xi)| scale_free(xi).map(|f| (*t, f[2])))
+            .collect::<Option<Vec<_>>>()?
+            .into_iter()
+            .unzip();
+        let fit = local_fit(&t, &z, self.order)?;
+        let tc = -fit.a0 / fit.a1;
+        (tc > 0.0 && tc.is_finite()).then_some(tc)
+    }
+
     /// Network input: the constraint now, the constraint wanted next, and the state seen in
     /// `o`.
     pub fn input(&self, r_now: &[f64; 3], r_next: &[f64; 3], o: &Observation) -> Vec<f64> {
