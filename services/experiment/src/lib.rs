@@ -6,15 +6,18 @@
 //! - [`score`]: settled observation + ground truth of each step → the true error; the end of
 //!   a goal ([`gannet_schema::Goal::verdict`], the same rule the controller applies).
 //! - [`land`]: Setup II's landing goals and their score at τd.
+//! - [`land_report`]: Setup II's report, Fig. 11 and the noise sweep's Fig. 12.
 //! - [`report`]: headline figures, the summary table, and the run folder.
 //! - [`run`]: the service.
 
 pub mod land;
+pub mod land_report;
 pub mod report;
 pub mod scene;
 pub mod score;
 
 pub use land::{LandMaker, LandRecord, LandScoring, LandSpec};
+pub use land_report::{LandReport, NoiseLevel, NoiseReport};
 pub use report::{Floor, Report, Timing};
 pub use scene::{GoalMaker, GoalSpec};
 pub use score::{GoalRecord, Scoring};

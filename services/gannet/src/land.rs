@@ -1,61 +1,71 @@
 //! `gannet up --setup land`: Setup II, landing on discs of unknown size at τd, in lockstep.
-//! Writes report.json (per goal: index, distance and speed between hand and object at τd)
-//! and prints a summary table.
+//! One run writes report.json (per goal: index, distance and speed between hand and object
+//! at τd) and fig11.svg; `--noise-sweep A:B` runs every noise level from A to B and writes
+//! noise.json and fig12.svg.
 
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
 
-use gannet_experiment::LandRecord;
+use gannet_experiment::land_report::{
+    goals_until_below, line_fit, table, write_land_run, write_noise_sweep,
+};
+use gannet_experiment::{LandRecord, LandReport, LandSpec, NoiseLevel, NoiseReport};
 
 use crate::lockstep;
+use crate::noise::quantisation_unit;
 use crate::setup::Setup;
 use crate::up::UpArgs;
 
-#[derive(Debug, Serialize)]
-struct LandReport<'a> {
-    setup: &'static str,
-    robot: &'a str,
-    seed: u64,
-    tick_s: f64,
-    ticks_to_contact: u32,
-    /// The first goal (1-based) from which on every goal ends below 1 mm at τd, if any.
-    goals_until_below_1mm: Option<u32>,
-    wall_s: f64,
-    goals: &'a [LandRecord],
+/// Start views the noise unit is measured on.
+const UNIT_SAMPLES: u32 = 400;
+
+/// `A:B` → the integer levels A..=B.
+pub fn parse_sweep(s: &str) -> Result<Vec<f64>> {
+    let bad = || format!("--noise-sweep {s:?}: want FROM:TO, two whole levels, e.g. 0:8");
+    let (a, b) = s.split_once(':').with_context(bad)?;
+    let (a, b): (u32, u32) = (
+        a.trim().parse().with_context(bad)?,
+        b.trim().parse().with_context(bad)?,
+    );
+    if a > b {
+        bail!("{}", bad());
+    }
+    Ok((a..=b).map(f64::from).collect())
 }
 
-/// The first goal from which every later goal lands within `tol_m`.
-pub fn goals_until_below(records: &[LandRecord], tol_m: f64) -> Option<u32> {
-    let last_bad = records.iter().rposition(|r| !(r.distance_at_tau_m < tol_m));
-    match last_bad {
-        None if !records.is_empty() => Some(1),
-        None => None,
-        Some(i) if i + 1 < records.len() => Some(i as u32 + 2),
-        Some(_) => None,
-    }
-}
-
-pub fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
-    if !a.no_bus {
-        eprintln!("note: --setup land runs in lockstep, without the bus, so far");
-    }
-    let pb = if a.quiet {
+fn bar(total: u32, quiet: bool, prefix: String) -> ProgressBar {
+    let pb = if quiet {
         ProgressBar::hidden()
     } else {
-        ProgressBar::new(u64::from(a.goals))
+        ProgressBar::new(u64::from(total))
     };
     pb.set_style(
         ProgressStyle::with_template(
-            "    land [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}",
+            "{prefix:>10} [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}",
         )
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    pb.set_prefix(prefix);
+    pb
+}
+
+/// The run at noise `level` (in units of `unit`).
+fn run_level(
+    setup: &Setup,
+    goals: u32,
+    level: f64,
+    unit: (f64, f64),
+    quiet: bool,
+) -> Result<(Vec<LandRecord>, f64)> {
+    let mut s = setup.clone();
+    s.tuning.noise_px = level * unit.0;
+    s.tuning.noise_area = level * unit.1;
+    let pb = bar(goals, quiet, format!("noise {level}"));
     let t0 = Instant::now();
-    let records = lockstep::run_land(setup, a.goals, |r| {
+    let records = lockstep::run_land(&s, goals, |r| {
         pb.set_message(format!(
             "last: {:.1} mm, {:.2} mm/tick",
             r.distance_at_tau_m * 1e3,
@@ -64,60 +74,103 @@ pub fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
         pb.inc(1);
     })?;
     pb.finish_and_clear();
-    let wall_s = t0.elapsed().as_secs_f64();
+    Ok((records, t0.elapsed().as_secs_f64()))
+}
+
+pub fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
+    if !a.no_bus {
+        eprintln!("note: --setup land runs in lockstep, without the bus, so far");
+    }
+    let sweep = a.noise_sweep.as_deref().map(parse_sweep).transpose()?;
+    if !(a.noise_level >= 0.0) {
+        bail!("--noise-level {}: want zero or more", a.noise_level);
+    }
+    let unit = quantisation_unit(setup, UNIT_SAMPLES)?;
+    println!(
+        "noise unit (quantisation at mid-range): centroid {:.4} px, area {:.4} %",
+        unit.0,
+        unit.1 * 100.0
+    );
+    if let Some(sweep) = sweep {
+        let mut levels = Vec::new();
+        for l in sweep {
+            let (records, _) = run_level(setup, a.goals, l, unit, a.quiet)?;
+            let lv = NoiseLevel::of(l, &records);
+            println!(
+                "noise level {l}: mean distance at τd {:.2} mm (σ {:.2} mm), {} overshoots, mean speed {:.3} mm/tick",
+                lv.mean_distance_m * 1e3,
+                lv.std_distance_m * 1e3,
+                lv.overshoots,
+                lv.mean_speed_m_per_tick * 1e3
+            );
+            levels.push(lv);
+        }
+        let pts: Vec<(f64, f64)> = levels
+            .iter()
+            .filter(|l| l.level <= 7.0)
+            .map(|l| (l.level, l.mean_distance_m))
+            .collect();
+        let report = NoiseReport {
+            robot: setup.robot.clone(),
+            seed: setup.seed,
+            goals_per_level: a.goals,
+            unit_centroid_px: unit.0,
+            unit_area_frac: unit.1,
+            linear_fit_0_7: line_fit(&pts),
+            levels,
+        };
+        write_noise_sweep(out, &report).map_err(anyhow::Error::msg)?;
+        if let Some(([b, k], rms)) = report.linear_fit_0_7 {
+            println!(
+                "levels 0–7: distance ≈ {:.2} mm + {:.2} mm × level, RMS residual {:.2} mm",
+                b * 1e3,
+                k * 1e3,
+                rms * 1e3
+            );
+        }
+        println!("noise.json and fig12.svg in {}", out.display());
+        return Ok(());
+    }
+    let (records, wall_s) = run_level(setup, a.goals, a.noise_level, unit, a.quiet)?;
     let report = LandReport {
-        setup: "land",
-        robot: &setup.robot,
+        setup: "land".into(),
+        robot: setup.robot.clone(),
         seed: setup.seed,
         tick_s: setup.profile.camera.period_s,
-        ticks_to_contact: gannet_experiment::LandSpec::default().ticks,
+        ticks_to_contact: LandSpec::default().ticks,
+        noise_level: a.noise_level,
         goals_until_below_1mm: goals_until_below(&records, 1e-3),
         wall_s,
-        goals: &records,
+        goals: records,
     };
-    let path = out.join("report.json");
-    std::fs::write(&path, serde_json::to_string_pretty(&report)?)
-        .with_context(|| format!("writing {}", path.display()))?;
-    println!("{}", table(&records, 10));
+    write_land_run(out, &report).map_err(anyhow::Error::msg)?;
+    println!("{}", table(&report.goals, 10));
     match report.goals_until_below_1mm {
         Some(g) => println!("every goal from goal {g} on lands within 1 mm at τd"),
         None => println!("the last goal does not land within 1 mm at τd"),
     }
     println!(
         "{} landing goals in {wall_s:.1} s; run folder {}",
-        records.len(),
+        report.goals.len(),
         out.display()
     );
     Ok(())
 }
 
-/// Mean and largest distance and speed at τd per block of goals.
-pub fn table(records: &[LandRecord], block: usize) -> String {
-    use std::fmt::Write;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "{:>9} | {:>12} {:>12} | {:>14} {:>14}",
-        "goals", "mean dist", "max dist", "mean speed", "max speed"
-    );
-    for (k, chunk) in records.chunks(block.max(1)).enumerate() {
-        let n = chunk.len() as f64;
-        let d: Vec<f64> = chunk.iter().map(|r| r.distance_at_tau_m * 1e3).collect();
-        let v: Vec<f64> = chunk
-            .iter()
-            .map(|r| r.speed_at_tau_m_per_tick * 1e3)
-            .collect();
-        let max = |x: &[f64]| x.iter().copied().fold(0.0, f64::max);
-        let _ = writeln!(
-            s,
-            "{:>4}-{:<4} | {:>9.2} mm {:>9.2} mm | {:>8.3} mm/tick {:>8.3} mm/tick",
-            k * block + 1,
-            k * block + chunk.len(),
-            d.iter().sum::<f64>() / n,
-            max(&d),
-            v.iter().sum::<f64>() / n,
-            max(&v)
-        );
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweeps_parse_or_say_what_is_wrong() {
+        assert_eq!(parse_sweep("0:8").unwrap().len(), 9);
+        assert_eq!(parse_sweep(" 2:2").unwrap(), vec![2.0]);
+        for bad in ["8:0", "0-8", "a:3", "1.5:3", ""] {
+            let e = parse_sweep(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("--noise-sweep") && e.contains("FROM:TO"),
+                "{bad}: {e}"
+            );
+        }
     }
-    s
 }

@@ -8,6 +8,7 @@ pub mod land;
 pub mod launch;
 pub mod lockstep;
 pub mod netns;
+pub mod noise;
 pub mod procs;
 pub mod setup;
 pub mod tools;

@@ -62,6 +62,14 @@ pub struct UpArgs {
     /// without the bus, so far).
     #[arg(long, value_enum, default_value_t = SetupArg::Reach)]
     pub setup: SetupArg,
+    /// Setup II: noise on the observations, in units of the camera's own quantisation noise
+    /// at mid-range (measured and printed at the start of the run).
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_level: f64,
+    /// Setup II: run every noise level FROM:TO (whole levels), `--goals` goals each, and write
+    /// noise.json and fig12.svg.
+    #[arg(long, value_name = "FROM:TO")]
+    pub noise_sweep: Option<String>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
