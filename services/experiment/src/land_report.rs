@@ -93,15 +93,11 @@ pub fn fig11(path: &Path, r: &LandReport) -> Result<(), Box<dyn std::error::Erro
     )?;
     let panes = root.split_evenly((1, 2));
     let n = r.goals.len() as u32 + 1;
-    let series: [(&str, Box<dyn Fn(&LandRecord) -> f64>); 2] = [
-        (
-            "distance at τd (cm)",
-            Box::new(|g: &LandRecord| g.distance_at_tau_m * 100.0),
-        ),
-        (
-            "speed at τd (cm/tick)",
-            Box::new(|g: &LandRecord| g.speed_at_tau_m_per_tick * 100.0),
-        ),
+    let series: [(&str, fn(&LandRecord) -> f64); 2] = [
+        ("distance at τd (cm)", |g| g.distance_at_tau_m * 100.0),
+        ("speed at τd (cm/tick)", |g| {
+            g.speed_at_tau_m_per_tick * 100.0
+        }),
     ];
     for (pane, (label, value)) in panes.iter().zip(series.iter()) {
         let mut chart = ChartBuilder::on(pane)
