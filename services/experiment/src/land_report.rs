@@ -79,6 +79,9 @@ pub fn write_land_run(dir: &Path, r: &LandReport) -> Result<(), String> {
     fig11(&dir.join("fig11.svg"), r).map_err(|e| format!("fig11.svg: {e}"))
 }
 
+/// A pane of Fig. 11: its label and what it plots of a goal.
+type Pane = (&'static str, fn(&LandRecord) -> f64);
+
 /// The paper's Fig. 11: distance (cm) and speed (cm/tick) between hand and object at τd,
 /// against the goal.
 pub fn fig11(path: &Path, r: &LandReport) -> Result<(), Box<dyn std::error::Error>> {
@@ -93,7 +96,7 @@ pub fn fig11(path: &Path, r: &LandReport) -> Result<(), Box<dyn std::error::Erro
     )?;
     let panes = root.split_evenly((1, 2));
     let n = r.goals.len() as u32 + 1;
-    let series: [(&str, fn(&LandRecord) -> f64); 2] = [
+    let series: [Pane; 2] = [
         ("distance at τd (cm)", |g| g.distance_at_tau_m * 100.0),
         ("speed at τd (cm/tick)", |g| {
             g.speed_at_tau_m_per_tick * 100.0
