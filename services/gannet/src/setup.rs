@@ -80,6 +80,14 @@ pub struct Tuning {
     /// Gaussian noise on the observed area, relative (standard deviation).
     #[arg(long, default_value_t = 0.0)]
     pub noise_area: f64,
+    /// Setup II: frames in one local polynomial fit of the features.
+    #[arg(long, default_value_t = 3)]
+    pub land_window: usize,
+    /// Setup II: degree of the local polynomial fit (1: a line through the last frames, which
+    /// is all a0 and a1 need; over goals 101–150 of seeds 1–3 it landed 2–6× closer than a
+    /// quadratic over 5 frames).
+    #[arg(long, default_value_t = 1)]
+    pub land_order: usize,
     /// Setup II: how much of the time-to-contact constraint one tick asks to close (1: all
     /// of it, the paper's N(r[i], 0, …)).
     #[arg(long, default_value_t = 1.0)]
@@ -151,6 +159,9 @@ impl Setup {
         }
         if tuning.bins_xi == 0 || tuning.bins_area == 0 || tuning.bins_joint == 0 {
             bail!("--bins-xi, --bins-area and --bins-joint must be at least 1");
+        }
+        if tuning.land_order == 0 || tuning.land_window <= tuning.land_order {
+            bail!("--land-order must be at least 1 and --land-window more than --land-order");
         }
         if !(tuning.land_gain > 0.0 && tuning.land_gain <= 1.0) {
             bail!("--land-gain must be in (0, 1]");
@@ -283,14 +294,14 @@ impl Setup {
     }
 
     /// Setup II's network layout: the same hand and context joints as Setup I, n = 2, local
-    /// quadratic fits over 5 frames.
+    /// fits as the flags say (a line through the last 3 frames by default).
     pub fn land(&self) -> gannet_neural::Land {
         gannet_neural::Land {
             hand: self.model.hand.clone(),
             context: self.model.context.clone(),
             n: 2,
-            window: 5,
-            order: 2,
+            window: self.tuning.land_window,
+            order: self.tuning.land_order,
         }
     }
 
