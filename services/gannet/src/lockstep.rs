@@ -122,7 +122,7 @@ pub fn run_land(
         progress(&record);
         records.push(record);
         if let Some(tau_d) = lander.tau_d() {
-            if let Some(net) = learner.learn(&frames, tau_d) {
+            if let Some(net) = learner.learn(index, &frames, tau_d) {
                 lander.on_network(net.clone());
             }
         }

@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use gannet_controller::{ControllerConfig, Policy};
 use gannet_experiment::{Experiment, ExperimentConfig, GoalMaker, GoalSpec};
 use gannet_learner::{BinKey, LearnerConfig, SetpointLimit, StepLimit};
-use gannet_neural::{AreaFeature, Reach, TrainConfig};
+use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
 use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;
 use gannet_sim::{Profile, RobotModel, Simulator};
@@ -317,8 +317,55 @@ impl Setup {
 
     pub fn land_learner(&self) -> gannet_learner::LandLearnerConfig {
         let t = &self.tuning;
+        let land = self.land();
+        // The constraint now (x, y in pixels of centroid over depth, z around 1 at rest and
+        // 0 on the trajectory), and the context joints over their ranges.
+        let mut bins = vec![
+            BinAxis {
+                input: 0,
+                lo: -64.0,
+                hi: 64.0,
+                parts: 8,
+                log: false,
+            },
+            BinAxis {
+                input: 1,
+                lo: -64.0,
+                hi: 64.0,
+                parts: 8,
+                log: false,
+            },
+            BinAxis {
+                input: 2,
+                lo: -1.0,
+                hi: 2.0,
+                parts: 8,
+                log: false,
+            },
+        ];
+        // The constraint one tick later, coarser: which way the tick moved it.
+        for (input, lo, hi) in [(3, -64.0, 64.0), (4, -64.0, 64.0), (5, -1.0, 2.0)] {
+            bins.push(BinAxis {
+                input,
+                lo,
+                hi,
+                parts: 8,
+                log: false,
+            });
+        }
+        for (k, &i) in self.model.context.iter().enumerate() {
+            let j = &self.model.chain.joints[i];
+            bins.push(BinAxis {
+                input: 6 + k,
+                lo: j.lower.max(-std::f64::consts::PI),
+                hi: j.upper.min(std::f64::consts::PI),
+                parts: 8,
+                log: false,
+            });
+        }
         gannet_learner::LandLearnerConfig {
-            land: self.land(),
+            land,
+            bins,
             hidden: t.hidden,
             max_samples: 5000,
             train: TrainConfig {

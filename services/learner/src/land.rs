@@ -6,16 +6,17 @@
 //! tick's end (its drive tracks the command), so the learner needs nothing but the frames.
 //! Frames where the object touches the border carry cut features and give no sample.
 
-use std::collections::VecDeque;
-
-use gannet_neural::{train, Land, Mlp, TrainConfig};
+use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{Observation, Xi};
 
 #[derive(Debug, Clone)]
 pub struct LandLearnerConfig {
     pub land: Land,
     pub hidden: usize,
-    /// Samples kept (the oldest go first).
+    /// The hypercube over the samples' inputs (the constraint now, the context joints): one
+    /// sample a bin, the newest.
+    pub bins: Vec<BinAxis>,
+    /// Samples kept (the least recently filled bin goes first).
     pub max_samples: usize,
     pub train: TrainConfig,
     pub seed: u64,
@@ -24,7 +25,7 @@ pub struct LandLearnerConfig {
 #[derive(Debug)]
 pub struct LandLearner {
     pub cfg: LandLearnerConfig,
-    samples: VecDeque<(Vec<f64>, Vec<f64>)>,
+    bins: Bins,
     net: Option<Mlp>,
     pub retrains: u64,
 }
@@ -32,15 +33,15 @@ pub struct LandLearner {
 impl LandLearner {
     pub fn new(cfg: LandLearnerConfig) -> Self {
         Self {
+            bins: Bins::with_capacity(cfg.bins.clone(), cfg.max_samples),
             cfg,
-            samples: VecDeque::new(),
             net: None,
             retrains: 0,
         }
     }
 
     pub fn samples(&self) -> usize {
-        self.samples.len()
+        self.bins.len()
     }
 
     /// The samples of one goal's frames (in order), landing at `tau_d`.
@@ -66,16 +67,26 @@ impl LandLearner {
     }
 
     /// Takes a finished goal's frames and retrains; returns the new network.
-    pub fn learn(&mut self, frames: &[Observation], tau_d: f64) -> Option<&Mlp> {
-        let fresh = self.samples_of(frames, tau_d);
-        self.samples.extend(fresh);
-        while self.samples.len() > self.cfg.max_samples {
-            self.samples.pop_front();
+    pub fn learn(&mut self, goal: u32, frames: &[Observation], tau_d: f64) -> Option<&Mlp> {
+        for (input, output) in self.samples_of(frames, tau_d) {
+            let key = input.clone();
+            self.bins.insert(
+                &key,
+                Sample {
+                    input,
+                    output,
+                    goal,
+                },
+            );
         }
-        if self.samples.is_empty() {
+        if self.bins.is_empty() {
             return self.net.as_ref();
         }
-        let (ins, outs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = self.samples.iter().cloned().unzip();
+        let (ins, outs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = self
+            .bins
+            .samples()
+            .map(|s| (s.input.clone(), s.output.clone()))
+            .unzip();
         let land = &self.cfg.land;
         let mut net = match self.net.take() {
             Some(n) => n,
