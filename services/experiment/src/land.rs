@@ -12,6 +12,8 @@ use gannet_schema::{
 };
 use gannet_sim::{Profile, RobotModel};
 
+use crate::scene::random_start_pose;
+
 /// What a landing run asks of every goal.
 #[derive(Debug, Clone)]
 pub struct LandSpec {
@@ -64,22 +66,11 @@ impl LandMaker {
     pub fn next(&mut self, index: u32) -> Result<Goal, String> {
         let p = &self.profile;
         let (w, f) = (p.camera.width_px as f64, p.camera.focal_px);
-        let mut seed = vec![0.0; self.model.chain.dof()];
-        for (&wj, &s) in self.model.wrist.iter().zip(&p.start.wrist_seed_rad) {
-            seed[wj] = s;
-        }
         let s = &self.spec;
         for _ in 0..10_000 {
-            let hand: Vec<f64> = (0..3)
-                .map(|i| {
-                    self.rng
-                        .random_range(p.start.hand_min_rad[i]..=p.start.hand_max_rad[i])
-                })
-                .collect();
-            let (q, tilt) = self.model.pose_with_hand(&seed, &hand);
-            if tilt > 1e-6 {
+            let Some(q) = random_start_pose(&self.model, p, &mut self.rng) else {
                 continue;
-            }
+            };
             let cam = self.model.world_from_camera(&q, 0.0);
             let height = self.rng.random_range(s.height_m.0..=s.height_m.1);
             let k = s.view_fraction;

@@ -40,6 +40,29 @@ impl Default for GoalSpec {
     }
 }
 
+/// A seeded random pose with the hand joints in the profile's start box and the camera
+/// looking straight down, or `None` when the wrist cannot hold the camera down there.
+pub fn random_start_pose(
+    model: &RobotModel,
+    p: &Profile,
+    rng: &mut ChaCha8Rng,
+) -> Option<Vec<f64>> {
+    let mut seed = vec![0.0; model.chain.dof()];
+    for (&wj, &s) in model.wrist.iter().zip(&p.start.wrist_seed_rad) {
+        seed[wj] = s;
+    }
+    let hand: Vec<f64> = (0..3)
+        .map(|i| rng.random_range(p.start.hand_min_rad[i]..=p.start.hand_max_rad[i]))
+        .collect();
+    let (q, tilt) = model.pose_with_hand(&seed, &hand);
+    let moved = model
+        .hand
+        .iter()
+        .zip(&hand)
+        .any(|(&i, &v)| (q[i] - v).abs() > 1e-9);
+    (tilt <= 1e-6 && !moved).then_some(q)
+}
+
 /// Makes the goals of one run.
 #[derive(Debug)]
 pub struct GoalMaker {
@@ -79,28 +102,10 @@ impl GoalMaker {
             p.camera.focal_px,
         );
         let desired = self.desired();
-        let mut seed = vec![0.0; self.model.chain.dof()];
-        for (&wj, &s) in self.model.wrist.iter().zip(&p.start.wrist_seed_rad) {
-            seed[wj] = s;
-        }
         for _ in 0..10_000 {
-            let hand: Vec<f64> = (0..3)
-                .map(|i| {
-                    self.rng
-                        .random_range(p.start.hand_min_rad[i]..=p.start.hand_max_rad[i])
-                })
-                .collect();
-            let (q, tilt) = self.model.pose_with_hand(&seed, &hand);
-            if tilt > 1e-6
-                || self
-                    .model
-                    .hand
-                    .iter()
-                    .zip(&hand)
-                    .any(|(&i, &v)| (q[i] - v).abs() > 1e-9)
-            {
+            let Some(q) = random_start_pose(&self.model, p, &mut self.rng) else {
                 continue;
-            }
+            };
             let cam = self.model.world_from_camera(&q, camera_rotation_rad);
             let height = cam.translation.vector.z - p.table_z_m;
             if height < p.start.height_min_m || height > p.start.height_max_m {
