@@ -32,5 +32,6 @@ pub use wire::{decode, decode_header, encode, DecodeError, Message};
 ///
 /// - 1: Setup I (step mode).
 /// - 2: stream mode for Setup II: [`CommandKind::Acceleration`]; [`CameraFrame`] and
-///   [`Observation`] end with the joints' velocities and accelerations.
+///   [`Observation`] end with the joints' velocities and accelerations; [`Goal`] ends with
+///   `landing`; [`EndReason::Time`]; [`Weights`] end with the learner's observation counts.
 pub const SCHEMA_VERSION: u16 = 2;

@@ -276,6 +276,12 @@ pub struct Weights {
     pub setpoint_limit: Vec<f64>,
     /// Training cost (mean squared normalised error) when training stopped.
     pub cost: f64,
+    /// Observations of the goals learned so far, each counted once.
+    pub observations: u64,
+    /// Observations of those goals the learner knows it never got (gaps in the goal and
+    /// frame numbers: frames, and whole goals).
+    pub missed_frames: u64,
+    pub missed_goals: u64,
 }
 
 /// experiment → monitors: how a goal went.

@@ -352,6 +352,9 @@ mod tests {
             step_limit_rad: vec![0.1],
             setpoint_limit: vec![10.0, 10.0, 0.01],
             cost: 0.5,
+            observations: 7,
+            missed_frames: 2,
+            missed_goals: 0,
         };
         assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);
         let f = CameraFrame {

@@ -373,6 +373,9 @@ mod tests {
             step_limit_rad: vec![0.1; 3],
             setpoint_limit: vec![1e3, 1e3, 1e3],
             cost: 0.0,
+            observations: 0,
+            missed_frames: 0,
+            missed_goals: 0,
         }
     }
 

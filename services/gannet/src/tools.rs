@@ -233,7 +233,8 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
     let mut counts: BTreeMap<String, u64> = BTreeMap::new();
     let mut latency_ms: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     let mut results: Vec<String> = Vec::new();
-    let mut weights: Option<(u64, Instant)> = None;
+    // Version, arrival, and the learner's observation counts.
+    let mut weights: Option<(u64, Instant, u64, u64, u64)> = None;
     let start = Instant::now();
     let mut last = Instant::now();
     let mut tick = a.every.interval();
@@ -262,7 +263,7 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
                     }
                 } else if key.ends_with("/learner/weights") {
                     if let Ok(w) = decode::<Weights>(&bytes) {
-                        weights = Some((w.version, Instant::now()));
+                        weights = Some((w.version, Instant::now(), w.observations, w.missed_frames, w.missed_goals));
                     }
                 }
             }
@@ -285,7 +286,10 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
                     println!("  {k:<44} {:>8.1} msg/s  latency p50 {:>7.2} ms p99 {:>7.2} ms", *n as f64 / dt, l.0, l.1);
                 }
                 match weights {
-                    Some((v, t)) => println!("weights: version {v}, {:.1} s old", t.elapsed().as_secs_f64()),
+                    Some((v, t, n, mf, mg)) => println!(
+                        "weights: version {v}, {:.1} s old; learner took {n} observations, missed {mf} frames and {mg} goals",
+                        t.elapsed().as_secs_f64()
+                    ),
                     None => println!("weights: none seen"),
                 }
                 for r in &results {

@@ -105,4 +105,8 @@ fn monitor_sees_the_services_and_their_rates() {
         "{text}"
     );
     assert!(text.contains("weights: version"), "{text}");
+    assert!(
+        text.contains("missed 0 frames and 0 goals"),
+        "the learner's counts are shown: {text}"
+    );
 }

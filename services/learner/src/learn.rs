@@ -424,6 +424,9 @@ impl Learner {
             } else {
                 0.0
             },
+            observations: self.state.observations,
+            missed_frames: self.state.missed_frames,
+            missed_goals: self.state.missed_goals,
         }
     }
 }
