@@ -133,11 +133,16 @@ pub struct LandRecord {
     pub end: EndReason,
 }
 
-/// The landing goal under way: the truth of every tick, and the end.
+/// The landing goal under way: the truth of every tick, and the end. The end observation and
+/// its truth may arrive in either order (they come on different keys); the record is made
+/// when both are in.
 #[derive(Debug)]
 pub struct LandScoring {
     pub goal: Goal,
     hands: Vec<(u32, [f64; 3])>,
+    /// The step and reason of the observation that ended the goal.
+    ended: Option<(u32, EndReason)>,
+    done: bool,
 }
 
 impl LandScoring {
@@ -145,22 +150,30 @@ impl LandScoring {
         Self {
             goal,
             hands: Vec::new(),
+            ended: None,
+            done: false,
         }
     }
 
-    pub fn on_truth(&mut self, t: &GroundTruth) {
+    pub fn on_truth(&mut self, t: &GroundTruth) -> Option<LandRecord> {
         if t.goal == self.goal.index {
             self.hands.push((t.step, t.hand_in_world_m));
         }
+        self.record()
     }
 
-    /// The record, once `o` ends the goal (its truth must have come first, as the plant
-    /// publishes it).
     pub fn on_observation(&mut self, o: &Observation) -> Option<LandRecord> {
-        if o.goal != self.goal.index {
+        if o.goal == self.goal.index && self.ended.is_none() {
+            self.ended = self.goal.verdict(o).map(|end| (o.step, end));
+        }
+        self.record()
+    }
+
+    fn record(&mut self) -> Option<LandRecord> {
+        if self.done {
             return None;
         }
-        let end = self.goal.verdict(o)?;
+        let (step, end) = self.ended?;
         let target = self.goal.scene.as_ref()?.target;
         let c = Point3::from(target.centre_in_world_m);
         let at = |step: u32| {
@@ -170,8 +183,9 @@ impl LandScoring {
                 .find(|(s, _)| *s == step)
                 .map(|(_, h)| Point3::from(*h))
         };
-        let now = at(o.step)?;
-        let before = o.step.checked_sub(1).and_then(at).unwrap_or(now);
+        let now = at(step)?;
+        let before = step.checked_sub(1).and_then(at).unwrap_or(now);
+        self.done = true;
         Some(LandRecord {
             index: self.goal.index,
             distance_at_tau_m: (now - c).norm(),
@@ -180,5 +194,96 @@ impl LandScoring {
             radius_m: target.radius_m,
             end,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_schema::SCHEMA_VERSION;
+
+    fn goal() -> Goal {
+        Goal {
+            header: Header::now(0),
+            index: 3,
+            desired: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 0.0,
+            },
+            tolerance: Tolerance {
+                centroid_px: 0.0,
+                area_frac: 0.0,
+            },
+            max_steps: 2,
+            scene: Some(Scene {
+                start_joints_rad: vec![],
+                target: Disc {
+                    centre_in_world_m: [0.5, 0.0, 0.1],
+                    radius_m: 0.02,
+                },
+                camera_rotation_rad: 0.0,
+                noise_centroid_px: 0.0,
+                noise_area_frac: 0.0,
+                noise_seed: 0,
+            }),
+            landing: Some(Landing { duration_s: 0.08 }),
+        }
+    }
+
+    fn truth(step: u32, z: f64) -> GroundTruth {
+        GroundTruth {
+            header: Header {
+                version: SCHEMA_VERSION,
+                seq: 0,
+                stamp_ns: 0,
+            },
+            goal: 3,
+            step,
+            sim_time_s: 0.04 * f64::from(step),
+            hand_in_world_m: [0.5, 0.0, z],
+            target: goal().scene.unwrap().target,
+            camera_tilt_rad: 0.0,
+        }
+    }
+
+    fn obs(step: u32) -> Observation {
+        Observation {
+            header: Header::now(0),
+            goal: 3,
+            step,
+            frame: step,
+            settled: false,
+            sim_time_s: 0.04 * f64::from(step),
+            joints_rad: vec![],
+            visible: false,
+            touches_border: false,
+            xi: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 0.0,
+            },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
+        }
+    }
+
+    #[test]
+    fn the_score_at_tau_d_does_not_depend_on_arrival_order() {
+        let mut a = LandScoring::new(goal());
+        assert_eq!(a.on_truth(&truth(1, 0.104)), None);
+        assert_eq!(a.on_observation(&obs(1)), None, "not yet τd");
+        assert_eq!(a.on_truth(&truth(2, 0.101)), None);
+        let ra = a.on_observation(&obs(2)).unwrap();
+        // The end observation first, its truth after.
+        let mut b = LandScoring::new(goal());
+        b.on_truth(&truth(1, 0.104));
+        assert_eq!(b.on_observation(&obs(2)), None);
+        let rb = b.on_truth(&truth(2, 0.101)).unwrap();
+        assert_eq!(ra, rb);
+        assert!((ra.distance_at_tau_m - 0.001).abs() < 1e-12);
+        assert!((ra.speed_at_tau_m_per_tick - 0.003).abs() < 1e-12);
+        assert_eq!(ra.end, EndReason::Time);
+        assert_eq!(b.on_truth(&truth(2, 0.0)), None, "one record a goal");
     }
 }

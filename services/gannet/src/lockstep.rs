@@ -92,7 +92,12 @@ pub fn run_land(
         while let Some(o) = outs.pop_front() {
             match o {
                 Out::State(_) => {}
-                Out::Truth(t) => scoring.on_truth(&t),
+                Out::Truth(t) => {
+                    if let Some(r) = scoring.on_truth(&t) {
+                        record = Some(r);
+                        break;
+                    }
+                }
                 Out::Frame(f) => {
                     let obs = observe(&f, f.header);
                     frames.push(obs.clone());
