@@ -81,8 +81,13 @@ pub fn run_land(
     let mut lander = Lander::new(setup.lander());
     let mut learner = LandLearner::new(setup.land_learner());
     let mut records = Vec::new();
+    // As over the bus: goal k runs on the network trained through goal k − 2.
+    let mut nets: std::collections::BTreeMap<u32, gannet_neural::Mlp> = Default::default();
     for index in 0..goals {
         let goal = maker.next(index).map_err(|e| anyhow!(e))?;
+        if let Some(net) = index.checked_sub(2).and_then(|k| nets.remove(&k)) {
+            lander.on_network(net);
+        }
         lander.on_goal(goal.clone());
         let mut scoring = LandScoring::new(goal.clone());
         let mut frames: Vec<Observation> = Vec::new();
@@ -128,7 +133,7 @@ pub fn run_land(
         records.push(record);
         if let Some(tau_d) = lander.tau_d() {
             if let Some(net) = learner.learn(index, &frames, tau_d) {
-                lander.on_network(net.clone());
+                nets.insert(index, net.clone());
             }
         }
     }
