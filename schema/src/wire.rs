@@ -125,7 +125,16 @@ macro_rules! message {
 
 message!(Goal, |m| {
     finite("Goal", "desired", &m.desired.to_array())?;
-    if m.desired.area_px <= 0.0 {
+    // A landing goal has no ξd; its duration must make sense instead.
+    if let Some(l) = &m.landing {
+        if !(l.duration_s > 0.0) || !l.duration_s.is_finite() {
+            return Err(out_of_range(
+                "Goal",
+                "landing.duration_s",
+                "must be > 0".into(),
+            ));
+        }
+    } else if m.desired.area_px <= 0.0 {
         return Err(out_of_range(
             "Goal",
             "desired.area_px",
@@ -514,5 +523,19 @@ mod tests {
         obs.step = 50;
         assert_eq!(land.verdict(&obs), Some(EndReason::Time));
         assert_eq!(decode::<Goal>(&encode(&land)).unwrap(), land);
+        land.desired.area_px = 0.0;
+        assert_eq!(
+            decode::<Goal>(&encode(&land)).unwrap(),
+            land,
+            "no ξd needed"
+        );
+        land.landing = Some(Landing { duration_s: -1.0 });
+        assert!(matches!(
+            decode::<Goal>(&encode(&land)),
+            Err(DecodeError::OutOfRange {
+                field: "landing.duration_s",
+                ..
+            })
+        ));
     }
 }
