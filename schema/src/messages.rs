@@ -112,6 +112,27 @@ pub enum EndReason {
 }
 
 impl Goal {
+    /// A landing goal (Setup II): arrive on the scene's object at rest `ticks` control periods
+    /// (`duration_s`) after the first frame. It has no ξd and no tolerance; they stay zero.
+    pub fn landing(index: u32, ticks: u32, duration_s: f64, scene: Scene) -> Self {
+        Self {
+            header: Header::now(0),
+            index,
+            desired: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 0.0,
+            },
+            tolerance: Tolerance {
+                centroid_px: 0.0,
+                area_frac: 0.0,
+            },
+            max_steps: ticks,
+            scene: Some(scene),
+            landing: Some(Landing { duration_s }),
+        }
+    }
+
     /// Whether the goal is over once `obs` (a settled observation; in a landing goal, any) is
     /// seen. The controller and
     /// the experiment both ask this, so the plant never gets a command for a goal that ended.

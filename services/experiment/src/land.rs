@@ -7,9 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use gannet_schema::{
-    Disc, EndReason, Goal, GroundTruth, Header, Landing, Observation, Scene, Tolerance, Xi,
-};
+use gannet_schema::{Disc, EndReason, Goal, GroundTruth, Observation, Scene};
 use gannet_sim::{Profile, RobotModel};
 
 use crate::scene::random_start_pose;
@@ -86,20 +84,11 @@ impl LandMaker {
             }
             let radius_m = self.rng.random_range(s.radius_m.0..=s.radius_m.1);
             let duration_s = f64::from(s.ticks) * p.camera.period_s;
-            return Ok(Goal {
-                header: Header::now(0),
+            return Ok(Goal::landing(
                 index,
-                desired: Xi {
-                    x_px: 0.0,
-                    y_px: 0.0,
-                    area_px: 0.0,
-                },
-                tolerance: Tolerance {
-                    centroid_px: 0.0,
-                    area_frac: 0.0,
-                },
-                max_steps: s.ticks,
-                scene: Some(Scene {
+                s.ticks,
+                duration_s,
+                Scene {
                     start_joints_rad: q,
                     target: Disc {
                         centre_in_world_m: [c.x, c.y, c.z],
@@ -109,9 +98,8 @@ impl LandMaker {
                     noise_centroid_px: s.noise_centroid_px,
                     noise_area_frac: s.noise_area_frac,
                     noise_seed: self.rng.random(),
-                }),
-                landing: Some(Landing { duration_s }),
-            });
+                },
+            ));
         }
         Err(format!(
             "no landing goal found for goal {index} in 10000 tries"
@@ -200,23 +188,14 @@ impl LandScoring {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gannet_schema::SCHEMA_VERSION;
+    use gannet_schema::{Header, Xi, SCHEMA_VERSION};
 
     fn goal() -> Goal {
-        Goal {
-            header: Header::now(0),
-            index: 3,
-            desired: Xi {
-                x_px: 0.0,
-                y_px: 0.0,
-                area_px: 0.0,
-            },
-            tolerance: Tolerance {
-                centroid_px: 0.0,
-                area_frac: 0.0,
-            },
-            max_steps: 2,
-            scene: Some(Scene {
+        Goal::landing(
+            3,
+            2,
+            0.08,
+            Scene {
                 start_joints_rad: vec![],
                 target: Disc {
                     centre_in_world_m: [0.5, 0.0, 0.1],
@@ -226,9 +205,8 @@ mod tests {
                 noise_centroid_px: 0.0,
                 noise_area_frac: 0.0,
                 noise_seed: 0,
-            }),
-            landing: Some(Landing { duration_s: 0.08 }),
-        }
+            },
+        )
     }
 
     fn truth(step: u32, z: f64) -> GroundTruth {

@@ -121,7 +121,14 @@ pub async fn run_over_zenoh(
     state_dir: Option<PathBuf>,
     mut progress: impl FnMut(&GoalRecord),
 ) -> Result<Vec<GoalRecord>> {
-    let port = free_port().context("finding a free loopback port")?;
+    // Not a port the caller asked the router to listen on as well (a free port handed out
+    // just before can come back).
+    let port = loop {
+        let p = free_port().context("finding a free loopback port")?;
+        if !listen.iter().any(|l| l.ends_with(&format!(":{p}"))) {
+            break p;
+        }
+    };
     let mut router_opts = ZenohOptions::loopback_router(port);
     router_opts.listen.extend(listen.iter().cloned());
     let router = zenoh::open(router_opts.to_config()?)

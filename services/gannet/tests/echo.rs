@@ -53,7 +53,8 @@ fn tool_against_up(goals: &str, args: &[&str]) -> String {
         }
         assert!(
             t0.elapsed() < Duration::from_secs(60),
-            "{args:?} never connected"
+            "{args:?} never connected: {}",
+            String::from_utf8_lossy(&o.stderr)
         );
         std::thread::sleep(Duration::from_millis(50));
     };

@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 use std::time::Duration;
 
 use common::{spawn, wait, Kill};
+use gannet::bench::client_args;
 use gannet_bus::{free_port, Bus, ZenohOptions};
 use gannet_schema::{GoalResult, Observation, Weights};
 
@@ -22,17 +23,8 @@ async fn a_killed_learner_leaves_the_loop_running_and_resumes_without_losing_a_s
     let dir = std::env::temp_dir().join(format!("gannet-faults-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let (state, out) = (dir.join("learner"), dir.join("run"));
-    let client = [
-        "--mode",
-        "client",
-        "-e",
-        endpoint.as_str(),
-        "--no-multicast-scouting",
-        "--seed",
-        "7",
-        "--learner-grace",
-        "1",
-    ];
+    let [m, c, e, ep, ns] = client_args(&endpoint);
+    let client = [m, c, e, ep, ns, "--seed", "7", "--learner-grace", "1"];
     let with = |svc: &[&str]| -> Vec<String> {
         svc.iter()
             .chain(client.iter())

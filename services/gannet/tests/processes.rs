@@ -9,6 +9,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use common::{default_setup, records, root, spawn, wait, Kill};
+use gannet::bench::client_args;
 use gannet::lockstep;
 use gannet::setup::ControllerArg;
 
@@ -18,15 +19,8 @@ fn five_processes_and_a_router_play_the_same_run() {
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let out = std::env::temp_dir().join(format!("gannet-procs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let client = [
-        "--mode",
-        "client",
-        "-e",
-        endpoint.as_str(),
-        "--no-multicast-scouting",
-        "--seed",
-        "5",
-    ];
+    let [m, c, e, ep, ns] = client_args(&endpoint);
+    let client = [m, c, e, ep, ns, "--seed", "5"];
     let mut kids = Kill(vec![spawn(&[
         "router",
         "-l",
