@@ -34,4 +34,6 @@ pub use wire::{decode, decode_header, encode, DecodeError, Message};
 /// - 2: stream mode for Setup II: [`CommandKind::Acceleration`]; [`CameraFrame`] and
 ///   [`Observation`] end with the joints' velocities and accelerations; [`Goal`] ends with
 ///   `landing`; [`EndReason::Time`]; [`Weights`] end with the learner's observation counts.
-pub const SCHEMA_VERSION: u16 = 2;
+/// - 3: [`Observation`] ends with `edge`, the disc seen whole from its edge when it is cut by
+///   the image border.
+pub const SCHEMA_VERSION: u16 = 3;

@@ -240,6 +240,10 @@ pub struct Observation {
     /// The frame's joint velocities and accelerations, as the plant reported them.
     pub velocities_rad_s: Vec<f64>,
     pub accelerations_rad_s2: Vec<f64>,
+    /// When the object touches the border: the whole disc it is part of, from the circle
+    /// through its visible edge (centre relative to the image centre, area πR², pixels).
+    /// `None` when it does not touch the border, or too little of its edge shows.
+    pub edge: Option<Xi>,
 }
 
 /// What a command's values mean.

@@ -274,7 +274,7 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = encode(&command());
         let want: Vec<u8> = [
-            vec![2, 0xac, 0x02, 5], // header: version 2, seq 300 (varint), stamp 5
+            vec![3, 0xac, 0x02, 5], // header: version 3, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
             vec![2],                // two values
             0.5f64.to_le_bytes().to_vec(),
@@ -316,9 +316,14 @@ mod tests {
             },
             velocities_rad_s: vec![0.25],
             accelerations_rad_s2: vec![],
+            edge: Some(Xi {
+                x_px: -1.0,
+                y_px: 0.5,
+                area_px: 4.0,
+            }),
         };
         let want: Vec<u8> = [
-            vec![2, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![3, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),
@@ -327,6 +332,10 @@ mod tests {
             vec![1], // one velocity
             0.25f64.to_le_bytes().to_vec(),
             vec![0], // no accelerations
+            vec![1], // an edge circle
+            (-1.0f64).to_le_bytes().to_vec(),
+            0.5f64.to_le_bytes().to_vec(),
+            4.0f64.to_le_bytes().to_vec(),
         ]
         .concat();
         assert_eq!(encode(&obs), want);
@@ -502,6 +511,7 @@ mod tests {
             },
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
+            edge: None,
         };
         assert_eq!(goal.verdict(&obs), Some(EndReason::Reached));
         obs.xi.area_px = 1020.0;

@@ -5,8 +5,9 @@
 //! Before a fit is possible (the first `window` frames of a goal) and before any network
 //! exists, it commands small random accelerations (the paper's step 1).
 //!
-//! The end of the approach is flown blind: the object fills the image (or leaves it), the
-//! features are cut and the fit has no data. At the last frame with a clean view the
+//! Once the image border cuts the object, the controller sees it through vision's edge circle
+//! ([`landing_view`]). The end of the approach is flown blind: the object fills the image (or
+//! leaves it) and no edge shows, so the fit has no data. At the last frame with a view the
 //! controller takes the time to contact at the present rate, τc = −a0_z/a1_z, and sets the
 //! joints' end point where the present motion would close the distance, θ_end = θ + θ̇·τc.
 //! Every tick after, it plans anew the move that reaches θ_end at rest exactly at τd, with
@@ -17,7 +18,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use gannet_neural::{Land, Mlp};
+use gannet_neural::{land::landing_view, Land, Mlp};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Xi};
 
 #[derive(Debug, Clone)]
@@ -31,6 +32,10 @@ pub struct LanderConfig {
     /// paper's 1 asks for r = 0 at once, which from far off the trajectory lies outside the
     /// one-tick changes the samples hold.
     pub gain: f64,
+    /// The last ticks before τd are flown on the finish plan even while the object is in
+    /// view: as τd − t → 0 the constraint loses its hold (r_z tends to 1 whatever the
+    /// motion), so the network cannot bring the arm to rest there.
+    pub finish_ticks: u32,
     pub seed: u64,
 }
 
@@ -49,9 +54,13 @@ pub enum Phase {
 pub struct Lander {
     pub cfg: LanderConfig,
     goal: Option<Goal>,
-    /// (time, ξ) of the current goal's frames; the time of its first is t[0].
+    /// The time of the current goal's first frame, t[0].
+    t0: Option<f64>,
+    /// (time, ξ) of the current goal's frames with a view.
     frames: Vec<(f64, Xi)>,
     finishing: bool,
+    /// The constraint at the newest frame, for the trace.
+    last_r: Option<[f64; 3]>,
     /// The hand joints' end point of the blind end of the approach.
     end_point: Option<Vec<f64>>,
     net: Option<Mlp>,
@@ -62,8 +71,10 @@ impl Lander {
         Self {
             cfg,
             goal: None,
+            t0: None,
             frames: Vec::new(),
             finishing: false,
+            last_r: None,
             end_point: None,
             net: None,
         }
@@ -71,6 +82,7 @@ impl Lander {
 
     pub fn on_goal(&mut self, g: Goal) {
         self.goal = Some(g);
+        self.t0 = None;
         self.frames.clear();
         self.finishing = false;
         self.end_point = None;
@@ -83,7 +95,7 @@ impl Lander {
     /// τd of the current goal, once its first frame is known.
     pub fn tau_d(&self) -> Option<f64> {
         let g = self.goal.as_ref()?;
-        Some(self.frames.first()?.0 + g.landing?.duration_s)
+        Some(self.t0? + g.landing?.duration_s)
     }
 
     /// The command for a frame of the current landing goal, with the phase it was made in;
@@ -93,7 +105,11 @@ impl Lander {
         if o.goal != goal.index || goal.landing.is_none() {
             return None;
         }
-        self.frames.push((o.sim_time_s, o.xi));
+        self.t0.get_or_insert(o.sim_time_s);
+        let view = landing_view(o);
+        if let Some(xi) = view {
+            self.frames.push((o.sim_time_s, xi));
+        }
         if goal.verdict(o).is_some() {
             return None;
         }
@@ -105,11 +121,14 @@ impl Lander {
                 .map(|&i| v.get(i).copied().unwrap_or(0.0))
                 .collect()
         };
-        if !self.finishing && (o.touches_border || !o.visible) {
+        let tick = goal.landing.map_or(0.0, |l| l.duration_s) / f64::from(goal.max_steps.max(1));
+        let closing = tau_d - o.sim_time_s <= (f64::from(self.cfg.finish_ticks) + 0.5) * tick;
+        if !self.finishing && (view.is_none() || closing) {
             self.finishing = true;
-            // The clean frames before this one say how far the present motion has to go.
-            let clean = &self.frames[..self.frames.len() - 1];
-            let tc = land.time_to_contact(clean).unwrap_or(tau_d - o.sim_time_s);
+            // The frames seen before this one say how far the present motion has to go.
+            let tc = land
+                .time_to_contact(&self.frames)
+                .unwrap_or(tau_d - o.sim_time_s);
             let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
             self.end_point = Some(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect());
         }
@@ -125,10 +144,14 @@ impl Lander {
                 .collect();
             (a, Phase::Finish)
         } else {
-            match (land.constraint(&self.frames, tau_d), &self.net) {
+            self.last_r = land.constraint(&self.frames, tau_d);
+            match (self.last_r, &self.net) {
                 (Some(r), Some(net)) => {
                     let next = r.map(|x| x * (1.0 - self.cfg.gain));
-                    (net.eval(&land.input(&r, &next, o)), Phase::Track)
+                    (
+                        net.eval(&land.input(&r, &next, tau_d - o.sim_time_s, o)),
+                        Phase::Track,
+                    )
                 }
                 _ => {
                     let mut rng = ChaCha8Rng::seed_from_u64(
@@ -145,6 +168,15 @@ impl Lander {
             }
         };
         let m = self.cfg.max_rad_s2;
+        tracing::trace!(
+            goal = o.goal,
+            step = o.step,
+            ?phase,
+            r = ?self.last_r,
+            xi = ?view.map(|v| [v.x_px, v.y_px, v.area_px]),
+            command = ?values,
+            "landing tick"
+        );
         Some((
             JointCommand {
                 header: Header::now(0),

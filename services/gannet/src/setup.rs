@@ -83,15 +83,20 @@ pub struct Tuning {
     /// Setup II: frames in one local polynomial fit of the features.
     #[arg(long, default_value_t = 3)]
     pub land_window: usize,
-    /// Setup II: degree of the local polynomial fit (1: a line through the last frames, which
-    /// is all a0 and a1 need; over goals 101–150 of seeds 1–3 it landed 2–6× closer than a
-    /// quadratic over 5 frames).
-    #[arg(long, default_value_t = 1)]
+    /// Setup II: degree of the local polynomial fit. 2 over 3 frames passes through them, so
+    /// the slope a1 is that at the newest frame, not a tick behind as with a line (1): over
+    /// goals 101–200 of seeds 1–3 it landed about twice as close (mean 14–18 mm against
+    /// 26–45 mm), but it differentiates noise more.
+    #[arg(long, default_value_t = 2)]
     pub land_order: usize,
     /// Setup II: how much of the time-to-contact constraint one tick asks to close (1: all
     /// of it, the paper's N(r[i], 0, …)).
     #[arg(long, default_value_t = 1.0)]
     pub land_gain: f64,
+    /// Setup II: the last ticks before τd flown on the blind finish's plan even with the
+    /// object in view (near τd the constraint no longer says how to come to rest).
+    #[arg(long, default_value_t = 5)]
+    pub land_finish_ticks: u32,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
@@ -311,6 +316,7 @@ impl Setup {
             explore_rad_s2: 0.2,
             max_rad_s2: 3.0,
             gain: self.tuning.land_gain,
+            finish_ticks: self.tuning.land_finish_ticks,
             seed: self.seed,
         }
     }
@@ -356,7 +362,7 @@ impl Setup {
         for (k, &i) in self.model.context.iter().enumerate() {
             let j = &self.model.chain.joints[i];
             bins.push(BinAxis {
-                input: 6 + k,
+                input: 7 + k,
                 lo: j.lower.max(-std::f64::consts::PI),
                 hi: j.upper.min(std::f64::consts::PI),
                 parts: 8,

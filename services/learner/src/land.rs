@@ -4,9 +4,10 @@
 //!
 //! θ̈d[i], the command held over tick i, is read as the acceleration the plant reports at the
 //! tick's end (its drive tracks the command), so the learner needs nothing but the frames.
-//! Frames where the object touches the border carry cut features and give no sample.
+//! Frames are taken as [`landing_view`] sees them: a disc cut by the image border is seen
+//! through its edge circle, and a frame with no view gives no sample.
 
-use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
+use gannet_neural::{land::landing_view, train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{Observation, Xi};
 
 #[derive(Debug, Clone)]
@@ -50,18 +51,19 @@ impl LandLearner {
         let mut seen: Vec<(f64, Xi)> = Vec::with_capacity(frames.len());
         let mut r: Vec<Option<[f64; 3]>> = Vec::with_capacity(frames.len());
         for o in frames {
-            seen.push((o.sim_time_s, o.xi));
-            let usable = o.visible && !o.touches_border;
-            r.push(if usable {
+            r.push(landing_view(o).and_then(|xi| {
+                seen.push((o.sim_time_s, xi));
                 land.constraint(&seen, tau_d)
-            } else {
-                None
-            });
+            }));
         }
         (1..frames.len())
             .filter_map(|i| {
                 let (a, b) = (r[i - 1]?, r[i]?);
-                Some((land.input(&a, &b, &frames[i - 1]), land.target(&frames[i])))
+                let prev = &frames[i - 1];
+                Some((
+                    land.input(&a, &b, tau_d - prev.sim_time_s, prev),
+                    land.target(&frames[i]),
+                ))
             })
             .collect()
     }

@@ -44,7 +44,7 @@ pub struct Land {
 
 impl Land {
     pub fn inputs(&self) -> usize {
-        6 + self.context.len() + 2 * self.hand.len()
+        7 + self.context.len() + 2 * self.hand.len()
     }
     pub fn outputs(&self) -> usize {
         self.hand.len()
@@ -74,11 +74,18 @@ impl Land {
 
     /// Network input: the constraint now, the constraint wanted next, and the state seen in
     /// `o`.
-    pub fn input(&self, r_now: &[f64; 3], r_next: &[f64; 3], o: &Observation) -> Vec<f64> {
+    pub fn input(
+        &self,
+        r_now: &[f64; 3],
+        r_next: &[f64; 3],
+        t_left: f64,
+        o: &Observation,
+    ) -> Vec<f64> {
         let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
         let mut v = Vec::with_capacity(self.inputs());
         v.extend(r_now);
         v.extend(r_next);
+        v.push(t_left);
         v.extend(self.context.iter().map(|&i| at(&o.joints_rad, i)));
         v.extend(self.hand.iter().map(|&i| at(&o.velocities_rad_s, i)));
         v.extend(self.hand.iter().map(|&i| at(&o.accelerations_rad_s2, i)));
@@ -92,6 +99,21 @@ impl Land {
             .iter()
             .map(|&i| o.accelerations_rad_s2.get(i).copied().unwrap_or(0.0))
             .collect()
+    }
+}
+
+/// The object as the landing loop sees it in `o`: its centroid and area while it is whole in
+/// view; once the image border cuts it, the disc through its visible edge (vision's
+/// [`Observation::edge`]); `None` when neither shows (not seen, or the image all covered).
+///
+/// The edge circle keeps the approach in sight much longer: a disc that sits off-centre
+/// touches the border from about 2.8 radii away (at the 0.3 half-image offset the goals may
+/// have), but some of its edge stays in the image down to about 1.1 radii.
+pub fn landing_view(o: &Observation) -> Option<Xi> {
+    match (o.visible, o.touches_border) {
+        (true, false) => Some(o.xi),
+        (true, true) => o.edge,
+        (false, _) => None,
     }
 }
 
