@@ -199,6 +199,115 @@ pub fn finish_acceleration(distance: f64, speed: f64, t_left: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use gannet_schema::{Disc, Scene, Xi};
+
+    fn lander(finish_ticks: u32) -> Lander {
+        let mut l = Lander::new(LanderConfig {
+            land: Land {
+                hand: vec![0],
+                context: vec![],
+                n: 2,
+                window: 3,
+                order: 2,
+            },
+            explore_rad_s2: 0.1,
+            max_rad_s2: 3.0,
+            gain: 1.0,
+            finish_ticks,
+            seed: 1,
+        });
+        let scene = Scene {
+            start_joints_rad: vec![0.0],
+            target: Disc {
+                centre_in_world_m: [0.5, 0.0, 0.0],
+                radius_m: 0.02,
+            },
+            camera_rotation_rad: 0.0,
+            noise_centroid_px: 0.0,
+            noise_area_frac: 0.0,
+            noise_seed: 0,
+        };
+        // Ten 40 ms ticks.
+        l.on_goal(Goal::landing(0, 10, 0.4, scene));
+        l
+    }
+
+    fn obs(step: u32, visible: bool, touches_border: bool, edge: Option<Xi>) -> Observation {
+        Observation {
+            header: Header::now(0),
+            goal: 0,
+            step,
+            frame: step,
+            settled: false,
+            sim_time_s: 0.04 * f64::from(step),
+            joints_rad: vec![0.1 * f64::from(step)],
+            visible,
+            touches_border,
+            xi: Xi {
+                x_px: 3.0,
+                y_px: -2.0,
+                area_px: 1000.0 + 100.0 * f64::from(step),
+            },
+            velocities_rad_s: vec![0.1],
+            accelerations_rad_s2: vec![0.0],
+            edge,
+        }
+    }
+
+    #[test]
+    fn the_last_ticks_are_flown_on_the_plan_even_in_view() {
+        let mut l = lander(3);
+        let phases: Vec<Phase> = (0..10)
+            .map(|s| l.on_observation(&obs(s, true, false, None)).unwrap().1)
+            .collect();
+        // τd − t ≤ 3.5 ticks from step 7 on: the commands of steps 7, 8, 9 make the last 3.
+        assert!(
+            phases[..7].iter().all(|&p| p == Phase::Explore),
+            "{phases:?}"
+        );
+        assert!(
+            phases[7..].iter().all(|&p| p == Phase::Finish),
+            "{phases:?}"
+        );
+        assert!(l.on_observation(&obs(10, true, false, None)).is_none());
+    }
+
+    #[test]
+    fn a_cut_disc_is_followed_through_its_edge_circle_until_no_edge_shows() {
+        let mut l = lander(0);
+        let edge = Some(Xi {
+            x_px: 3.0,
+            y_px: -2.0,
+            area_px: 5000.0,
+        });
+        let seen = [
+            (true, false, None),
+            (true, false, None),
+            (true, true, edge),
+            (true, true, edge),
+            (true, true, None),
+            (true, false, None),
+        ];
+        let phases: Vec<Phase> = seen
+            .iter()
+            .enumerate()
+            .map(|(s, &(v, b, e))| l.on_observation(&obs(s as u32, v, b, e)).unwrap().1)
+            .collect();
+        // The edge circle keeps the view; once the border cuts it without one, the finish
+        // begins and stays, even when the disc shows whole again.
+        assert_eq!(
+            phases,
+            [
+                Phase::Explore,
+                Phase::Explore,
+                Phase::Explore,
+                Phase::Explore,
+                Phase::Finish,
+                Phase::Finish
+            ]
+        );
+        assert_eq!(l.frames.len(), 5, "the frame without a view is not fitted");
+    }
 
     #[test]
     fn the_blind_finish_arrives_at_rest_on_its_end_point() {
