@@ -92,6 +92,16 @@ impl Lander {
         self.net = Some(net);
     }
 
+    /// Sets the network (or none: explore) the next frames are flown on.
+    pub fn set_network(&mut self, net: Option<Mlp>) {
+        self.net = net;
+    }
+
+    /// The index of the goal being flown.
+    pub fn goal_index(&self) -> Option<u32> {
+        self.goal.as_ref().map(|g| g.index)
+    }
+
     /// τd of the current goal, once its first frame is known.
     pub fn tau_d(&self) -> Option<f64> {
         let g = self.goal.as_ref()?;

@@ -5,6 +5,7 @@ use std::collections::{BTreeMap, VecDeque};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::land::{Lander, LanderConfig};
 use gannet_neural::{Mlp, Reach};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Weights};
 use gannet_sim::oracle::Oracle;
@@ -35,6 +36,9 @@ pub struct ControllerConfig {
     /// it went), the controller stops waiting for the weights of goal k − lag and goes on with
     /// the newest it holds.
     pub learner_grace_s: f64,
+    /// Setup II: landing goals are flown by a [`Lander`] with this configuration, on every
+    /// frame (not only settled ones), with weights shaped for [`LanderConfig::land`].
+    pub lander: Option<LanderConfig>,
 }
 
 /// Why weights were refused.
@@ -61,17 +65,19 @@ pub struct Controller {
     newest_version: Option<u64>,
     /// Wait for the weights of goal k − lag (a learner is there to make them).
     wait_for_learner: bool,
+    lander: Option<Lander>,
 }
 
 impl Controller {
     pub fn new(cfg: ControllerConfig) -> Self {
         Self {
-            cfg,
             goals: BTreeMap::new(),
             weights: BTreeMap::new(),
             pending: VecDeque::new(),
             newest_version: None,
             wait_for_learner: true,
+            lander: cfg.lander.clone().map(Lander::new),
+            cfg,
         }
     }
 
@@ -110,19 +116,19 @@ impl Controller {
                 });
             }
         }
+        let (inputs, outputs) = match &self.cfg.lander {
+            Some(l) => (l.land.inputs(), l.land.outputs()),
+            None => (self.cfg.reach.inputs(), self.cfg.reach.outputs()),
+        };
         let net = match &w.net {
             None => None,
             Some(p) => {
                 let net = Mlp::from_wire(p).map_err(|e| Rejected::Shape(e.to_string()))?;
-                if net.inputs() != self.cfg.reach.inputs()
-                    || net.outputs() != self.cfg.reach.outputs()
-                {
+                if net.inputs() != inputs || net.outputs() != outputs {
                     return Err(Rejected::Shape(format!(
-                        "network has {} inputs and {} outputs, this controller needs {} and {}",
+                        "network has {} inputs and {} outputs, this controller needs {inputs} and {outputs}",
                         net.inputs(),
                         net.outputs(),
-                        self.cfg.reach.inputs(),
-                        self.cfg.reach.outputs()
                     )));
                 }
                 Some(net)
@@ -154,10 +160,10 @@ impl Controller {
         Ok(self.drain())
     }
 
-    /// Settled observations get a command once their goal and weights are known; others are
-    /// ignored. Returns the commands that became possible.
+    /// Settled observations (with a lander, every observation) get a command once their goal
+    /// and weights are known; others are ignored. Returns the commands that became possible.
     pub fn on_observation(&mut self, o: Observation) -> Vec<JointCommand> {
-        if !o.settled {
+        if !o.settled && self.lander.is_none() {
             return Vec::new();
         }
         self.pending.push_back(o);
@@ -229,8 +235,11 @@ impl Controller {
     }
 
     /// The command for a settled observation of a known goal, or `None` if the goal is over.
-    fn command(&self, o: &Observation) -> Option<JointCommand> {
+    fn command(&mut self, o: &Observation) -> Option<JointCommand> {
         let goal = self.goals.get(&o.goal)?;
+        if goal.landing.is_some() {
+            return self.land(o);
+        }
         if goal.verdict(o).is_some() {
             return None;
         }
@@ -268,6 +277,22 @@ impl Controller {
             kind: CommandKind::DeltaPosition,
             values,
         })
+    }
+
+    /// A landing goal's frame, flown by the lander; a goal's first frame starts the lander on
+    /// it with the weights trained through goal k − lag (as in lockstep).
+    fn land(&mut self, o: &Observation) -> Option<JointCommand> {
+        let goal = self.goals.get(&o.goal)?.clone();
+        let net = match &self.cfg.policy {
+            Policy::Learned => self.weights_for(o.goal).and_then(|l| l.net.clone()),
+            Policy::Oracle { .. } => None,
+        };
+        let lander = self.lander.as_mut()?;
+        if lander.goal_index() != Some(o.goal) {
+            lander.on_goal(goal);
+            lander.set_network(net);
+        }
+        lander.on_observation(o).map(|(c, _)| c)
     }
 
     /// The paper's step 1: a small random move.
@@ -316,6 +341,7 @@ mod tests {
             seed: 1,
             weights_lag: 2,
             learner_grace_s: 5.0,
+            lander: None,
         }
     }
 

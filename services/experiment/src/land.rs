@@ -7,7 +7,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use gannet_schema::{Disc, EndReason, Goal, GroundTruth, Observation, Scene};
+use gannet_schema::{Disc, EndReason, Goal, GoalResult, GroundTruth, Header, Observation, Scene};
+
+use crate::{Progress, Task};
 use gannet_sim::{Profile, RobotModel};
 
 use crate::scene::random_start_pose;
@@ -104,6 +106,78 @@ impl LandMaker {
         Err(format!(
             "no landing goal found for goal {index} in 10000 tries"
         ))
+    }
+}
+
+/// Setup II's run of landing goals, for the experiment service: goals from a [`LandMaker`],
+/// each scored at τd by a [`LandScoring`].
+#[derive(Debug)]
+pub struct Landing {
+    pub goals: u32,
+    maker: LandMaker,
+    scoring: Option<LandScoring>,
+    pub records: Vec<LandRecord>,
+}
+
+impl Landing {
+    pub fn new(goals: u32, maker: LandMaker) -> Self {
+        Self {
+            goals,
+            maker,
+            scoring: None,
+            records: Vec::new(),
+        }
+    }
+
+    fn goal(&mut self, index: u32) -> Result<Goal, String> {
+        let g = self.maker.next(index)?;
+        self.scoring = Some(LandScoring::new(g.clone()));
+        Ok(g)
+    }
+
+    fn after(&mut self, rec: Option<LandRecord>) -> Result<Progress<LandRecord>, String> {
+        let Some(rec) = rec else {
+            return Ok(Progress::Nothing);
+        };
+        self.records.push(rec.clone());
+        let next = rec.index + 1;
+        if next >= self.goals {
+            self.scoring = None;
+            return Ok(Progress::Ended(rec, None));
+        }
+        let g = self.goal(next)?;
+        Ok(Progress::Ended(rec, Some(Box::new(g))))
+    }
+}
+
+impl Task for Landing {
+    type Record = LandRecord;
+    fn total(&self) -> u32 {
+        self.goals
+    }
+    fn start(&mut self) -> Result<Goal, String> {
+        self.goal(0)
+    }
+    fn on_observation(&mut self, o: Observation) -> Result<Progress<LandRecord>, String> {
+        let rec = self.scoring.as_mut().and_then(|s| s.on_observation(&o));
+        self.after(rec)
+    }
+    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<LandRecord>, String> {
+        let rec = self.scoring.as_mut().and_then(|s| s.on_truth(&t));
+        self.after(rec)
+    }
+    /// The distance at τd as the one error, over the goal's ticks.
+    fn result(&self, rec: &LandRecord) -> GoalResult {
+        GoalResult {
+            header: Header::now(0),
+            index: rec.index,
+            steps: self.maker.spec.ticks,
+            errors_m: vec![rec.distance_at_tau_m],
+            end: rec.end,
+        }
+    }
+    fn records(&self) -> &[LandRecord] {
+        &self.records
     }
 }
 

@@ -16,7 +16,7 @@ pub mod report;
 pub mod scene;
 pub mod score;
 
-pub use land::{LandMaker, LandRecord, LandScoring, LandSpec};
+pub use land::{LandMaker, LandRecord, LandScoring, LandSpec, Landing};
 pub use land_report::{LandReport, NoiseLevel, NoiseReport};
 pub use report::{Floor, Report, Timing};
 pub use scene::{GoalMaker, GoalSpec};
@@ -45,10 +45,53 @@ pub struct Experiment {
 
 /// What an input did.
 #[derive(Debug)]
-pub enum Progress {
+pub enum Progress<R = GoalRecord> {
     Nothing,
     /// A goal ended; the next one, unless the run is over.
-    Ended(GoalRecord, Option<Box<Goal>>),
+    Ended(R, Option<Box<Goal>>),
+}
+
+/// A run of goals as the experiment service plays it: Setup I's [`Experiment`] or Setup II's
+/// [`Landing`]. Goals out, observations and truth in, one record per goal.
+pub trait Task {
+    type Record: Clone;
+    /// Goals in the run.
+    fn total(&self) -> u32;
+    /// The first goal.
+    fn start(&mut self) -> Result<Goal, String>;
+    fn on_observation(&mut self, o: Observation) -> Result<Progress<Self::Record>, String>;
+    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<Self::Record>, String>;
+    /// What monitors see of a record, on the result key (header filled in by the caller).
+    fn result(&self, rec: &Self::Record) -> GoalResult;
+    fn records(&self) -> &[Self::Record];
+}
+
+impl Task for Experiment {
+    type Record = GoalRecord;
+    fn total(&self) -> u32 {
+        self.cfg.goals
+    }
+    fn start(&mut self) -> Result<Goal, String> {
+        Experiment::start(self)
+    }
+    fn on_observation(&mut self, o: Observation) -> Result<Progress, String> {
+        Experiment::on_observation(self, o)
+    }
+    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress, String> {
+        Experiment::on_truth(self, t)
+    }
+    fn result(&self, rec: &GoalRecord) -> GoalResult {
+        GoalResult {
+            header: gannet_schema::Header::now(0),
+            index: rec.index,
+            steps: rec.steps,
+            errors_m: rec.errors_m.clone(),
+            end: rec.end,
+        }
+    }
+    fn records(&self) -> &[GoalRecord] {
+        &self.records
+    }
 }
 
 impl Experiment {
@@ -149,12 +192,12 @@ pub async fn wait_for_services(bus: &Bus, timeout: Duration) -> Result<(), BusEr
 
 /// Runs the experiment service: waits for the other services, plays every goal and returns
 /// the records. `progress` sees each record as its goal ends.
-pub async fn run(
+pub async fn run<T: Task>(
     bus: Bus,
-    mut exp: Experiment,
-    mut progress: impl FnMut(&GoalRecord),
+    mut exp: T,
+    mut progress: impl FnMut(&T::Record),
     mut shutdown: Shutdown,
-) -> Result<Vec<GoalRecord>, ExperimentError> {
+) -> Result<Vec<T::Record>, ExperimentError> {
     let keys = bus.keys().clone();
     let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
     let mut truth = bus.subscribe::<GroundTruth>(&keys.truth()).await?;
@@ -162,7 +205,7 @@ pub async fn run(
     let results = bus.publisher::<GoalResult>(&keys.result()).await?;
     let _alive = bus.alive().await?;
     wait_for_services(&bus, Duration::from_secs(30)).await?;
-    let total = exp.cfg.goals;
+    let total = exp.total();
     if total == 0 {
         return Ok(Vec::new());
     }
@@ -171,7 +214,7 @@ pub async fn run(
     goals.put(&g).await?;
     loop {
         let p = tokio::select! {
-            _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records.len(), total }),
+            _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records().len(), total }),
             o = obs.recv() => match o {
                 Some(o) => exp.on_observation(o),
                 None => break,
@@ -184,26 +227,20 @@ pub async fn run(
         .map_err(ExperimentError::Goal)?;
         if let Progress::Ended(rec, next) = p {
             progress(&rec);
-            results
-                .put(&GoalResult {
-                    header: bus.header(),
-                    index: rec.index,
-                    steps: rec.steps,
-                    errors_m: rec.errors_m.clone(),
-                    end: rec.end,
-                })
-                .await?;
+            let mut result = exp.result(&rec);
+            result.header = bus.header();
+            results.put(&result).await?;
             match next {
                 Some(mut g) => {
                     g.header = bus.header();
                     goals.put(&g).await?;
                 }
-                None => return Ok(exp.records),
+                None => return Ok(exp.records().to_vec()),
             }
         }
     }
     Err(ExperimentError::Stopped {
-        done: exp.records.len(),
+        done: exp.records().len(),
         total,
     })
 }

@@ -1,4 +1,5 @@
-//! `gannet up --setup land`: Setup II, landing on discs of unknown size at τd, in lockstep.
+//! `gannet up --setup land`: Setup II, landing on discs of unknown size at τd, over Zenoh
+//! (or in lockstep with `--no-bus`).
 //! One run writes report.json (per goal: index, distance and speed between hand and object
 //! at τd) and fig11.svg; `--noise-sweep A:B` runs every noise level from A to B and writes
 //! noise.json and fig12.svg.
@@ -52,35 +53,37 @@ fn bar(total: u32, quiet: bool, prefix: String) -> ProgressBar {
     pb
 }
 
-/// The run at noise `level` (in units of `unit`).
-fn run_level(
+/// The run at noise `level` (in units of `unit`), over Zenoh unless `--no-bus`.
+async fn run_level(
+    a: &UpArgs,
     setup: &Setup,
-    goals: u32,
     level: f64,
     unit: (f64, f64),
-    quiet: bool,
 ) -> Result<(Vec<LandRecord>, f64)> {
+    let (goals, quiet) = (a.goals, a.quiet);
     let mut s = setup.clone();
     s.tuning.noise_px = level * unit.0;
     s.tuning.noise_area = level * unit.1;
     let pb = bar(goals, quiet, format!("noise {level}"));
     let t0 = Instant::now();
-    let records = lockstep::run_land(&s, goals, |r| {
+    let progress = |r: &LandRecord| {
         pb.set_message(format!(
             "last: {:.1} mm, {:.2} mm/tick",
             r.distance_at_tau_m * 1e3,
             r.speed_at_tau_m_per_tick * 1e3
         ));
         pb.inc(1);
-    })?;
+    };
+    let records = if a.no_bus {
+        lockstep::run_land(&s, goals, progress)?
+    } else {
+        crate::up::run_land_over_zenoh(&s, goals, &a.listen, progress).await?
+    };
     pb.finish_and_clear();
     Ok((records, t0.elapsed().as_secs_f64()))
 }
 
-pub fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
-    if !a.no_bus {
-        eprintln!("note: --setup land runs in lockstep, without the bus, so far");
-    }
+pub async fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
     let sweep = a.noise_sweep.as_deref().map(parse_sweep).transpose()?;
     if !(a.noise_level >= 0.0) {
         bail!("--noise-level {}: want zero or more", a.noise_level);
@@ -94,7 +97,7 @@ pub fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
     if let Some(sweep) = sweep {
         let mut levels = Vec::new();
         for l in sweep {
-            let (records, _) = run_level(setup, a.goals, l, unit, a.quiet)?;
+            let (records, _) = run_level(a, setup, l, unit).await?;
             let lv = NoiseLevel::of(l, &records);
             println!(
                 "noise level {l}: mean distance at τd {:.2} mm (σ {:.2} mm), {} overshoots, mean speed {:.3} mm/tick",
@@ -131,7 +134,7 @@ pub fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
         println!("noise.json and fig12.svg in {}", out.display());
         return Ok(());
     }
-    let (records, wall_s) = run_level(setup, a.goals, a.noise_level, unit, a.quiet)?;
+    let (records, wall_s) = run_level(a, setup, a.noise_level, unit).await?;
     let report = LandReport {
         setup: "land".into(),
         robot: setup.robot.clone(),

@@ -74,12 +74,12 @@ pub fn run_land(
 ) -> Result<Vec<gannet_experiment::LandRecord>> {
     use gannet_controller::Lander;
     use gannet_experiment::LandScoring;
-    use gannet_learner::LandLearner;
 
     let mut plant = setup.plant();
     let mut maker = setup.land_maker();
     let mut lander = Lander::new(setup.lander());
-    let mut learner = LandLearner::new(setup.land_learner());
+    // The learner service's logic, so that both learn the same.
+    let mut learner = gannet_learner::Learner::new(setup.land_learner_service(), None);
     let mut records = Vec::new();
     // As over the bus: goal k runs on the network trained through goal k − 2.
     let mut nets: std::collections::BTreeMap<u32, gannet_neural::Mlp> = Default::default();
@@ -131,10 +131,13 @@ pub fn run_land(
         );
         progress(&record);
         records.push(record);
-        if let Some(tau_d) = lander.tau_d() {
-            if let Some(net) = learner.learn(index, &frames, tau_d) {
-                nets.insert(index, net.clone());
-            }
+        let (w, _) = learner.learn(index, &frames);
+        if let Some(net) = w
+            .net
+            .as_ref()
+            .and_then(|p| gannet_neural::Mlp::from_wire(p).ok())
+        {
+            nets.insert(index, net);
         }
     }
     Ok(records)

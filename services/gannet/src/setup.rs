@@ -239,7 +239,29 @@ impl Setup {
             seed: self.seed,
             weights_lag: 2,
             learner_grace_s: self.tuning.learner_grace,
+            lander: None,
         }
+    }
+
+    /// The controller of a landing run (Setup II).
+    pub fn land_controller(&self) -> ControllerConfig {
+        ControllerConfig {
+            lander: Some(self.lander()),
+            ..self.controller(ControllerArg::Learned)
+        }
+    }
+
+    /// The learner of a landing run (Setup II).
+    pub fn land_learner_service(&self) -> LearnerConfig {
+        LearnerConfig {
+            land: Some(self.land_learner()),
+            ..self.learner()
+        }
+    }
+
+    /// The experiment of a landing run (Setup II).
+    pub fn landing(&self, goals: u32) -> gannet_experiment::Landing {
+        gannet_experiment::Landing::new(goals, self.land_maker())
     }
 
     pub fn learner(&self) -> LearnerConfig {
@@ -295,6 +317,7 @@ impl Setup {
                 min: vec![1.0, 1.0, 1e-4],
             },
             seed: self.seed,
+            land: None,
         }
     }
 

@@ -58,8 +58,7 @@ pub struct UpArgs {
     #[arg(long)]
     pub no_bus: bool,
     /// Which task: Setup I, reaching a chosen view of the object (look and move), or Setup II,
-    /// landing on objects of unknown size at a chosen time (stream mode; runs in lockstep,
-    /// without the bus, so far).
+    /// landing on objects of unknown size at a chosen time (stream mode).
     #[arg(long, value_enum, default_value_t = SetupArg::Reach)]
     pub setup: SetupArg,
     /// Setup II: noise on the observations, in units of the camera's own quantisation noise
@@ -108,8 +107,9 @@ fn recent_msg(recs: &[GoalRecord]) -> String {
 /// A goal record, as the experiment writes it.
 pub type Record = GoalRecord;
 
-/// Runs one experiment over Zenoh: router, five services, each its own session. `listen`
-/// adds endpoints to the router so tools can attach; `state_dir` keeps the learner's state.
+/// Runs one Setup I experiment over Zenoh: router, five services, each its own session.
+/// `listen` adds endpoints to the router so tools can attach; `state_dir` keeps the learner's
+/// state.
 #[allow(clippy::too_many_arguments)]
 pub async fn run_over_zenoh(
     setup: &Setup,
@@ -119,8 +119,48 @@ pub async fn run_over_zenoh(
     rotate_deg: f64,
     listen: &[String],
     state_dir: Option<PathBuf>,
-    mut progress: impl FnMut(&GoalRecord),
+    progress: impl FnMut(&GoalRecord),
 ) -> Result<Vec<GoalRecord>> {
+    let services = Services {
+        controller: setup.controller(which),
+        learner: setup.learner(),
+        state_dir,
+    };
+    let exp = setup.experiment(goals, rotate_at, rotate_deg);
+    serve(setup, services, exp, listen, progress).await
+}
+
+/// Runs Setup II's landing goals over Zenoh, the same way.
+pub async fn run_land_over_zenoh(
+    setup: &Setup,
+    goals: u32,
+    listen: &[String],
+    progress: impl FnMut(&gannet_experiment::LandRecord),
+) -> Result<Vec<gannet_experiment::LandRecord>> {
+    let services = Services {
+        controller: setup.land_controller(),
+        learner: setup.land_learner_service(),
+        state_dir: None,
+    };
+    serve(setup, services, setup.landing(goals), listen, progress).await
+}
+
+/// How the controller and learner of a run are configured.
+#[derive(Debug)]
+pub struct Services {
+    pub controller: gannet_controller::ControllerConfig,
+    pub learner: gannet_learner::LearnerConfig,
+    pub state_dir: Option<PathBuf>,
+}
+
+/// Plays `exp` over Zenoh: router, five services, each its own session.
+pub async fn serve<T: gannet_experiment::Task>(
+    setup: &Setup,
+    services: Services,
+    exp: T,
+    listen: &[String],
+    mut progress: impl FnMut(&T::Record),
+) -> Result<Vec<T::Record>> {
     // Not a port the caller asked the router to listen on as well (a free port handed out
     // just before can come back).
     let port = loop {
@@ -150,16 +190,15 @@ pub async fn run_over_zenoh(
     ));
     let ctl = tokio::spawn(gannet_controller::run(
         ctl_bus,
-        setup.controller(which),
+        services.controller,
         stopped.clone(),
     ));
     let learner = tokio::spawn(gannet_learner::run(
         learner_bus,
-        setup.learner(),
-        state_dir,
+        services.learner,
+        services.state_dir,
         stopped.clone(),
     ));
-    let exp = setup.experiment(goals, rotate_at, rotate_deg);
     let result = gannet_experiment::run(exp_bus, exp, &mut progress, stopped.clone()).await;
     stop.fire();
     for (name, h) in [("plant", plant), ("vision", vision), ("controller", ctl)] {
@@ -279,7 +318,7 @@ pub async fn up(a: UpArgs) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(default_run_folder);
     prepare_run_folder(&out)?;
     if a.setup == SetupArg::Land {
-        return crate::land::up_land(&a, &setup, &out);
+        return crate::land::up_land(&a, &setup, &out).await;
     }
     let label = match a.controller {
         ControllerArg::Learned => "learned",

@@ -41,6 +41,11 @@ impl LandLearner {
         }
     }
 
+    /// Goes on from `net` (a restarted learner's weights).
+    pub fn resume(&mut self, net: Mlp) {
+        self.net = Some(net);
+    }
+
     pub fn samples(&self) -> usize {
         self.bins.len()
     }

@@ -5,6 +5,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::land::{LandLearner, LandLearnerConfig};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
 use gannet_schema::{Header, NetParams, Observation, Weights};
 
@@ -60,6 +61,9 @@ pub struct LearnerConfig {
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
+    /// Setup II: every goal is a landing goal, learned by a [`LandLearner`] with this
+    /// configuration instead (the Setup I fields above then only shape the weights message).
+    pub land: Option<LandLearnerConfig>,
 }
 
 /// What survives a restart.
@@ -127,6 +131,7 @@ pub struct Learner {
     /// With [`BinKey::StartAndEnd`]: the partition of the end ξ[k], whose cell number becomes
     /// one more entry of the bin key.
     end_bins: Option<Bins>,
+    land: Option<LandLearner>,
 }
 
 impl Learner {
@@ -168,12 +173,21 @@ impl Learner {
             )),
         };
         let last = state.trained_through_goal.map(|g| (g, u32::MAX));
+        // A resumed landing learner starts from its weights; its samples are not kept.
+        let land = cfg.land.clone().map(|c| {
+            let mut l = LandLearner::new(c);
+            if let Some(net) = state.net.as_ref().and_then(|p| Mlp::from_wire(p).ok()) {
+                l.resume(net);
+            }
+            l
+        });
         Self {
             cfg,
             state,
             current: None,
             last,
             end_bins,
+            land,
         }
     }
 
@@ -248,6 +262,9 @@ impl Learner {
     /// Turns a finished goal into samples (every pair of usable frames j < k), bins them,
     /// retrains from the current weights and returns the new weights.
     pub fn learn(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
+        if self.land.is_some() {
+            return self.learn_landing(goal, frames);
+        }
         let usable: Vec<&Observation> = frames
             .iter()
             .filter(|o| o.visible && !o.touches_border)
@@ -388,6 +405,33 @@ impl Learner {
         c / self.state.last_fit.max(1e-6)
     }
 
+    /// A landing goal: its frames go to the [`LandLearner`], which lands at the last of them
+    /// (a landing goal ends at τd, and only then).
+    fn learn_landing(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
+        let land = self.land.as_mut().expect("a landing learner");
+        let net = frames
+            .last()
+            .and_then(|o| land.learn(goal, frames, o.sim_time_s))
+            .map(Mlp::to_wire);
+        if net.is_some() {
+            self.state.net = net;
+        }
+        let samples = land.samples();
+        self.state.version += 1;
+        self.state.trained_through_goal = self.state.trained_through_goal.max(Some(goal));
+        let retrain = Retrain {
+            goal,
+            surprise: 0.0,
+            changed: false,
+            frames: frames.len(),
+            pairs: 0,
+            samples,
+            cost: self.state.last_cost,
+            iterations: 0,
+        };
+        (self.weights(), retrain)
+    }
+
     /// The largest rotation per hand joint among the kept samples, grown and bounded.
     pub fn step_limit(&self) -> Vec<f64> {
         let n = self.cfg.reach.outputs();
@@ -467,6 +511,7 @@ mod tests {
                 min: vec![1.0, 1.0, 1e-4],
             },
             seed: 1,
+            land: None,
         }
     }
 
