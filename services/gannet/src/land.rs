@@ -21,7 +21,7 @@ use crate::setup::Setup;
 use crate::up::UpArgs;
 
 /// Start views the noise unit is measured on.
-const UNIT_SAMPLES: u32 = 400;
+pub const UNIT_SAMPLES: u32 = 400;
 
 /// `A:B` → the integer levels A..=B.
 pub fn parse_sweep(s: &str) -> Result<Vec<f64>> {
@@ -135,13 +135,24 @@ pub async fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
         return Ok(());
     }
     let (records, wall_s) = run_level(a, setup, a.noise_level, unit).await?;
+    finish_land(out, setup, a.noise_level, records, wall_s)
+}
+
+/// Writes a landing run's report.json and fig11.svg and prints its table.
+pub fn finish_land(
+    out: &Path,
+    setup: &Setup,
+    noise_level: f64,
+    records: Vec<LandRecord>,
+    wall_s: f64,
+) -> Result<()> {
     let report = LandReport {
         setup: "land".into(),
         robot: setup.robot.clone(),
         seed: setup.seed,
         tick_s: setup.profile.camera.period_s,
         ticks_to_contact: LandSpec::default().ticks,
-        noise_level: a.noise_level,
+        noise_level,
         goals_until_below_1mm: goals_until_below(&records, 1e-3),
         wall_s,
         goals: records,

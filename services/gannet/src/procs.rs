@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use gannet_bus::{shutdown, Bus, Shutdown, ZenohOptions};
 
 use crate::setup::{ControllerArg, Setup, Tuning};
-use crate::up::{default_run_folder, finish, prepare_run_folder};
+use crate::up::{default_run_folder, finish, prepare_run_folder, SetupArg};
 
 /// Zenoh's usual options, as the Zenoh examples spell them.
 #[derive(Debug, Clone, clap::Args)]
@@ -58,6 +58,10 @@ pub struct ServiceArgs {
     /// Seed of the run (every process of one run must share it).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Which task (every process of one run must share it): Setup I's reaching or Setup II's
+    /// landing. The controller, learner and experiment differ; plant and vision do not.
+    #[arg(long, value_enum, default_value_t = SetupArg::Reach)]
+    pub setup: SetupArg,
     #[command(flatten)]
     pub tuning: Tuning,
 }
@@ -140,6 +144,7 @@ fn ctrl_c() -> Shutdown {
 pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
     let (a, name) = cmd.parts();
     let setup = a.setup()?;
+    let land = a.setup == SetupArg::Land;
     let bus = Bus::open(&a.zenoh.options(), &setup.robot, name)
         .await
         .with_context(|| format!("opening the {name}'s Zenoh session"))?;
@@ -150,10 +155,23 @@ pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
             gannet_vision::run(bus, setup.tuning.observation_cache, stop).await?
         }
         ServiceCommand::Controller { controller, .. } => {
-            gannet_controller::run(bus, setup.controller(controller), stop).await?
+            let cfg = if land {
+                if controller == ControllerArg::Oracle {
+                    anyhow::bail!("--controller oracle: Setup II has no oracle controller");
+                }
+                setup.land_controller()
+            } else {
+                setup.controller(controller)
+            };
+            gannet_controller::run(bus, cfg, stop).await?
         }
         ServiceCommand::Learner { state_dir, .. } => {
-            gannet_learner::run(bus, setup.learner(), state_dir, stop).await?
+            let cfg = if land {
+                setup.land_learner_service()
+            } else {
+                setup.learner()
+            };
+            gannet_learner::run(bus, cfg, state_dir, stop).await?
         }
         ServiceCommand::Experiment {
             goals,
@@ -177,6 +195,19 @@ pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             let t0 = Instant::now();
+            if land {
+                let unit = crate::noise::quantisation_unit(&setup, crate::land::UNIT_SAMPLES)?;
+                let level = if unit.0 > 0.0 {
+                    setup.tuning.noise_px / unit.0
+                } else {
+                    0.0
+                };
+                let records =
+                    gannet_experiment::run(bus, setup.landing(goals), |_| pb.inc(1), stop).await?;
+                pb.finish_and_clear();
+                let wall_s = t0.elapsed().as_secs_f64();
+                return crate::land::finish_land(&out, &setup, level, records, wall_s);
+            }
             let exp = setup.experiment(goals, rotate_camera_at, rotate_camera_deg);
             let records = gannet_experiment::run(bus, exp, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();

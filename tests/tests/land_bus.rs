@@ -1,0 +1,29 @@
+//! Setup II over Zenoh: the five services fly, learn and score landing goals, and the run is
+//! record for record the one lockstep plays.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use gannet::lockstep;
+use gannet::up::run_land_over_zenoh;
+use gannet_tests::setup;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn landing_over_zenoh_equals_lockstep() {
+    let s = setup("deploy/robots/oscar6.urdf", 3);
+    let mut seen = 0;
+    let bus = run_land_over_zenoh(&s, 24, &[], |_| seen += 1)
+        .await
+        .unwrap();
+    assert_eq!(seen, 24, "progress saw every goal");
+    let lock = lockstep::run_land(&s, 24, |_| {}).unwrap();
+    assert_eq!(bus, lock);
+    // The controller flew on learned weights: the later goals land far closer than the first.
+    let d: Vec<f64> = bus.iter().map(|r| r.distance_at_tau_m).collect();
+    let mean = |d: &[f64]| d.iter().sum::<f64>() / d.len() as f64;
+    assert!(
+        mean(&d[16..]) < mean(&d[..4]) / 4.0,
+        "goals 1–4 {:.1} mm, 17–24 {:.1} mm",
+        mean(&d[..4]) * 1e3,
+        mean(&d[16..]) * 1e3
+    );
+}
