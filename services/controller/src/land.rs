@@ -7,10 +7,11 @@
 //!
 //! Once the image border cuts the object, the controller sees it through vision's edge circle
 //! ([`landing_view`]). The end of the approach is flown blind: the object fills the image (or
-//! leaves it) and no edge shows, so the fit has no data. At the last frame with a view the
-//! controller takes the time to contact at the present rate, τc = −a0_z/a1_z, and sets the
-//! joints' end point where the present motion would close the distance, θ_end = θ + θ̇·τc.
-//! Every tick after, it plans anew the move that reaches θ_end at rest exactly at τd, with
+//! leaves it) and no edge shows, so the fit has no data. At every frame with a view the
+//! controller takes the time to contact at the present rate, τc = −a0_z/a1_z, and the point
+//! where the present motion would close the distance, θ + θ̇·τc. When the view is lost (or
+//! the last `finish_ticks` begin), the joints' end point θ_end is the mean of the last
+//! `end_frames` of those. Every tick after, it plans anew the move that reaches θ_end at rest exactly at τd, with
 //! acceleration linear in time (constant deceleration alone could not meet both the end
 //! point and rest), and commands that plan's acceleration now: a = (6D − 4vT)/T², with
 //! D = θ_end − θ, v = θ̇, T = τd − t.
@@ -36,6 +37,11 @@ pub struct LanderConfig {
     /// view: as τd − t → 0 the constraint loses its hold (r_z tends to 1 whatever the
     /// motion), so the network cannot bring the arm to rest there.
     pub finish_ticks: u32,
+    /// The finish's end point is the mean of the end points the last this many frames with a
+    /// view saw (each θ + θ̇·τc at its own frame). One frame's is noisy: its τc comes from a
+    /// quadratic through 3 frames of features quantised by the camera, and from the edge
+    /// circle close in.
+    pub end_frames: usize,
     pub seed: u64,
 }
 
@@ -63,6 +69,8 @@ pub struct Lander {
     last_r: Option<[f64; 3]>,
     /// The hand joints' end point of the blind end of the approach.
     end_point: Option<Vec<f64>>,
+    /// The end point as each frame with a view saw it.
+    ends: Vec<Vec<f64>>,
     net: Option<Mlp>,
 }
 
@@ -76,6 +84,7 @@ impl Lander {
             finishing: false,
             last_r: None,
             end_point: None,
+            ends: Vec::new(),
             net: None,
         }
     }
@@ -86,6 +95,7 @@ impl Lander {
         self.frames.clear();
         self.finishing = false;
         self.end_point = None;
+        self.ends.clear();
     }
 
     pub fn on_network(&mut self, net: Mlp) {
@@ -133,14 +143,26 @@ impl Lander {
         };
         let tick = goal.landing.map_or(0.0, |l| l.duration_s) / f64::from(goal.max_steps.max(1));
         let closing = tau_d - o.sim_time_s <= (f64::from(self.cfg.finish_ticks) + 0.5) * tick;
+        if !self.finishing && view.is_some() {
+            // Where the present motion closes the distance, as this frame sees it.
+            if let Some(tc) = land.time_to_contact(&self.frames) {
+                let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
+                self.ends
+                    .push(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect());
+            }
+        }
         if !self.finishing && (view.is_none() || closing) {
             self.finishing = true;
-            // The frames seen before this one say how far the present motion has to go.
-            let tc = land
-                .time_to_contact(&self.frames)
-                .unwrap_or(tau_d - o.sim_time_s);
-            let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
-            self.end_point = Some(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect());
+            let k = self.cfg.end_frames.max(1);
+            let last = &self.ends[self.ends.len().saturating_sub(k)..];
+            if !last.is_empty() {
+                let n = last.len() as f64;
+                self.end_point = Some(
+                    (0..last[0].len())
+                        .map(|j| last.iter().map(|e| e[j]).sum::<f64>() / n)
+                        .collect(),
+                );
+            }
         }
         let (values, phase) = if self.finishing {
             let t_left = (tau_d - o.sim_time_s).max(1e-3);
@@ -224,6 +246,7 @@ mod tests {
             max_rad_s2: 3.0,
             gain: 1.0,
             finish_ticks,
+            end_frames: 1,
             seed: 1,
         });
         let scene = Scene {

@@ -97,6 +97,10 @@ pub struct Tuning {
     /// object in view (near τd the constraint no longer says how to come to rest).
     #[arg(long, default_value_t = 5)]
     pub land_finish_ticks: u32,
+    /// Setup II: the blind finish aims at the mean of the end points (θ + θ̇·τc) the last this
+    /// many frames with a view saw.
+    #[arg(long, default_value_t = 6)]
+    pub land_end_frames: usize,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
@@ -340,6 +344,7 @@ impl Setup {
             max_rad_s2: 3.0,
             gain: self.tuning.land_gain,
             finish_ticks: self.tuning.land_finish_ticks,
+            end_frames: self.tuning.land_end_frames,
             seed: self.seed,
         }
     }
