@@ -7,11 +7,9 @@
 //!
 //! Once the image border cuts the object, the controller sees it through vision's edge circle
 //! ([`landing_view`]). The end of the approach is flown blind: the object fills the image (or
-//! leaves it) and no edge shows, so the fit has no data. At every frame with a view the
-//! controller takes the time to contact at the present rate, τc = −a0_z/a1_z, and the point
-//! where the present motion would close the distance, θ + θ̇·τc. When the view is lost (or
-//! the last `finish_ticks` begin), the joints' end point θ_end is the mean of the last
-//! `end_frames` of those. Every tick after, it plans anew the move that reaches θ_end at rest exactly at τd, with
+//! leaves it) and no edge shows, so the fit has no data. When the view is lost (or the last
+//! `finish_ticks` begin), the controller sets the joints' end point θ_end where the path of
+//! the last views reaches ξ'z = 0 ([`Lander::path_end`]). Every tick after, it plans anew the move that reaches θ_end at rest exactly at τd, with
 //! acceleration linear in time (constant deceleration alone could not meet both the end
 //! point and rest), and commands that plan's acceleration now: a = (6D − 4vT)/T², with
 //! D = θ_end − θ, v = θ̇, T = τd − t.
@@ -19,7 +17,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use gannet_neural::{land::landing_view, Land, Mlp};
+use gannet_neural::land::{extrapolate, landing_view, scale_free};
+use gannet_neural::{Land, Mlp};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Xi};
 
 #[derive(Debug, Clone)]
@@ -37,10 +36,8 @@ pub struct LanderConfig {
     /// view: as τd − t → 0 the constraint loses its hold (r_z tends to 1 whatever the
     /// motion), so the network cannot bring the arm to rest there.
     pub finish_ticks: u32,
-    /// The finish's end point is the mean of the end points the last this many frames with a
-    /// view saw (each θ + θ̇·τc at its own frame). One frame's is noisy: its τc comes from a
-    /// quadratic through 3 frames of features quantised by the camera, and from the edge
-    /// circle close in.
+    /// The finish's end point is extrapolated from the path of the last this many frames
+    /// with a view (see [`Lander::path_end`]).
     pub end_frames: usize,
     pub seed: u64,
 }
@@ -69,8 +66,8 @@ pub struct Lander {
     last_r: Option<[f64; 3]>,
     /// The hand joints' end point of the blind end of the approach.
     end_point: Option<Vec<f64>>,
-    /// The end point as each frame with a view saw it.
-    ends: Vec<Vec<f64>>,
+    /// The hand joints at each of `frames`.
+    joints: Vec<Vec<f64>>,
     net: Option<Mlp>,
 }
 
@@ -84,7 +81,7 @@ impl Lander {
             finishing: false,
             last_r: None,
             end_point: None,
-            ends: Vec::new(),
+            joints: Vec::new(),
             net: None,
         }
     }
@@ -95,7 +92,7 @@ impl Lander {
         self.frames.clear();
         self.finishing = false;
         self.end_point = None;
-        self.ends.clear();
+        self.joints.clear();
     }
 
     pub fn on_network(&mut self, net: Mlp) {
@@ -112,6 +109,27 @@ impl Lander {
         self.goal.as_ref().map(|g| g.index)
     }
 
+    /// Where the hand joints will be when the depth feature reaches zero, if the approach
+    /// goes on along the path it took over the last `end_frames` views: each hand joint is
+    /// fitted as a quadratic in ξ'z and the fit is read at ξ'z = 0. The path, not the time,
+    /// is extrapolated, so how fast the arm goes does not enter, and the quadratic keeps the
+    /// joints' curvature that a straight approach in space needs (a straight line in joint
+    /// space, θ + θ̇·τc, missed sideways by ~3 mm on average). `None` with fewer than 3 views.
+    pub fn path_end(&self) -> Option<Vec<f64>> {
+        let from = self.frames.len().saturating_sub(self.cfg.end_frames.max(3));
+        let z: Vec<f64> = self.frames[from..]
+            .iter()
+            .map(|(_, xi)| scale_free(xi).map(|f| f[2]))
+            .collect::<Option<_>>()?;
+        let joints = &self.joints[from..];
+        (0..self.cfg.land.hand.len())
+            .map(|j| {
+                let q: Vec<f64> = joints.iter().map(|q| q[j]).collect();
+                extrapolate(&z, &q, 2, 0.0)
+            })
+            .collect()
+    }
+
     /// τd of the current goal, once its first frame is known.
     pub fn tau_d(&self) -> Option<f64> {
         let g = self.goal.as_ref()?;
@@ -126,14 +144,6 @@ impl Lander {
             return None;
         }
         self.t0.get_or_insert(o.sim_time_s);
-        let view = landing_view(o);
-        if let Some(xi) = view {
-            self.frames.push((o.sim_time_s, xi));
-        }
-        if goal.verdict(o).is_some() {
-            return None;
-        }
-        let tau_d = self.tau_d()?;
         let land = &self.cfg.land;
         let hand_of = |v: &[f64]| -> Vec<f64> {
             land.hand
@@ -141,28 +151,27 @@ impl Lander {
                 .map(|&i| v.get(i).copied().unwrap_or(0.0))
                 .collect()
         };
+        let view = landing_view(o);
+        if let Some(xi) = view {
+            self.frames.push((o.sim_time_s, xi));
+            self.joints.push(hand_of(&o.joints_rad));
+        }
+        if goal.verdict(o).is_some() {
+            return None;
+        }
+        let tau_d = self.tau_d()?;
         let tick = goal.landing.map_or(0.0, |l| l.duration_s) / f64::from(goal.max_steps.max(1));
         let closing = tau_d - o.sim_time_s <= (f64::from(self.cfg.finish_ticks) + 0.5) * tick;
-        if !self.finishing && view.is_some() {
-            // Where the present motion closes the distance, as this frame sees it.
-            if let Some(tc) = land.time_to_contact(&self.frames) {
-                let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
-                self.ends
-                    .push(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect());
-            }
-        }
         if !self.finishing && (view.is_none() || closing) {
             self.finishing = true;
-            let k = self.cfg.end_frames.max(1);
-            let last = &self.ends[self.ends.len().saturating_sub(k)..];
-            if !last.is_empty() {
-                let n = last.len() as f64;
-                self.end_point = Some(
-                    (0..last[0].len())
-                        .map(|j| last.iter().map(|e| e[j]).sum::<f64>() / n)
-                        .collect(),
-                );
-            }
+            self.end_point = self.path_end().or_else(|| {
+                // Too few views for the path: where the present motion closes the distance.
+                let tc = land
+                    .time_to_contact(&self.frames)
+                    .unwrap_or(tau_d - o.sim_time_s);
+                let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
+                Some(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect())
+            });
         }
         let (values, phase) = if self.finishing {
             let t_left = (tau_d - o.sim_time_s).max(1e-3);
@@ -285,6 +294,24 @@ mod tests {
             accelerations_rad_s2: vec![0.0],
             edge,
         }
+    }
+
+    #[test]
+    fn the_end_point_is_where_the_joints_path_reaches_the_object() {
+        // Depth feature ξ'z = 1/√A falling from 0.05 to 0.032; the joint a quadratic in it.
+        let q = |z: f64| 0.4 - 3.0 * z + 20.0 * z * z;
+        let mut l = lander(0);
+        for s in 0..8 {
+            let z = 0.05 - 0.0025 * f64::from(s);
+            let mut o = obs(s, true, false, None);
+            o.xi.area_px = 1.0 / (z * z);
+            o.joints_rad = vec![q(z)];
+            l.on_observation(&o).unwrap();
+        }
+        let end = l.path_end().unwrap();
+        assert!((end[0] - q(0.0)).abs() < 1e-9, "{end:?}");
+        // The straight line at the present rate would miss by the curvature: 20·0.032² rad.
+        assert!((q(0.032) - 0.032 * (-3.0 + 40.0 * 0.032) - q(0.0)).abs() > 0.01);
     }
 
     #[test]

@@ -97,9 +97,9 @@ pub struct Tuning {
     /// object in view (near τd the constraint no longer says how to come to rest).
     #[arg(long, default_value_t = 5)]
     pub land_finish_ticks: u32,
-    /// Setup II: the blind finish aims at the mean of the end points (θ + θ̇·τc) the last this
-    /// many frames with a view saw.
-    #[arg(long, default_value_t = 6)]
+    /// Setup II: the blind finish aims where the path of the last this many views (each hand
+    /// joint a quadratic in the depth feature) reaches the object.
+    #[arg(long, default_value_t = 10)]
     pub land_end_frames: usize,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.

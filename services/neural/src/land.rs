@@ -158,6 +158,27 @@ pub fn local_fit(t: &[f64], v: &[f64], order: usize) -> Option<LocalFit> {
     })
 }
 
+/// The least-squares polynomial of degree `order` through the points (x, y), evaluated at
+/// `at`; `None` with fewer points than coefficients or a degenerate spread of x.
+pub fn extrapolate(x: &[f64], y: &[f64], order: usize, at: f64) -> Option<f64> {
+    let m = x.len();
+    if m != y.len() || m < order + 1 {
+        return None;
+    }
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let span = hi - lo;
+    if !(span > 0.0) || x.iter().chain(y).any(|v| !v.is_finite()) {
+        return None;
+    }
+    // In x relative to `at`, scaled by the spread, so the value there is the constant term.
+    let a = DMatrix::from_fn(m, order + 1, |r, c| ((x[r] - at) / span).powi(c as i32));
+    let b = DVector::from_column_slice(y);
+    let coef = a.svd(true, true).solve(&b, 1e-12).ok()?;
+    Some(coef[0])
+}
+
 /// The constraint for each of (x, y, z) at the newest of `frames` (time, ξ), from a fit of
 /// degree `order` over them, in the form the network sees:
 ///
@@ -212,6 +233,17 @@ mod tests {
         // Too few samples, or time not increasing: no fit.
         assert_eq!(local_fit(&[0.0, 1.0], &[1.0, 2.0], 2), None);
         assert_eq!(local_fit(&[0.0, 0.0, 1.0], &[1.0, 2.0, 3.0], 2), None);
+    }
+
+    #[test]
+    fn extrapolation_reads_the_fitted_polynomial_outside_the_data() {
+        let x: Vec<f64> = (0..10).map(|k| 1.0 + 0.1 * f64::from(k)).collect();
+        let y: Vec<f64> = x.iter().map(|x| 2.0 - x + 0.5 * x * x).collect();
+        assert!((extrapolate(&x, &y, 2, 0.0).unwrap() - 2.0).abs() < 1e-9);
+        assert!((extrapolate(&x, &y, 2, -1.0).unwrap() - 3.5).abs() < 1e-8);
+        // Fewer points than coefficients, or all at one x: nothing to read.
+        assert_eq!(extrapolate(&x[..2], &y[..2], 2, 0.0), None);
+        assert_eq!(extrapolate(&[1.0; 4], &[2.0; 4], 1, 0.0), None);
     }
 
     #[test]
