@@ -21,6 +21,10 @@ use gannet_neural::land::{extrapolate, landing_view, scale_free};
 use gannet_neural::{Land, Mlp};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Xi};
 
+/// How far beyond the fitted stretch of the path [`Lander::path_end`] may read it, in units
+/// of that stretch.
+pub const MAX_REACH: f64 = 2.0;
+
 #[derive(Debug, Clone)]
 pub struct LanderConfig {
     pub land: Land,
@@ -114,13 +118,22 @@ impl Lander {
     /// fitted as a quadratic in ξ'z and the fit is read at ξ'z = 0. The path, not the time,
     /// is extrapolated, so how fast the arm goes does not enter, and the quadratic keeps the
     /// joints' curvature that a straight approach in space needs (a straight line in joint
-    /// space, θ + θ̇·τc, missed sideways by ~3 mm on average). `None` with fewer than 3 views.
+    /// space, θ + θ̇·τc, missed sideways by ~3 mm on average). `None` with fewer than 3 views,
+    /// or when ξ'z = 0 lies more than [`MAX_REACH`] times the views' spread of ξ'z away.
     pub fn path_end(&self) -> Option<Vec<f64>> {
         let from = self.frames.len().saturating_sub(self.cfg.end_frames.max(3));
         let z: Vec<f64> = self.frames[from..]
             .iter()
             .map(|(_, xi)| scale_free(xi).map(|f| f[2]))
             .collect::<Option<_>>()?;
+        let (lo, hi) = z
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        // Reading the path farther out than twice the stretch it was fitted over is a guess
+        // (an arm that barely moved, or noise on a slow approach).
+        if !(*z.last()? <= MAX_REACH * (hi - lo)) {
+            return None;
+        }
         let joints = &self.joints[from..];
         (0..self.cfg.land.hand.len())
             .map(|j| {
@@ -312,6 +325,17 @@ mod tests {
         assert!((end[0] - q(0.0)).abs() < 1e-9, "{end:?}");
         // The straight line at the present rate would miss by the curvature: 20·0.032² rad.
         assert!((q(0.032) - 0.032 * (-3.0 + 40.0 * 0.032) - q(0.0)).abs() > 0.01);
+
+        // An arm that barely moved (ξ'z within 1 %): the path says nothing about the end.
+        let mut l = lander(0);
+        for s in 0..8 {
+            let z = 0.05 - 0.00005 * f64::from(s);
+            let mut o = obs(s, true, false, None);
+            o.xi.area_px = 1.0 / (z * z);
+            o.joints_rad = vec![q(z)];
+            l.on_observation(&o).unwrap();
+        }
+        assert_eq!(l.path_end(), None);
     }
 
     #[test]
