@@ -268,7 +268,7 @@ mod tests {
             max_rad_s2: 3.0,
             gain: 1.0,
             finish_ticks,
-            end_frames: 1,
+            end_frames: 10,
             seed: 1,
         });
         let scene = Scene {
