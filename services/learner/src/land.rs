@@ -23,10 +23,11 @@ pub struct LandLearnerConfig {
     pub seed: u64,
 }
 
+/// The landing learner. Its samples live in bins it is handed (the learner service keeps
+/// them in its saved state, so a restarted learner goes on with them).
 #[derive(Debug)]
 pub struct LandLearner {
     pub cfg: LandLearnerConfig,
-    bins: Bins,
     net: Option<Mlp>,
     pub retrains: u64,
 }
@@ -34,20 +35,25 @@ pub struct LandLearner {
 impl LandLearner {
     pub fn new(cfg: LandLearnerConfig) -> Self {
         Self {
-            bins: Bins::with_capacity(cfg.bins.clone(), cfg.max_samples),
             cfg,
             net: None,
             retrains: 0,
         }
     }
 
+    /// Empty bins of this learner's layout.
+    pub fn new_bins(&self) -> Bins {
+        Bins::with_capacity(self.cfg.bins.clone(), self.cfg.max_samples)
+    }
+
+    /// Whether `bins` are of this learner's layout (a saved state may be another's).
+    pub fn fits(&self, bins: &Bins) -> bool {
+        bins.axes == self.cfg.bins
+    }
+
     /// Goes on from `net` (a restarted learner's weights).
     pub fn resume(&mut self, net: Mlp) {
         self.net = Some(net);
-    }
-
-    pub fn samples(&self) -> usize {
-        self.bins.len()
     }
 
     /// The samples of one goal's frames (in order), landing at `tau_d`.
@@ -73,11 +79,18 @@ impl LandLearner {
             .collect()
     }
 
-    /// Takes a finished goal's frames and retrains; returns the new network.
-    pub fn learn(&mut self, goal: u32, frames: &[Observation], tau_d: f64) -> Option<&Mlp> {
+    /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
+    /// new network.
+    pub fn learn(
+        &mut self,
+        bins: &mut Bins,
+        goal: u32,
+        frames: &[Observation],
+        tau_d: f64,
+    ) -> Option<&Mlp> {
         for (input, output) in self.samples_of(frames, tau_d) {
             let key = input.clone();
-            self.bins.insert(
+            bins.insert(
                 &key,
                 Sample {
                     input,
@@ -86,11 +99,10 @@ impl LandLearner {
                 },
             );
         }
-        if self.bins.is_empty() {
+        if bins.is_empty() {
             return self.net.as_ref();
         }
-        let (ins, outs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = self
-            .bins
+        let (ins, outs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = bins
             .samples()
             .map(|s| (s.input.clone(), s.output.clone()))
             .unzip();

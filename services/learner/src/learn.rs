@@ -172,11 +172,23 @@ impl Learner {
                     .collect(),
             )),
         };
+        let mut state = state;
         let last = state.trained_through_goal.map(|g| (g, u32::MAX));
-        // A resumed landing learner starts from its weights; its samples are not kept.
+        // A landing learner keeps its samples in the state's bins, and a resumed one starts
+        // from its weights and samples.
         let land = cfg.land.clone().map(|c| {
             let mut l = LandLearner::new(c);
-            if let Some(net) = state.net.as_ref().and_then(|p| Mlp::from_wire(p).ok()) {
+            if !l.fits(&state.bins) {
+                state.bins = l.new_bins();
+            }
+            let shaped =
+                |n: &Mlp| n.inputs() == l.cfg.land.inputs() && n.outputs() == l.cfg.land.outputs();
+            if let Some(net) = state
+                .net
+                .as_ref()
+                .and_then(|p| Mlp::from_wire(p).ok())
+                .filter(shaped)
+            {
                 l.resume(net);
             }
             l
@@ -409,14 +421,15 @@ impl Learner {
     /// (a landing goal ends at τd, and only then).
     fn learn_landing(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
         let land = self.land.as_mut().expect("a landing learner");
+        let bins = &mut self.state.bins;
         let net = frames
             .last()
-            .and_then(|o| land.learn(goal, frames, o.sim_time_s))
+            .and_then(|o| land.learn(bins, goal, frames, o.sim_time_s))
             .map(Mlp::to_wire);
         if net.is_some() {
             self.state.net = net;
         }
-        let samples = land.samples();
+        let samples = self.state.bins.len();
         self.state.version += 1;
         self.state.trained_through_goal = self.state.trained_through_goal.max(Some(goal));
         let retrain = Retrain {
@@ -536,6 +549,75 @@ mod tests {
             accelerations_rad_s2: vec![],
             edge: None,
         }
+    }
+
+    fn land_cfg() -> LearnerConfig {
+        let axis = |input| BinAxis {
+            input,
+            lo: -2.0,
+            hi: 2.0,
+            parts: 8,
+            log: false,
+        };
+        LearnerConfig {
+            land: Some(LandLearnerConfig {
+                land: gannet_neural::Land {
+                    hand: vec![0, 1, 2],
+                    context: vec![],
+                    n: 2,
+                    window: 3,
+                    order: 2,
+                },
+                hidden: 5,
+                bins: vec![axis(0), axis(1), axis(2)],
+                max_samples: 100,
+                train: TrainConfig {
+                    max_iters: 3,
+                    ..TrainConfig::default()
+                },
+                seed: 1,
+            }),
+            ..cfg()
+        }
+    }
+
+    /// A landing goal's frames: the disc grows and drifts as the hand joints move.
+    fn land_frames(goal: u32) -> Vec<Observation> {
+        (0..12)
+            .map(|f| {
+                let t = 0.04 * f64::from(f);
+                let mut o = obs(goal, f);
+                o.sim_time_s = t;
+                o.settled = true;
+                o.touches_border = false;
+                o.xi.area_px = 300.0 * (1.0 + t).powi(2);
+                o.velocities_rad_s = vec![0.1, 0.2 * t, -0.1, 0.0, 0.0, 0.0];
+                o.accelerations_rad_s2 = vec![0.0, 0.2, 0.05 * f64::from(f % 3), 0.0, 0.0, 0.0];
+                o
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_landing_learner_keeps_its_samples_in_its_state_and_resumes_them() {
+        let mut l = Learner::new(land_cfg(), None);
+        let (w, r) = l.learn(0, &land_frames(0));
+        assert!(r.samples > 0 && w.net.is_some(), "{r:?}");
+        assert_eq!(w.trained_through_goal, Some(0));
+        assert_eq!(l.state.bins.len(), r.samples);
+        let dir = std::env::temp_dir().join(format!("gannet-land-state-{}", std::process::id()));
+        crate::store::save(&dir, &l.state).unwrap();
+        let back = crate::store::load(&dir).unwrap().unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let mut resumed = Learner::new(land_cfg(), Some(back));
+        assert_eq!(resumed.state.bins.len(), r.samples);
+        let (w2, r2) = resumed.learn(1, &land_frames(1));
+        assert!(r2.samples >= r.samples, "{r2:?}");
+        assert_eq!(w2.trained_through_goal, Some(1));
+        assert_eq!(w2.version, w.version + 1);
+        // A Setup I learner's state is not taken as a landing learner's bins.
+        let other = Learner::new(cfg(), None).state;
+        assert!(!resumed.land.as_ref().unwrap().fits(&other.bins));
     }
 
     #[test]

@@ -36,6 +36,8 @@ pub enum LearnerError {
     Store(#[from] store::StoreError),
     #[error("training task failed: {0}")]
     Task(String),
+    #[error("{0}")]
+    State(String),
 }
 
 /// Runs the learner service until `shutdown` fires. With a state directory, resumes from it
@@ -51,6 +53,15 @@ pub async fn run(
         Some(d) => store::load(d)?,
         None => None,
     };
+    if let (Some(land), Some(st), Some(dir)) = (&cfg.land, &resumed, &state_dir) {
+        if st.bins.axes != land.bins {
+            return Err(LearnerError::State(format!(
+                "{}: the saved state is not a landing learner's (its bins are laid out for \
+                 another task); give this learner another --state-dir",
+                dir.display()
+            )));
+        }
+    }
     let was_resumed = resumed.is_some();
     let mut learner = Learner::new(cfg, resumed);
     // History from vision's cache on start (what came while this learner was down), and
