@@ -99,10 +99,6 @@ impl Lander {
         self.joints.clear();
     }
 
-    pub fn on_network(&mut self, net: Mlp) {
-        self.net = Some(net);
-    }
-
     /// Sets the network (or none: explore) the next frames are flown on.
     pub fn set_network(&mut self, net: Option<Mlp>) {
         self.net = net;

@@ -86,7 +86,7 @@ pub fn run_land(
     for index in 0..goals {
         let goal = maker.next(index).map_err(|e| anyhow!(e))?;
         if let Some(net) = index.checked_sub(2).and_then(|k| nets.remove(&k)) {
-            lander.on_network(net);
+            lander.set_network(Some(net));
         }
         lander.on_goal(goal.clone());
         let mut scoring = LandScoring::new(goal.clone());
