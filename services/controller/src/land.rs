@@ -309,29 +309,25 @@ mod tests {
     fn the_end_point_is_where_the_joints_path_reaches_the_object() {
         // Depth feature ξ'z = 1/√A falling from 0.05 to 0.032; the joint a quadratic in it.
         let q = |z: f64| 0.4 - 3.0 * z + 20.0 * z * z;
-        let mut l = lander(0);
-        for s in 0..8 {
-            let z = 0.05 - 0.0025 * f64::from(s);
-            let mut o = obs(s, true, false, None);
-            o.xi.area_px = 1.0 / (z * z);
-            o.joints_rad = vec![q(z)];
-            l.on_observation(&o).unwrap();
-        }
-        let end = l.path_end().unwrap();
+        // Eight views, ξ'z falling by `dz` a tick, the joint at q(ξ'z).
+        let fly = |dz: f64| {
+            let mut l = lander(0);
+            for s in 0..8 {
+                let z = 0.05 - dz * f64::from(s);
+                let mut o = obs(s, true, false, None);
+                o.xi.area_px = 1.0 / (z * z);
+                o.joints_rad = vec![q(z)];
+                l.on_observation(&o).unwrap();
+            }
+            l
+        };
+        let end = fly(0.0025).path_end().unwrap();
         assert!((end[0] - q(0.0)).abs() < 1e-9, "{end:?}");
         // The straight line at the present rate would miss by the curvature: 20·0.032² rad.
         assert!((q(0.032) - 0.032 * (-3.0 + 40.0 * 0.032) - q(0.0)).abs() > 0.01);
 
         // An arm that barely moved (ξ'z within 1 %): the path says nothing about the end.
-        let mut l = lander(0);
-        for s in 0..8 {
-            let z = 0.05 - 0.00005 * f64::from(s);
-            let mut o = obs(s, true, false, None);
-            o.xi.area_px = 1.0 / (z * z);
-            o.joints_rad = vec![q(z)];
-            l.on_observation(&o).unwrap();
-        }
-        assert_eq!(l.path_end(), None);
+        assert_eq!(fly(0.00005).path_end(), None);
     }
 
     #[test]

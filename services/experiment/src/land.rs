@@ -140,13 +140,13 @@ impl Landing {
             return Ok(Progress::Nothing);
         };
         self.records.push(rec.clone());
-        let next = rec.index + 1;
-        if next >= self.goals {
+        let next = (rec.index + 1 < self.goals)
+            .then(|| self.goal(rec.index + 1))
+            .transpose()?;
+        if next.is_none() {
             self.scoring = None;
-            return Ok(Progress::Ended(rec, None));
         }
-        let g = self.goal(next)?;
-        Ok(Progress::Ended(rec, Some(Box::new(g))))
+        Ok(crate::ended(rec, next))
     }
 }
 

@@ -51,6 +51,11 @@ pub enum Progress<R = GoalRecord> {
     Ended(R, Option<Box<Goal>>),
 }
 
+/// A goal ended with `rec`; `next` is the next goal, `None` when the run is over.
+pub(crate) fn ended<R>(rec: R, next: Option<Goal>) -> Progress<R> {
+    Progress::Ended(rec, next.map(Box::new))
+}
+
 /// A run of goals as the experiment service plays it: Setup I's [`Experiment`] or Setup II's
 /// [`Landing`]. Goals out, observations and truth in, one record per goal.
 pub trait Task {
@@ -125,13 +130,13 @@ impl Experiment {
             return Ok(Progress::Nothing);
         };
         self.records.push(rec.clone());
-        let next = rec.index + 1;
-        if next >= self.cfg.goals {
+        let next = (rec.index + 1 < self.cfg.goals)
+            .then(|| self.goal(rec.index + 1))
+            .transpose()?;
+        if next.is_none() {
             self.scoring = None;
-            return Ok(Progress::Ended(rec, None));
         }
-        let g = self.goal(next)?;
-        Ok(Progress::Ended(rec, Some(Box::new(g))))
+        Ok(ended(rec, next))
     }
 
     pub fn on_observation(&mut self, o: Observation) -> Result<Progress, String> {
