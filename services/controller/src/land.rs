@@ -40,6 +40,12 @@ pub struct LanderConfig {
     /// view: as τd − t → 0 the constraint loses its hold (r_z tends to 1 whatever the
     /// motion), so the network cannot bring the arm to rest there.
     pub finish_ticks: u32,
+    /// Brake (stop the hand joints within a tick) instead of asking the network while the
+    /// depth constraint r_z stands above 1 by more than this: r_z > 1 means the arm moves
+    /// away from the object, a state the landing samples hardly hold. A young network that
+    /// drove the arm away went on driving it away, up to a metre; stopping is safe without
+    /// any model, and the network tries again from rest.
+    pub brake_above: f64,
     /// The finish's end point is extrapolated from the path of the last this many frames
     /// with a view (see [`Lander::path_end`]).
     pub end_frames: usize,
@@ -196,6 +202,10 @@ impl Lander {
         } else {
             self.last_r = land.constraint(&self.frames, tau_d);
             match (self.last_r, &self.net) {
+                (Some(r), Some(_)) if r[2] > 1.0 + self.cfg.brake_above => {
+                    let v = hand_of(&o.velocities_rad_s);
+                    (v.iter().map(|v| -v / tick).collect(), Phase::Track)
+                }
                 (Some(r), Some(net)) => {
                     let next = r.map(|x| x * (1.0 - self.cfg.gain));
                     (
@@ -263,6 +273,7 @@ mod tests {
             explore_rad_s2: 0.1,
             max_rad_s2: 3.0,
             gain: 1.0,
+            brake_above: 0.6,
             finish_ticks,
             end_frames: 10,
             seed: 1,
@@ -383,6 +394,38 @@ mod tests {
             ]
         );
         assert_eq!(l.frames.len(), 5, "the frame without a view is not fitted");
+    }
+
+    #[test]
+    fn an_arm_moving_away_is_braked_not_flown_on_the_network() {
+        let mut l = lander(0);
+        let land = l.cfg.land.clone();
+        l.set_network(Some(
+            Mlp::new(&[land.inputs(), 4, land.outputs()], 3).unwrap(),
+        ));
+        let mut seen = Vec::new();
+        for s in 0..4 {
+            // The disc shrinks by 30 % a tick: r_z ≈ 1.7 from the first fit on.
+            let mut o = obs(s, true, false, None);
+            o.xi.area_px = 1000.0 * 0.7_f64.powi(s as i32);
+            seen.push(l.on_observation(&o).unwrap());
+        }
+        let r = l.last_r.unwrap();
+        assert!(r[2] > 1.6, "{r:?}");
+        for (c, phase) in &seen[2..] {
+            assert_eq!(*phase, Phase::Track);
+            // θ̇ = 0.1 rad/s stopped within a 40 ms tick.
+            assert!((c.values[0] + 2.5).abs() < 1e-9, "{:?}", c.values);
+        }
+        // Approaching (the disc growing), the network is asked.
+        let mut l = lander(0);
+        l.set_network(Some(
+            Mlp::new(&[land.inputs(), 4, land.outputs()], 3).unwrap(),
+        ));
+        for s in 0..4 {
+            let (c, _) = l.on_observation(&obs(s, true, false, None)).unwrap();
+            assert!(s < 2 || (c.values[0] + 2.5).abs() > 1e-6, "{:?}", c.values);
+        }
     }
 
     #[test]

@@ -101,6 +101,14 @@ pub struct Tuning {
     /// joint a quadratic in the depth feature) reaches the object.
     #[arg(long, default_value_t = 10)]
     pub land_end_frames: usize,
+    /// Setup II: the learner fits the constraint each tick achieved centred on its frame,
+    /// over this many views either side (0: at the newest frame, as the controller must).
+    #[arg(long, default_value_t = 3)]
+    pub land_smooth: usize,
+    /// Setup II: brake instead of asking the network while the depth constraint r_z stands
+    /// above 1 by more than this (the arm moving away from the object).
+    #[arg(long, default_value_t = 0.6)]
+    pub land_brake: f64,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
@@ -343,6 +351,7 @@ impl Setup {
             explore_rad_s2: 0.2,
             max_rad_s2: 3.0,
             gain: self.tuning.land_gain,
+            brake_above: self.tuning.land_brake,
             finish_ticks: self.tuning.land_finish_ticks,
             end_frames: self.tuning.land_end_frames,
             seed: self.seed,
@@ -408,6 +417,7 @@ impl Setup {
                 decay_samples: t.decay_samples,
                 ..TrainConfig::default()
             },
+            smooth: t.land_smooth,
             seed: self.seed,
         }
     }

@@ -36,6 +36,15 @@ fn tool_against_up(goals: &str, args: &[&str]) -> String {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
+    // The tool's attempts to connect each wait for a timeout; start them once the router
+    // listens, so they do not outlast the run.
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "gannet up never listened on {endpoint}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let text = loop {
         let o = Command::new(env!("CARGO_BIN_EXE_gannet"))
             .args(args)
@@ -66,7 +75,7 @@ fn tool_against_up(goals: &str, args: &[&str]) -> String {
 
 #[test]
 fn echo_json_names_the_right_types() {
-    let text = tool_against_up("60", &["echo", "gannet/**", "--json", "--count", "200"]);
+    let text = tool_against_up("400", &["echo", "gannet/**", "--json", "--count", "200"]);
     let want = |key: &str| match key.rsplit('/').next().unwrap() {
         "goal" => "Goal",
         "state" => "JointState",

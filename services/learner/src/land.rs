@@ -7,7 +7,8 @@
 //! Frames are taken as [`landing_view`] sees them: a disc cut by the image border is seen
 //! through its edge circle, and a frame with no view gives no sample.
 
-use gannet_neural::{land::landing_view, train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
+use gannet_neural::land::{constraints_at, landing_view};
+use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{Observation, Xi};
 
 #[derive(Debug, Clone)]
@@ -20,6 +21,12 @@ pub struct LandLearnerConfig {
     /// Samples kept (the least recently filled bin goes first).
     pub max_samples: usize,
     pub train: TrainConfig,
+    /// The constraint a tick achieved (the sample's r[i]) comes from a fit centred on its
+    /// frame, over this many views either side: the learner has the frames after it too,
+    /// and a centred fit sees through noise that the controller's fit at the newest frame
+    /// cannot (0: the controller's fit). The constraint before the tick is always the
+    /// controller's, the one the command was made for.
+    pub smooth: usize,
     pub seed: u64,
 }
 
@@ -59,17 +66,33 @@ impl LandLearner {
     /// The samples of one goal's frames (in order), landing at `tau_d`.
     pub fn samples_of(&self, frames: &[Observation], tau_d: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
         let land = &self.cfg.land;
-        let mut seen: Vec<(f64, Xi)> = Vec::with_capacity(frames.len());
-        let mut r: Vec<Option<[f64; 3]>> = Vec::with_capacity(frames.len());
-        for o in frames {
-            r.push(landing_view(o).and_then(|xi| {
-                seen.push((o.sim_time_s, xi));
-                land.constraint(&seen, tau_d)
-            }));
+        let seen: Vec<(usize, (f64, Xi))> = frames
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| landing_view(o).map(|xi| (i, (o.sim_time_s, xi))))
+            .collect();
+        let views: Vec<(f64, Xi)> = seen.iter().map(|(_, v)| *v).collect();
+        // Per frame: the constraint as the controller saw it (at the newest frame), and as
+        // the learner sees it knowing the frames after (centred, if `smooth`).
+        let mut seen_then: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
+        let mut seen_after: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
+        let k = self.cfg.smooth;
+        for (j, &(i, _)) in seen.iter().enumerate() {
+            seen_then[i] = land.constraint(&views[..=j], tau_d);
+            seen_after[i] = match seen_then[i] {
+                Some(_) if k > 0 => {
+                    let (from, to) = (j.saturating_sub(k), (j + k + 1).min(views.len()));
+                    constraints_at(&views[from..to], land.order, tau_d, land.n, j - from)
+                }
+                r => r,
+            };
         }
+        // The sample's constraint before the tick is the one the controller acted on (it asks
+        // the network with that one); the constraint after is what the tick achieved, as
+        // well as the learner can tell.
         (1..frames.len())
             .filter_map(|i| {
-                let (a, b) = (r[i - 1]?, r[i]?);
+                let (a, b) = (seen_then[i - 1]?, seen_after[i]?);
                 let prev = &frames[i - 1];
                 Some((
                     land.input(&a, &b, tau_d - prev.sim_time_s, prev),

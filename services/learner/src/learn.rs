@@ -575,6 +575,7 @@ mod tests {
                     max_iters: 3,
                     ..TrainConfig::default()
                 },
+                smooth: 0,
                 seed: 1,
             }),
             ..cfg()

@@ -139,6 +139,15 @@ pub struct LocalFit {
 /// `None` with fewer samples than coefficients, times not increasing, or values that are not
 /// finite.
 pub fn local_fit(t: &[f64], v: &[f64], order: usize) -> Option<LocalFit> {
+    local_fit_at(t, v, order, *t.last()?)
+}
+
+/// As [`local_fit`], but the value and slope at time `now`, which may be any time the
+/// samples span (a centred fit, for the learner, who has the frames after `now` too). With
+/// samples after `now`, the terms above the slope are fitted apart on either side: the
+/// commands change at the frames, so the motion's value and slope are continuous at `now`
+/// but its curvature is not.
+pub fn local_fit_at(t: &[f64], v: &[f64], order: usize, now: f64) -> Option<LocalFit> {
     let m = t.len();
     if m != v.len() || m < order + 1 || order == 0 {
         return None;
@@ -146,10 +155,27 @@ pub fn local_fit(t: &[f64], v: &[f64], order: usize) -> Option<LocalFit> {
     if t.windows(2).any(|w| !(w[1] > w[0])) || v.iter().any(|x| !x.is_finite()) {
         return None;
     }
-    let now = t[m - 1];
     // Scale time by the window's span so the columns are of one size.
-    let span = now - t[0];
-    let a = DMatrix::from_fn(m, order + 1, |r, c| ((t[r] - now) / span).powi(c as i32));
+    let span = t[m - 1] - t[0];
+    let split = order >= 2 && t[m - 1] > now;
+    let cols = if split {
+        2 + 2 * (order - 1)
+    } else {
+        order + 1
+    };
+    let a = DMatrix::from_fn(m, cols, |r, c| {
+        let x = (t[r] - now) / span;
+        if !split || c < 2 {
+            x.powi(c as i32)
+        } else {
+            let (p, right) = (2 + (c - 2) / 2, (c - 2) % 2 == 1);
+            if (x > 0.0) == right {
+                x.powi(p as i32)
+            } else {
+                0.0
+            }
+        }
+    });
     let b = DVector::from_column_slice(v);
     let coef = a.svd(true, true).solve(&b, 1e-12).ok()?;
     Some(LocalFit {
@@ -190,23 +216,43 @@ pub fn extrapolate(x: &[f64], y: &[f64], order: usize, at: f64) -> Option<f64> {
 /// size: every ξ' is a distance over √A, so their ratios are not. `None` if the features
 /// cannot be fitted (too few frames, the object not seen).
 pub fn constraints(frames: &[(f64, Xi)], order: usize, tau_d: f64, n: u32) -> Option<[f64; 3]> {
+    constraints_at(frames, order, tau_d, n, frames.len().checked_sub(1)?)
+}
+
+/// As [`constraints`], but at frame `at` of `frames`, from a fit over all of them (those
+/// after `at` included).
+pub fn constraints_at(
+    frames: &[(f64, Xi)],
+    order: usize,
+    tau_d: f64,
+    n: u32,
+    at: usize,
+) -> Option<[f64; 3]> {
+    let (fits, now) = fits_at(frames, order, at)?;
+    Some(constraint_of(&fits, (tau_d - now) / f64::from(n)))
+}
+
+/// r_c = (a0_c + a1_c·ahead) / a0_z (see [`constraints`]).
+fn constraint_of(fits: &[LocalFit; 3], ahead: f64) -> [f64; 3] {
+    let z = fits[2].a0;
+    fits.map(|f| (f.a0 + f.a1 * ahead) / z)
+}
+
+/// The features' fits at frame `at` of `frames`, and that frame's time; `None` if a feature
+/// cannot be fitted or the depth feature is not positive there.
+fn fits_at(frames: &[(f64, Xi)], order: usize, at: usize) -> Option<([LocalFit; 3], f64)> {
     let t: Vec<f64> = frames.iter().map(|(t, _)| *t).collect();
     let feats: Vec<[f64; 3]> = frames
         .iter()
         .map(|(_, xi)| scale_free(xi))
         .collect::<Option<_>>()?;
-    let now = *t.last()?;
-    let ahead = (tau_d - now) / f64::from(n);
+    let now = *t.get(at)?;
     let mut fits = [LocalFit { a0: 0.0, a1: 0.0 }; 3];
     for (c, fit) in fits.iter_mut().enumerate() {
         let v: Vec<f64> = feats.iter().map(|f| f[c]).collect();
-        *fit = local_fit(&t, &v, order)?;
+        *fit = local_fit_at(&t, &v, order, now)?;
     }
-    let z = fits[2].a0;
-    if !(z > 0.0) {
-        return None;
-    }
-    Some(fits.map(|f| (f.a0 + f.a1 * ahead) / z))
+    (fits[2].a0 > 0.0).then_some((fits, now))
 }
 
 #[cfg(test)]
@@ -233,6 +279,24 @@ mod tests {
         // Too few samples, or time not increasing: no fit.
         assert_eq!(local_fit(&[0.0, 1.0], &[1.0, 2.0], 2), None);
         assert_eq!(local_fit(&[0.0, 0.0, 1.0], &[1.0, 2.0, 3.0], 2), None);
+    }
+
+    #[test]
+    fn a_centred_fit_recovers_value_and_slope_where_the_curvature_changes() {
+        // Value and slope continuous at `now`, the acceleration one on the left and another
+        // on the right (a new command from that frame on), four frames either side.
+        let now = 0.8;
+        let p = |x: f64| {
+            let d = x - now;
+            1.5 - 0.7 * d + if d < 0.0 { 2.0 } else { -5.0 } * d * d
+        };
+        for (left, right) in [(4, 4), (2, 5)] {
+            let t: Vec<f64> = (-left..=right).map(|k| now + 0.04 * f64::from(k)).collect();
+            let v: Vec<f64> = t.iter().map(|&x| p(x)).collect();
+            let f = local_fit_at(&t, &v, 2, now).unwrap();
+            assert!((f.a0 - 1.5).abs() < 1e-9, "{left}+{right}: {f:?}");
+            assert!((f.a1 + 0.7).abs() < 1e-7, "{left}+{right}: {f:?}");
+        }
     }
 
     #[test]
