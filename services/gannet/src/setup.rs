@@ -107,8 +107,13 @@ pub struct Tuning {
     pub land_smooth: usize,
     /// Setup II: brake instead of asking the network while the depth constraint r_z stands
     /// above 1 by more than this (the arm moving away from the object).
-    #[arg(long, default_value_t = 0.6)]
+    #[arg(long, default_value_t = 0.2)]
     pub land_brake: f64,
+    /// Setup II: size of the random accelerations before a network exists (and on each
+    /// goal's first frames, before a fit), rad/s². Larger ones show the first network more
+    /// of how commands move the constraint.
+    #[arg(long, default_value_t = 1.0)]
+    pub land_explore: f64,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
@@ -348,7 +353,7 @@ impl Setup {
     pub fn lander(&self) -> gannet_controller::LanderConfig {
         gannet_controller::LanderConfig {
             land: self.land(),
-            explore_rad_s2: 0.2,
+            explore_rad_s2: self.tuning.land_explore,
             max_rad_s2: 3.0,
             gain: self.tuning.land_gain,
             brake_above: self.tuning.land_brake,
