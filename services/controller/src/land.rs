@@ -3,7 +3,7 @@
 //! N(r[i], 0, θ[i], θ̇[i], θ̈[i]) (the paper's section 3.2.3).
 //!
 //! Before a fit is possible (the first `window` frames of a goal) and before any network
-//! exists, it commands small random accelerations (the paper's step 1).
+//! exists, it commands random accelerations (the paper's step 1), damped toward rest.
 //!
 //! Once the image border cuts the object, the controller sees it through vision's edge circle
 //! ([`landing_view`]). The end of the approach is flown blind: the object fills the image (or
@@ -30,6 +30,10 @@ pub struct LanderConfig {
     pub land: Land,
     /// Size of the random accelerations before a network exists, rad/s².
     pub explore_rad_s2: f64,
+    /// While exploring, each joint's speed is also damped away over this many ticks, so the
+    /// random accelerations shake the arm about where it started instead of letting it
+    /// drift off (a random walk in speed).
+    pub explore_hold_ticks: f64,
     /// Largest acceleration commanded, rad/s².
     pub max_rad_s2: f64,
     /// How much of the constraint one tick asks to close: r[i+1] = (1 − gain)·r[i]. The
@@ -218,9 +222,11 @@ impl Lander {
                         self.cfg.seed ^ (u64::from(o.goal) << 20) ^ u64::from(o.step) ^ 0x1a4d,
                     );
                     let e = self.cfg.explore_rad_s2;
+                    let hold = self.cfg.explore_hold_ticks * tick;
+                    let v = hand_of(&o.velocities_rad_s);
                     (
-                        (0..land.outputs())
-                            .map(|_| rng.random_range(-e..=e))
+                        v.iter()
+                            .map(|v| rng.random_range(-e..=e) - v / hold)
                             .collect(),
                         Phase::Explore,
                     )
@@ -271,6 +277,7 @@ mod tests {
                 order: 2,
             },
             explore_rad_s2: 0.1,
+            explore_hold_ticks: 5.0,
             max_rad_s2: 3.0,
             gain: 1.0,
             brake_above: 0.6,

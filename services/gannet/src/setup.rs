@@ -114,6 +114,10 @@ pub struct Tuning {
     /// of how commands move the constraint.
     #[arg(long, default_value_t = 1.0)]
     pub land_explore: f64,
+    /// Setup II: while exploring, each joint's speed is damped away over this many ticks, so
+    /// the arm shakes about where it started rather than drifting off.
+    #[arg(long, default_value_t = 5.0)]
+    pub land_explore_hold: f64,
     /// Seconds the controller waits for a learner that is not alive (at the start, or after
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
@@ -354,6 +358,7 @@ impl Setup {
         gannet_controller::LanderConfig {
             land: self.land(),
             explore_rad_s2: self.tuning.land_explore,
+            explore_hold_ticks: self.tuning.land_explore_hold,
             max_rad_s2: 3.0,
             gain: self.tuning.land_gain,
             brake_above: self.tuning.land_brake,
