@@ -147,3 +147,95 @@ impl LandLearner {
         self.net.as_ref()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_schema::Header;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn learner(smooth: usize) -> LandLearner {
+        LandLearner::new(LandLearnerConfig {
+            land: Land {
+                hand: vec![0],
+                context: vec![],
+                n: 2,
+                window: 3,
+                order: 2,
+            },
+            hidden: 3,
+            bins: vec![],
+            max_samples: 100,
+            train: TrainConfig::default(),
+            smooth,
+            seed: 1,
+        })
+    }
+
+    /// 40 frames of an approach at constant acceleration, seen with `noise` on the centroid
+    /// (pixels) and, relatively, on the area.
+    fn approach(noise: f64) -> Vec<Observation> {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        (0..40)
+            .map(|f| {
+                let t = 0.04 * f64::from(f);
+                let (x, y, z) = (0.02 - 0.01 * t * t, 0.01 * t, 0.05 - 0.012 * t * t);
+                let mut e = || noise * rng.random_range(-1.0..=1.0);
+                let area = (1.0 + e()) / (z * z);
+                Observation {
+                    header: Header::now(0),
+                    goal: 0,
+                    step: f,
+                    frame: f,
+                    settled: false,
+                    sim_time_s: t,
+                    joints_rad: vec![t],
+                    visible: true,
+                    touches_border: false,
+                    xi: Xi {
+                        x_px: x / z + e(),
+                        y_px: y / z + e(),
+                        area_px: area,
+                    },
+                    velocities_rad_s: vec![1.0],
+                    accelerations_rad_s2: vec![0.0],
+                    edge: None,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_centred_fit_reads_what_a_tick_achieved_through_noise_and_keeps_what_the_controller_saw() {
+        let tau_d = 1.6;
+        let truth = learner(0).samples_of(&approach(0.0), tau_d);
+        let err = |smooth: usize| {
+            let seen = learner(smooth).samples_of(&approach(0.01), tau_d);
+            assert_eq!(seen.len(), truth.len());
+            let (mut before, mut after) = (0.0, 0.0);
+            for ((s, _), (t, _)) in seen.iter().zip(&truth) {
+                before += (0..3).map(|c| (s[c] - t[c]).powi(2)).sum::<f64>();
+                after += (3..6).map(|c| (s[c] - t[c]).powi(2)).sum::<f64>();
+            }
+            (seen, before.sqrt(), after.sqrt())
+        };
+        let (causal, before0, after0) = err(0);
+        let (centred, before3, after3) = err(3);
+        // Before the tick: the controller's own fit, the same with or without smoothing.
+        assert_eq!(before0, before3);
+        for (a, b) in causal.iter().zip(&centred) {
+            assert_eq!(a.0[..3], b.0[..3]);
+        }
+        // After it: the centred fit is far closer to the noise-free constraint.
+        assert!(after3 < 0.5 * after0, "{after3} against {after0}");
+        // Without noise, the centred fit of a constant acceleration is exact.
+        for ((s, _), (t, _)) in learner(3)
+            .samples_of(&approach(0.0), tau_d)
+            .iter()
+            .zip(&truth)
+        {
+            assert!((3..6).all(|c| (s[c] - t[c]).abs() < 1e-6), "{s:?} {t:?}");
+        }
+    }
+}
