@@ -7,7 +7,7 @@
 //! Frames are taken as [`landing_view`] sees them: a disc cut by the image border is seen
 //! through its edge circle, and a frame with no view gives no sample.
 
-use gannet_neural::land::{constraints_at, landing_view};
+use gannet_neural::land::landing_view;
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{Observation, Xi};
 
@@ -80,10 +80,7 @@ impl LandLearner {
         for (j, &(i, _)) in seen.iter().enumerate() {
             seen_then[i] = land.constraint(&views[..=j], tau_d);
             seen_after[i] = match seen_then[i] {
-                Some(_) if k > 0 => {
-                    let (from, to) = (j.saturating_sub(k), (j + k + 1).min(views.len()));
-                    constraints_at(&views[from..to], land.order, tau_d, land.n, j - from)
-                }
+                Some(_) if k > 0 => land.centred_constraint(&views, tau_d, j, k),
                 r => r,
             };
         }

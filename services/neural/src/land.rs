@@ -57,6 +57,20 @@ impl Land {
         constraints(&frames[from..], self.order, tau_d, self.n)
     }
 
+    /// The constraint at frame `at` of `frames` from a fit centred on it, over up to `half`
+    /// frames either side (see [`constraints_at`]): what the learner, who has the frames
+    /// after `at`, reads of it.
+    pub fn centred_constraint(
+        &self,
+        frames: &[(f64, Xi)],
+        tau_d: f64,
+        at: usize,
+        half: usize,
+    ) -> Option<[f64; 3]> {
+        let (from, to) = (at.saturating_sub(half), (at + half + 1).min(frames.len()));
+        constraints_at(frames.get(from..to)?, self.order, tau_d, self.n, at - from)
+    }
+
     /// The time until contact at the present rate, from the depth feature's fit over the
     /// last `window` of `frames`: −a0_z/a1_z (positive while closing in).
     pub fn time_to_contact(&self, frames: &[(f64, Xi)]) -> Option<f64> {
@@ -229,13 +243,8 @@ pub fn constraints_at(
     at: usize,
 ) -> Option<[f64; 3]> {
     let (fits, now) = fits_at(frames, order, at)?;
-    Some(constraint_of(&fits, (tau_d - now) / f64::from(n)))
-}
-
-/// r_c = (a0_c + a1_c·ahead) / a0_z (see [`constraints`]).
-fn constraint_of(fits: &[LocalFit; 3], ahead: f64) -> [f64; 3] {
-    let z = fits[2].a0;
-    fits.map(|f| (f.a0 + f.a1 * ahead) / z)
+    let (ahead, z) = ((tau_d - now) / f64::from(n), fits[2].a0);
+    Some(fits.map(|f| (f.a0 + f.a1 * ahead) / z))
 }
 
 /// The features' fits at frame `at` of `frames`, and that frame's time; `None` if a feature
