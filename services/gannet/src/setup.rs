@@ -102,9 +102,20 @@ pub struct Tuning {
     #[arg(long, default_value_t = 10)]
     pub land_end_frames: usize,
     /// Setup II: the learner fits the constraint each tick achieved centred on its frame,
-    /// over this many views either side (0: at the newest frame, as the controller must).
+    /// over this many views either side (0: at the newest frame, as the controller must),
+    /// while the camera is noisy.
     #[arg(long, default_value_t = 3)]
     pub land_smooth: usize,
+    /// Setup II: as --land-smooth, while the camera is clean (see --land-clean-above).
+    #[arg(long, default_value_t = 2)]
+    pub land_smooth_clean: usize,
+    /// Setup II: the camera counts as clean while the median of the last 100 goals' depth
+    /// signal-to-noise (log10 of how much a tick's change of acceleration moves the depth
+    /// feature against the noise, as variances; the learner reads it from each goal's
+    /// frames) is at least this. Seed 1 reads about 2.75 at noise level 0, 0.75 at level 3.
+    /// A large value smooths always as --land-smooth says.
+    #[arg(long, default_value_t = 1.75)]
+    pub land_clean_above: f64,
     /// Setup II: brake instead of asking the network while the depth constraint r_z stands
     /// above 1 by more than this (the arm moving away from the object).
     #[arg(long, default_value_t = 0.2)]
@@ -428,6 +439,8 @@ impl Setup {
                 ..TrainConfig::default()
             },
             smooth: t.land_smooth,
+            smooth_clean: t.land_smooth_clean,
+            clean_above: t.land_clean_above,
             seed: self.seed,
         }
     }

@@ -7,9 +7,13 @@
 //! Frames are taken as [`landing_view`] sees them: a disc cut by the image border is seen
 //! through its edge circle, and a frame with no view gives no sample.
 
-use gannet_neural::land::landing_view;
+use gannet_neural::land::{depth_signal_to_noise, landing_view};
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{Observation, Xi};
+
+/// How many of the latest goals decide whether the camera counts as clean: enough that one
+/// goal's odd motion does not swing it, few enough to follow a camera that changes.
+pub const CAMERA_GOALS: usize = 100;
 
 #[derive(Debug, Clone)]
 pub struct LandLearnerConfig {
@@ -27,6 +31,14 @@ pub struct LandLearnerConfig {
     /// cannot (0: the controller's fit). The constraint before the tick is always the
     /// controller's, the one the command was made for.
     pub smooth: usize,
+    /// With a clean camera, the centred fit spans this many views either side instead: a
+    /// wide fit averages over the commands' changes, which costs precision when there is
+    /// little noise to see through.
+    pub smooth_clean: usize,
+    /// The camera counts as clean while the median over the last [`CAMERA_GOALS`] goals of
+    /// their depth feature's signal-to-noise ratio
+    /// ([`gannet_neural::land::depth_signal_to_noise`], log10) is at least this.
+    pub clean_above: f64,
     pub seed: u64,
 }
 
@@ -63,8 +75,31 @@ impl LandLearner {
         self.net = Some(net);
     }
 
-    /// The samples of one goal's frames (in order), landing at `tau_d`.
-    pub fn samples_of(&self, frames: &[Observation], tau_d: f64) -> Vec<(Vec<f64>, Vec<f64>)> {
+    /// How many views either side the centred fit of a goal with `frames` spans: the goal's
+    /// depth signal-to-noise joins `camera` (the latest goals', kept in the learner's saved
+    /// state), and their median says whether the camera is clean.
+    pub fn smoothing(&self, camera: &mut Vec<f64>, frames: &[Observation]) -> usize {
+        if let Some(snr) = depth_signal_to_noise(&views_of(frames)) {
+            camera.push(snr);
+        }
+        let from = camera.len().saturating_sub(CAMERA_GOALS);
+        camera.drain(..from);
+        let mut sorted = camera.clone();
+        sorted.sort_by(f64::total_cmp);
+        match sorted.get(sorted.len() / 2) {
+            Some(&median) if median >= self.cfg.clean_above => self.cfg.smooth_clean,
+            _ => self.cfg.smooth,
+        }
+    }
+
+    /// The samples of one goal's frames (in order), landing at `tau_d`, the constraint each
+    /// tick achieved read from a fit centred on its frame over `smooth` views either side.
+    pub fn samples_of(
+        &self,
+        frames: &[Observation],
+        tau_d: f64,
+        smooth: usize,
+    ) -> Vec<(Vec<f64>, Vec<f64>)> {
         let land = &self.cfg.land;
         let seen: Vec<(usize, (f64, Xi))> = frames
             .iter()
@@ -76,11 +111,10 @@ impl LandLearner {
         // the learner sees it knowing the frames after (centred, if `smooth`).
         let mut seen_then: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
         let mut seen_after: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
-        let k = self.cfg.smooth;
         for (j, &(i, _)) in seen.iter().enumerate() {
             seen_then[i] = land.constraint(&views[..=j], tau_d);
             seen_after[i] = match seen_then[i] {
-                Some(_) if k > 0 => land.centred_constraint(&views, tau_d, j, k),
+                Some(_) if smooth > 0 => land.centred_constraint(&views, tau_d, j, smooth),
                 r => r,
             };
         }
@@ -100,15 +134,18 @@ impl LandLearner {
     }
 
     /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
-    /// new network.
+    /// new network. `camera` is the latest goals' depth signal-to-noise (see
+    /// [`LandLearner::smoothing`]).
     pub fn learn(
         &mut self,
         bins: &mut Bins,
+        camera: &mut Vec<f64>,
         goal: u32,
         frames: &[Observation],
         tau_d: f64,
     ) -> Option<&Mlp> {
-        for (input, output) in self.samples_of(frames, tau_d) {
+        let smooth = self.smoothing(camera, frames);
+        for (input, output) in self.samples_of(frames, tau_d, smooth) {
             let key = input.clone();
             bins.insert(
                 &key,
@@ -145,6 +182,14 @@ impl LandLearner {
     }
 }
 
+/// A goal's frames as the landing loop sees them: (time, ξ) of those with a view.
+fn views_of(frames: &[Observation]) -> Vec<(f64, Xi)> {
+    frames
+        .iter()
+        .filter_map(|o| landing_view(o).map(|xi| (o.sim_time_s, xi)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -152,7 +197,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn learner(smooth: usize) -> LandLearner {
+    fn learner() -> LandLearner {
         LandLearner::new(LandLearnerConfig {
             land: Land {
                 hand: vec![0],
@@ -165,7 +210,9 @@ mod tests {
             bins: vec![],
             max_samples: 100,
             train: TrainConfig::default(),
-            smooth,
+            smooth: 3,
+            smooth_clean: 1,
+            clean_above: 2.0,
             seed: 1,
         })
     }
@@ -206,9 +253,9 @@ mod tests {
     #[test]
     fn a_centred_fit_reads_what_a_tick_achieved_through_noise_and_keeps_what_the_controller_saw() {
         let tau_d = 1.6;
-        let truth = learner(0).samples_of(&approach(0.0), tau_d);
+        let truth = learner().samples_of(&approach(0.0), tau_d, 0);
         let err = |smooth: usize| {
-            let seen = learner(smooth).samples_of(&approach(0.01), tau_d);
+            let seen = learner().samples_of(&approach(0.01), tau_d, smooth);
             assert_eq!(seen.len(), truth.len());
             let (mut before, mut after) = (0.0, 0.0);
             for ((s, _), (t, _)) in seen.iter().zip(&truth) {
@@ -227,12 +274,46 @@ mod tests {
         // After it: the centred fit is far closer to the noise-free constraint.
         assert!(after3 < 0.5 * after0, "{after3} against {after0}");
         // Without noise, the centred fit of a constant acceleration is exact.
-        for ((s, _), (t, _)) in learner(3)
-            .samples_of(&approach(0.0), tau_d)
+        for ((s, _), (t, _)) in learner()
+            .samples_of(&approach(0.0), tau_d, 3)
             .iter()
             .zip(&truth)
         {
             assert!((3..6).all(|c| (s[c] - t[c]).abs() < 1e-6), "{s:?} {t:?}");
         }
+    }
+
+    #[test]
+    fn the_camera_counts_as_clean_by_the_median_of_the_latest_goals() {
+        let l = learner();
+        let (clean, noisy) = (approach(0.0), approach(0.01));
+        let mut camera = Vec::new();
+        // One goal decides alone: exact frames are clean, noisy ones are not.
+        assert_eq!(l.smoothing(&mut camera, &clean), 1);
+        assert!(camera[0] >= 5.0, "{camera:?}");
+        camera.clear();
+        assert_eq!(l.smoothing(&mut camera, &noisy), 3);
+        assert!(camera[0] < 2.0, "{camera:?}");
+        // After 60 noisy goals, clean ones are smoothed as noisy until they are the latest
+        // goals' majority; the record keeps only the latest goals.
+        let mut camera = vec![camera[0]; 60];
+        let switched = (1..=CAMERA_GOALS)
+            .find(|_| l.smoothing(&mut camera, &clean) == 1)
+            .unwrap();
+        // The 50th: the latest 100 are then 50 noisy and 50 clean, and the median of an even
+        // count is the upper middle one.
+        assert_eq!(CAMERA_GOALS, 100);
+        assert_eq!(switched, 50);
+        for _ in 0..200 {
+            l.smoothing(&mut camera, &clean);
+        }
+        assert_eq!(camera.len(), CAMERA_GOALS);
+        // Frames without the object say nothing and leave the record as it is.
+        let mut blind = clean.clone();
+        for o in &mut blind {
+            o.visible = false;
+        }
+        assert_eq!(l.smoothing(&mut camera, &blind), 1);
+        assert_eq!(camera.len(), CAMERA_GOALS);
     }
 }

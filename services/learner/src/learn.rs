@@ -92,6 +92,9 @@ pub struct LearnerState {
     pub changes: u32,
     /// Goals in a row whose samples surprised the network.
     pub surprised_in_a_row: u32,
+    /// Setup II: the latest goals' depth signal-to-noise, which says how much the samples
+    /// are smoothed (see [`LandLearner::smoothing`]).
+    pub camera_snr: Vec<f64>,
 }
 
 /// The goal whose observations are coming in.
@@ -161,6 +164,7 @@ impl Learner {
             since_goal: 0,
             changes: 0,
             surprised_in_a_row: 0,
+            camera_snr: Vec::new(),
         });
         let end_bins = match cfg.key {
             BinKey::Start => None,
@@ -421,10 +425,10 @@ impl Learner {
     /// (a landing goal ends at τd, and only then).
     fn learn_landing(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
         let land = self.land.as_mut().expect("a landing learner");
-        let bins = &mut self.state.bins;
+        let (bins, camera) = (&mut self.state.bins, &mut self.state.camera_snr);
         let net = frames
             .last()
-            .and_then(|o| land.learn(bins, goal, frames, o.sim_time_s))
+            .and_then(|o| land.learn(bins, camera, goal, frames, o.sim_time_s))
             .map(Mlp::to_wire);
         if net.is_some() {
             self.state.net = net;
@@ -576,6 +580,8 @@ mod tests {
                     ..TrainConfig::default()
                 },
                 smooth: 0,
+                smooth_clean: 0,
+                clean_above: 2.0,
                 seed: 1,
             }),
             ..cfg()

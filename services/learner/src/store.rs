@@ -9,7 +9,7 @@ use crate::learn::LearnerState;
 
 const FILE: &str = "learner-state.postcard";
 /// Bumped when [`LearnerState`]'s layout changes.
-const FORMAT: u16 = 2;
+const FORMAT: u16 = 3;
 
 #[derive(Debug, Error)]
 pub enum StoreError {
@@ -95,6 +95,7 @@ mod tests {
             since_goal: 0,
             changes: 0,
             surprised_in_a_row: 0,
+            camera_snr: vec![0.5, 2.5],
         }
     }
 

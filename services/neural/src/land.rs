@@ -131,6 +131,20 @@ pub fn landing_view(o: &Observation) -> Option<Xi> {
     }
 }
 
+/// How clean the camera is over `frames` (time, ξ), as the depth feature's signal-to-noise
+/// ratio ([`crate::noise::signal_to_noise`]), its noise taken in proportion to the feature
+/// (the area's noise is relative). `None` with fewer than 4 frames or one without the object.
+pub fn depth_signal_to_noise(frames: &[(f64, Xi)]) -> Option<f64> {
+    let (t, z): (Vec<f64>, Vec<f64>) = frames
+        .iter()
+        .map(|(t, xi)| scale_free(xi).map(|f| (*t, f[2])))
+        .collect::<Option<Vec<_>>>()?
+        .into_iter()
+        .unzip();
+    let w: Vec<f64> = z.iter().map(|z| z * z).collect();
+    crate::noise::signal_to_noise(&t, &z, &w)
+}
+
 /// The scale-free features (ξ'x, ξ'y, ξ'z) of equation 9, or `None` when nothing is seen (an
 /// area that is not positive and finite).
 pub fn scale_free(xi: &Xi) -> Option<[f64; 3]> {

@@ -8,12 +8,15 @@
 //! - [`reach`]: Setup I's inputs and outputs, shared by the learner and the controller.
 //! - [`land`]: Setup II's scale-free features, local polynomial fit and time-to-contact
 //!   constraint.
+//! - [`noise`]: how clean the camera is, read from a goal's frames (a Kalman filter's
+//!   likeliest signal-to-noise ratio).
 //!
 //! The learner service trains with it; the controller evaluates it.
 
 pub mod bins;
 pub mod land;
 pub mod mlp;
+pub mod noise;
 pub mod reach;
 pub mod train;
 
