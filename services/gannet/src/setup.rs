@@ -116,6 +116,11 @@ pub struct Tuning {
     /// A large value smooths always as --land-smooth says.
     #[arg(long, default_value_t = 1.75)]
     pub land_clean_above: f64,
+    /// Setup II: the learner also learns each tick in hindsight as one of the landing whose
+    /// τd it suited (met the depth constraint exactly), if that τd lies at most this many
+    /// goal durations ahead (0: not).
+    #[arg(long, default_value_t = 2.0)]
+    pub land_relabel: f64,
     /// Setup II: brake instead of asking the network while the depth constraint r_z stands
     /// above 1 by more than this (the arm moving away from the object).
     #[arg(long, default_value_t = 0.2)]
@@ -441,6 +446,7 @@ impl Setup {
             smooth: t.land_smooth,
             smooth_clean: t.land_smooth_clean,
             clean_above: t.land_clean_above,
+            relabel: t.land_relabel,
             seed: self.seed,
         }
     }

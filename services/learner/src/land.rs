@@ -39,6 +39,12 @@ pub struct LandLearnerConfig {
     /// their depth feature's signal-to-noise ratio
     /// ([`gannet_neural::land::depth_signal_to_noise`], log10) is at least this.
     pub clean_above: f64,
+    /// Each tick is also learned in hindsight as a tick of the landing whose τd it suited:
+    /// the time for which the constraint it achieved is met exactly in depth (r_z = 0), if
+    /// that lies ahead by at most this many goal durations (0: not). Every tick of an
+    /// approach becomes a sample where the controller asks the network, at r = 0, though
+    /// few ticks meet the goal's own τd; the physics are the same whatever τd was asked.
+    pub relabel: f64,
     pub seed: u64,
 }
 
@@ -109,26 +115,49 @@ impl LandLearner {
         let views: Vec<(f64, Xi)> = seen.iter().map(|(_, v)| *v).collect();
         // Per frame: the constraint as the controller saw it (at the newest frame), and as
         // the learner sees it knowing the frames after (centred, if `smooth`).
-        let mut seen_then: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
-        let mut seen_after: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
-        for (j, &(i, _)) in seen.iter().enumerate() {
-            seen_then[i] = land.constraint(&views[..=j], tau_d);
-            seen_after[i] = match seen_then[i] {
-                Some(_) if smooth > 0 => land.centred_constraint(&views, tau_d, j, smooth),
-                r => r,
-            };
-        }
+        let read = |tau_d: f64| {
+            let mut seen_then: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
+            let mut seen_after: Vec<Option<[f64; 3]>> = vec![None; frames.len()];
+            for (j, &(i, _)) in seen.iter().enumerate() {
+                seen_then[i] = land.constraint(&views[..=j], tau_d);
+                seen_after[i] = match seen_then[i] {
+                    Some(_) if smooth > 0 => land.centred_constraint(&views, tau_d, j, smooth),
+                    r => r,
+                };
+            }
+            (seen_then, seen_after)
+        };
+        let (then, after) = read(tau_d);
+        // The constraint is affine in τd (r = (a0 + a1·(τd − t)/n)/a0_z), so a second read
+        // a second later gives it at any landing time.
+        let (then_later, after_later) = read(tau_d + 1.0);
+        let retime = |r: [f64; 3], later: [f64; 3], by: f64| {
+            [0, 1, 2].map(|c| r[c] + by * (later[c] - r[c]))
+        };
+        let reach = self.cfg.relabel * frames.first().map_or(0.0, |o| tau_d - o.sim_time_s);
         // The sample's constraint before the tick is the one the controller acted on (it asks
         // the network with that one); the constraint after is what the tick achieved, as
         // well as the learner can tell.
         (1..frames.len())
-            .filter_map(|i| {
-                let (a, b) = (seen_then[i - 1]?, seen_after[i]?);
-                let prev = &frames[i - 1];
-                Some((
-                    land.input(&a, &b, tau_d - prev.sim_time_s, prev),
-                    land.target(&frames[i]),
-                ))
+            .flat_map(|i| {
+                let mut out = Vec::with_capacity(2);
+                let (Some(a), Some(b)) = (then[i - 1], after[i]) else {
+                    return out;
+                };
+                let (prev, now) = (&frames[i - 1], &frames[i]);
+                let t_left = tau_d - prev.sim_time_s;
+                out.push((land.input(&a, &b, t_left, prev), land.target(now)));
+                // In hindsight: the landing time for which this tick met the depth
+                // constraint exactly (b_z = 0), if it lies ahead within reach.
+                if let (Some(a1), Some(b1)) = (then_later[i - 1], after_later[i]) {
+                    let by = -b[2] / (b1[2] - b[2]);
+                    let left = tau_d + by - now.sim_time_s;
+                    if by.is_finite() && by != 0.0 && left > 0.0 && left <= reach {
+                        let (a2, b2) = (retime(a, a1, by), retime(b, b1, by));
+                        out.push((land.input(&a2, &b2, t_left + by, prev), land.target(now)));
+                    }
+                }
+                out
             })
             .collect()
     }
@@ -198,6 +227,10 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn learner() -> LandLearner {
+        relabelling(0.0)
+    }
+
+    fn relabelling(relabel: f64) -> LandLearner {
         LandLearner::new(LandLearnerConfig {
             land: Land {
                 hand: vec![0],
@@ -213,6 +246,7 @@ mod tests {
             smooth: 3,
             smooth_clean: 1,
             clean_above: 2.0,
+            relabel,
             seed: 1,
         })
     }
@@ -315,5 +349,43 @@ mod tests {
         }
         assert_eq!(l.smoothing(&mut camera, &blind), 1);
         assert_eq!(camera.len(), CAMERA_GOALS);
+    }
+
+    #[test]
+    fn a_tick_relearned_in_hindsight_is_the_sample_its_landing_time_would_have_given() {
+        let (frames, tau_d) = (approach(0.0), 1.6);
+        let own = learner().samples_of(&frames, tau_d, 0);
+        let both = relabelling(2.0).samples_of(&frames, tau_d, 0);
+        // Every tick's own sample comes first, then its hindsight one if any.
+        let (mut k, mut extra) = (0, vec![]);
+        for s in &both {
+            if k < own.len() && *s == own[k] {
+                k += 1;
+            } else {
+                extra.push((own[k - 1].0[6], s));
+            }
+        }
+        assert_eq!(k, own.len());
+        assert!(extra.len() >= 10, "{} of {}", extra.len(), own.len());
+        for (t_left, (input, output)) in extra {
+            // The tick began at τd − t_left; with the hindsight τd' the same tick is this
+            // sample, met in depth exactly, and at most two goal durations (3.2 s) ahead.
+            let began = tau_d - t_left;
+            let tau2 = began + input[6];
+            assert!(input[5].abs() < 1e-9, "{input:?}");
+            assert!(tau2 - began <= 3.2 + 0.04, "{tau2}");
+            let direct = learner().samples_of(&frames, tau2, 0);
+            let same = direct
+                .iter()
+                .find(|(d, _)| (d[6] - input[6]).abs() < 1e-9)
+                .expect("the tick's sample at τd'");
+            for c in 0..input.len() {
+                assert!(
+                    (same.0[c] - input[c]).abs() < 1e-9,
+                    "{c}: {same:?} {input:?}"
+                );
+            }
+            assert_eq!(&same.1, output);
+        }
     }
 }

@@ -582,6 +582,7 @@ mod tests {
                 smooth: 0,
                 smooth_clean: 0,
                 clean_above: 2.0,
+                relabel: 2.0,
                 seed: 1,
             }),
             ..cfg()
