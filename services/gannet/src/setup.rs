@@ -127,8 +127,9 @@ pub struct Tuning {
     pub land_brake: f64,
     /// Setup II: size of the random accelerations before a network exists (and on each
     /// goal's first frames, before a fit), rad/s². Larger ones show the first network more
-    /// of how commands move the constraint.
-    #[arg(long, default_value_t = 1.0)]
+    /// of how commands move the constraint, and move fast enough for some ticks to be
+    /// learned in hindsight (--land-relabel).
+    #[arg(long, default_value_t = 3.0)]
     pub land_explore: f64,
     /// Setup II: while exploring, each joint's speed is damped away over this many ticks, so
     /// the arm shakes about where it started rather than drifting off.
