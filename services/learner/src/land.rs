@@ -6,6 +6,10 @@
 //! tick's end (its drive tracks the command), so the learner needs nothing but the frames.
 //! Frames are taken as [`landing_view`] sees them: a disc cut by the image border is seen
 //! through its edge circle, and a frame with no view gives no sample.
+//!
+//! r[i] is read from a fit centred on frame i, as wide as the camera's noise asks
+//! ([`LandLearner::smoothing`]), and each tick is learned a second time in hindsight, as a
+//! tick of the landing whose τd it met in depth ([`LandLearnerConfig::relabel`]).
 
 use gannet_neural::land::{depth_signal_to_noise, landing_view};
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
@@ -130,7 +134,11 @@ impl LandLearner {
         let (then, after) = read(tau_d);
         // The constraint is affine in τd (r = (a0 + a1·(τd − t)/n)/a0_z), so a second read
         // a second later gives it at any landing time.
-        let (then_later, after_later) = read(tau_d + 1.0);
+        let (then_later, after_later) = if self.cfg.relabel > 0.0 {
+            read(tau_d + 1.0)
+        } else {
+            (vec![None; frames.len()], vec![None; frames.len()])
+        };
         let retime = |r: [f64; 3], later: [f64; 3], by: f64| {
             [0, 1, 2].map(|c| r[c] + by * (later[c] - r[c]))
         };
