@@ -209,6 +209,12 @@ impl Setup {
         if !(tuning.land_gain > 0.0 && tuning.land_gain <= 1.0) {
             bail!("--land-gain must be in (0, 1]");
         }
+        if !(tuning.land_relabel >= 0.0 && tuning.land_relabel.is_finite()) {
+            bail!("--land-relabel must be zero (off) or a positive number of goal durations");
+        }
+        if tuning.land_clean_above.is_nan() {
+            bail!("--land-clean-above must be a number (a large one smooths always)");
+        }
         if !(tuning.learner_grace >= 0.0) {
             bail!("--learner-grace must be zero or more seconds");
         }

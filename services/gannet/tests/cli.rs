@@ -58,6 +58,13 @@ fn impossible_flags_are_refused() {
     assert!(!ok && text.contains("--rotate-camera-deg"), "{text}");
     let (ok, text) = gannet(&["up", "--max-steps", "0", "--goals", "1"]);
     assert!(!ok && text.contains("--max-steps"), "{text}");
+    for (flag, arg) in [
+        ("--land-relabel", "--land-relabel=-1"),
+        ("--land-clean-above", "--land-clean-above=NaN"),
+    ] {
+        let (ok, text) = gannet(&["up", "--setup", "land", arg, "--goals", "1"]);
+        assert!(!ok && text.contains(flag), "{arg}: {text}");
+    }
 }
 
 #[test]
