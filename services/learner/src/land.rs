@@ -89,7 +89,8 @@ impl LandLearner {
     /// depth signal-to-noise joins `camera` (the latest goals', kept in the learner's saved
     /// state), and their median says whether the camera is clean.
     pub fn smoothing(&self, camera: &mut Vec<f64>, frames: &[Observation]) -> usize {
-        if let Some(snr) = depth_signal_to_noise(&views_of(frames)) {
+        let views: Vec<(f64, Xi)> = seen_of(frames).into_iter().map(|(_, v)| v).collect();
+        if let Some(snr) = depth_signal_to_noise(&views) {
             camera.push(snr);
         }
         let from = camera.len().saturating_sub(CAMERA_GOALS);
@@ -111,11 +112,7 @@ impl LandLearner {
         smooth: usize,
     ) -> Vec<(Vec<f64>, Vec<f64>)> {
         let land = &self.cfg.land;
-        let seen: Vec<(usize, (f64, Xi))> = frames
-            .iter()
-            .enumerate()
-            .filter_map(|(i, o)| landing_view(o).map(|xi| (i, (o.sim_time_s, xi))))
-            .collect();
+        let seen = seen_of(frames);
         let views: Vec<(f64, Xi)> = seen.iter().map(|(_, v)| *v).collect();
         // Per frame: the constraint as the controller saw it (at the newest frame), and as
         // the learner sees it knowing the frames after (centred, if `smooth`).
@@ -219,11 +216,13 @@ impl LandLearner {
     }
 }
 
-/// A goal's frames as the landing loop sees them: (time, ξ) of those with a view.
-fn views_of(frames: &[Observation]) -> Vec<(f64, Xi)> {
+/// A goal's frames as the landing loop sees them: the index, time and ξ of each frame with a
+/// view.
+fn seen_of(frames: &[Observation]) -> Vec<(usize, (f64, Xi))> {
     frames
         .iter()
-        .filter_map(|o| landing_view(o).map(|xi| (o.sim_time_s, xi)))
+        .enumerate()
+        .filter_map(|(i, o)| landing_view(o).map(|xi| (i, (o.sim_time_s, xi))))
         .collect()
 }
 
