@@ -8,8 +8,9 @@
 //! Once the image border cuts the object, the controller sees it through vision's edge circle
 //! ([`landing_view`]). The end of the approach is flown blind: the object fills the image (or
 //! leaves it) and no edge shows, so the fit has no data. When the view is lost (or the last
-//! `finish_ticks` begin), the controller sets the joints' end point θ_end where the path of
-//! the last views reaches ξ'z = 0 ([`Lander::path_end`]). Every tick after, it plans anew the move that reaches θ_end at rest exactly at τd, with
+//! `finish_ticks` begin), the controller sets the joints' end point θ_end where its views say
+//! the camera stands on the object, ξ' = 0 ([`Lander::path_end`]). Every tick after, it plans
+//! anew the move that reaches θ_end at rest exactly at τd, with
 //! acceleration linear in time (constant deceleration alone could not meet both the end
 //! point and rest), and commands that plan's acceleration now: a = (6D − 4vT)/T², with
 //! D = θ_end − θ, v = θ̇, T = τd − t.
@@ -17,13 +18,19 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use gannet_neural::land::{extrapolate, landing_view, scale_free};
+use gannet_neural::land::{
+    extrapolate, extrapolate_to_origin, landing_view, scale_free, ORIGIN_TERMS,
+};
 use gannet_neural::{Land, Mlp};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Xi};
 
 /// How far beyond the fitted stretch of the path [`Lander::path_end`] may read it, in units
 /// of that stretch.
 pub const MAX_REACH: f64 = 2.0;
+
+/// Views per coefficient the end point's fit in all three features needs
+/// ([`Lander::path_end`]); with fewer, the path in depth alone is read.
+pub const VIEWS_PER_TERM: usize = 3;
 
 #[derive(Debug, Clone)]
 pub struct LanderConfig {
@@ -51,8 +58,14 @@ pub struct LanderConfig {
     /// any model, and the network tries again from rest.
     pub brake_above: f64,
     /// The finish's end point is extrapolated from the path of the last this many frames
-    /// with a view (see [`Lander::path_end`]).
+    /// with a view when the goal has too few views for the fit in all three features (see
+    /// [`Lander::path_end`]).
     pub end_frames: usize,
+    /// In the end point's fit in all three features, a view's weight falls by a factor e
+    /// every this many views back: the last views, nearest the object, are where the joints
+    /// are most nearly affine in ξ' and ξ'x, ξ'y are least noisy, the early ones are where
+    /// the arm moved sideways most.
+    pub end_memory: f64,
     pub seed: u64,
 }
 
@@ -119,13 +132,21 @@ impl Lander {
         self.goal.as_ref().map(|g| g.index)
     }
 
-    /// Where the hand joints will be when the depth feature reaches zero, if the approach
-    /// goes on along the path it took over the last `end_frames` views: each hand joint is
-    /// fitted as a quadratic in ξ'z and the fit is read at ξ'z = 0. The path, not the time,
-    /// is extrapolated, so how fast the arm goes does not enter, and the quadratic keeps the
-    /// joints' curvature that a straight approach in space needs (a straight line in joint
-    /// space, θ + θ̇·τc, missed sideways by ~3 mm on average). `None` with fewer than 3 views,
-    /// or when ξ'z = 0 lies more than [`MAX_REACH`] times the views' spread of ξ'z away.
+    /// Where the hand joints will be when the camera stands on the object's centre, read
+    /// from the goal's views: each hand joint is fitted in all three scale-free features
+    /// (ξ'x, ξ'y, ξ'z), the views weighted toward the last ones (`end_memory`), and the fit is
+    /// read at ξ' = 0 ([`extrapolate_to_origin`]). A sideways miss the views still show is
+    /// taken out: the path in depth alone ends wherever the last views' drift leads.
+    ///
+    /// With fewer than [`VIEWS_PER_TERM`] views per coefficient of that fit (an approach that
+    /// lost the object early, whose few views span the sideways directions too little), the
+    /// path of the last `end_frames` views is read instead: each hand joint a quadratic in
+    /// ξ'z, read at ξ'z = 0, so how fast the arm goes does not enter, and the quadratic keeps
+    /// the joints' curvature that a straight approach in space needs (a straight line in
+    /// joint space, θ + θ̇·τc, missed sideways by ~3 mm on average).
+    ///
+    /// `None` with fewer than 3 views, or when ξ'z = 0 lies more than [`MAX_REACH`] times the
+    /// last `end_frames` views' spread of ξ'z away.
     pub fn path_end(&self) -> Option<Vec<f64>> {
         let from = self.frames.len().saturating_sub(self.cfg.end_frames.max(3));
         let z: Vec<f64> = self.frames[from..]
@@ -140,13 +161,30 @@ impl Lander {
         if !(*z.last()? <= MAX_REACH * (hi - lo)) {
             return None;
         }
+        let hand = 0..self.cfg.land.hand.len();
+        let n = self.frames.len();
+        if n >= VIEWS_PER_TERM * ORIGIN_TERMS {
+            let x: Vec<[f64; 3]> = self
+                .frames
+                .iter()
+                .map(|(_, xi)| scale_free(xi))
+                .collect::<Option<_>>()?;
+            let w: Vec<f64> = (0..n)
+                .map(|k| (-((n - 1 - k) as f64) / self.cfg.end_memory.max(1e-9)).exp())
+                .collect();
+            return hand
+                .map(|j| {
+                    let q: Vec<f64> = self.joints.iter().map(|q| q[j]).collect();
+                    extrapolate_to_origin(&x, &q, &w)
+                })
+                .collect();
+        }
         let joints = &self.joints[from..];
-        (0..self.cfg.land.hand.len())
-            .map(|j| {
-                let q: Vec<f64> = joints.iter().map(|q| q[j]).collect();
-                extrapolate(&z, &q, 2, 0.0)
-            })
-            .collect()
+        hand.map(|j| {
+            let q: Vec<f64> = joints.iter().map(|q| q[j]).collect();
+            extrapolate(&z, &q, 2, 0.0)
+        })
+        .collect()
     }
 
     /// τd of the current goal, once its first frame is known.
@@ -283,6 +321,7 @@ mod tests {
             brake_above: 0.6,
             finish_ticks,
             end_frames: 10,
+            end_memory: 5.0,
             seed: 1,
         });
         let scene = Scene {
@@ -346,6 +385,33 @@ mod tests {
 
         // An arm that barely moved (ξ'z within 1 %): the path says nothing about the end.
         assert_eq!(fly(0.00005).path_end(), None);
+    }
+
+    #[test]
+    fn with_views_enough_the_end_point_also_takes_out_the_sideways_miss() {
+        // Twenty views of an approach whose centroid drifts across the image; the joint
+        // depends on the sideways feature ξ'x too, as a hand joint does.
+        let q = |[x, _, z]: [f64; 3]| 0.4 + 0.5 * x - 3.0 * z + 20.0 * z * z;
+        let mut l = lander(0);
+        let mut seen = Vec::new();
+        for s in 0..20 {
+            let z = 0.05 - 0.002 * f64::from(s);
+            let mut o = obs(s, true, false, None);
+            o.xi.area_px = 1.0 / (z * z);
+            // ξ'x = x_px·ξ'z: drifting down and shaken sideways, not in proportion to ξ'z.
+            o.xi.x_px = (0.2 - 0.007 * f64::from(s) + 0.01 * f64::from(s).sin()) / z;
+            let f = scale_free(&o.xi).unwrap();
+            o.joints_rad = vec![q(f)];
+            seen.push(f);
+            let _ = l.on_observation(&o);
+        }
+        let end = l.path_end().unwrap();
+        assert!((end[0] - 0.4).abs() < 1e-9, "{end:?}");
+        // The last ten views' path in depth alone would end beside the object.
+        let z: Vec<f64> = seen[10..].iter().map(|f| f[2]).collect();
+        let j: Vec<f64> = seen[10..].iter().map(|&f| q(f)).collect();
+        let along = extrapolate(&z, &j, 2, 0.0).unwrap();
+        assert!((along - 0.4).abs() > 0.005, "{along}");
     }
 
     #[test]

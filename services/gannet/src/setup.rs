@@ -97,8 +97,14 @@ pub struct Tuning {
     /// object in view (near τd the constraint no longer says how to come to rest).
     #[arg(long, default_value_t = 5)]
     pub land_finish_ticks: u32,
-    /// Setup II: the blind finish aims where the path of the last this many views (each hand
-    /// joint a quadratic in the depth feature) reaches the object.
+    /// Setup II: the blind finish aims where a fit of each hand joint in the three
+    /// scale-free features puts the camera on the object; a view's weight in that fit falls
+    /// by e every this many views back.
+    #[arg(long, default_value_t = 5.0)]
+    pub land_end_memory: f64,
+    /// Setup II: a goal with fewer than 15 views (3 per coefficient of that fit) aims where
+    /// the path of the last this many views (each hand joint a quadratic in the depth
+    /// feature) reaches the object instead.
     #[arg(long, default_value_t = 10)]
     pub land_end_frames: usize,
     /// Setup II: the learner fits the constraint each tick achieved centred on its frame,
@@ -211,6 +217,9 @@ impl Setup {
         }
         if !(tuning.land_relabel >= 0.0 && tuning.land_relabel.is_finite()) {
             bail!("--land-relabel must be zero (off) or a positive number of goal durations");
+        }
+        if !(tuning.land_end_memory > 0.0 && tuning.land_end_memory.is_finite()) {
+            bail!("--land-end-memory must be a positive number of views");
         }
         if tuning.land_clean_above.is_nan() {
             bail!("--land-clean-above must be a number (a large one smooths always)");
@@ -387,6 +396,7 @@ impl Setup {
             brake_above: self.tuning.land_brake,
             finish_ticks: self.tuning.land_finish_ticks,
             end_frames: self.tuning.land_end_frames,
+            end_memory: self.tuning.land_end_memory,
             seed: self.seed,
         }
     }

@@ -61,6 +61,7 @@ fn impossible_flags_are_refused() {
     for (flag, arg) in [
         ("--land-relabel", "--land-relabel=-1"),
         ("--land-clean-above", "--land-clean-above=NaN"),
+        ("--land-end-memory", "--land-end-memory=0"),
     ] {
         let (ok, text) = gannet(&["up", "--setup", "land", arg, "--goals", "1"]);
         assert!(!ok && text.contains(flag), "{arg}: {text}");

@@ -233,6 +233,52 @@ pub fn extrapolate(x: &[f64], y: &[f64], order: usize, at: f64) -> Option<f64> {
     Some(coef[0])
 }
 
+/// Coefficients of [`extrapolate_to_origin`]'s model: 1, ξ'x, ξ'y, ξ'z and ξ'z².
+pub const ORIGIN_TERMS: usize = 5;
+
+/// Where a joint stands when the scale-free features (ξ'x, ξ'y, ξ'z) all reach zero, the
+/// camera on the object's centre, from the views `x` with that joint's values `y`: the
+/// weighted least-squares fit y ≈ c + b·ξ' + e·ξ'z², read at ξ' = 0 (the constant c).
+///
+/// Each ξ' is a camera-frame distance over √A, so ξ' is linear in where the camera stands
+/// relative to the object; a joint is then as smooth a function of ξ' as of the camera's
+/// place, near-affine over the last centimetres, with ξ'z² for the curvature of a long
+/// approach. Unlike a path extrapolated in depth alone, the lateral terms also take out a
+/// sideways miss the views still show. Columns are scaled to their largest value and the
+/// solve is minimum-norm, so a direction the views do not span is left out, not guessed.
+/// `None` with fewer views than coefficients, mismatched lengths, or values or weights that
+/// are not finite.
+pub fn extrapolate_to_origin(x: &[[f64; 3]], y: &[f64], weights: &[f64]) -> Option<f64> {
+    let m = x.len();
+    if m != y.len() || m != weights.len() || m < ORIGIN_TERMS {
+        return None;
+    }
+    if x.iter()
+        .flatten()
+        .chain(y)
+        .chain(weights)
+        .any(|v| !v.is_finite())
+    {
+        return None;
+    }
+    let col = |r: usize, c: usize| match c {
+        0 => 1.0,
+        1..=3 => x[r][c - 1],
+        _ => x[r][2] * x[r][2],
+    };
+    let scale: Vec<f64> = (0..ORIGIN_TERMS)
+        .map(|c| (0..m).map(|r| col(r, c).abs()).fold(0.0, f64::max))
+        .map(|s| if s > 0.0 { s } else { 1.0 })
+        .collect();
+    let w: Vec<f64> = weights.iter().map(|w| w.max(0.0).sqrt()).collect();
+    let a = DMatrix::from_fn(m, ORIGIN_TERMS, |r, c| w[r] * col(r, c) / scale[c]);
+    let b = DVector::from_fn(m, |r, _| w[r] * y[r]);
+    let svd = a.svd(true, true);
+    let rank_tol = 1e-9 * svd.singular_values.max();
+    let coef = svd.solve(&b, rank_tol).ok()?;
+    Some(coef[0] / scale[0])
+}
+
 /// The constraint for each of (x, y, z) at the newest of `frames` (time, ξ), from a fit of
 /// degree `order` over them, in the form the network sees:
 ///
@@ -320,6 +366,40 @@ mod tests {
             assert!((f.a0 - 1.5).abs() < 1e-9, "{left}+{right}: {f:?}");
             assert!((f.a1 + 0.7).abs() < 1e-7, "{left}+{right}: {f:?}");
         }
+    }
+
+    #[test]
+    fn the_origin_read_takes_out_a_sideways_miss_the_depth_path_keeps() {
+        // A joint affine in where the camera stands, plus curvature in depth; views along
+        // an approach that still drifts sideways (ξ'x, ξ'y not yet proportional to ξ'z), on
+        // a curve the fit's terms can tell apart from depth.
+        let q = |[x, y, z]: [f64; 3]| 0.3 + 0.8 * x - 0.5 * y + 2.0 * z - 9.0 * z * z;
+        let views: Vec<[f64; 3]> = (0..12)
+            .map(|k| {
+                let s = 1.0 - 0.06 * f64::from(k);
+                [0.02 + 0.04 * s * s * s, -0.01 + 0.03 * s, 0.05 * s * s]
+            })
+            .collect();
+        let y: Vec<f64> = views.iter().map(|&v| q(v)).collect();
+        let w: Vec<f64> = (0..12).map(|k| 0.8_f64.powi(11 - k)).collect();
+        let c = extrapolate_to_origin(&views, &y, &w).unwrap();
+        assert!((c - 0.3).abs() < 1e-9, "{c}");
+        // The path in depth alone ends where the drift leaves it, beside the object.
+        let z: Vec<f64> = views.iter().map(|v| v[2]).collect();
+        let along = extrapolate(&z, &y, 2, 0.0).unwrap();
+        assert!((along - 0.3).abs() > 1e-3, "{along}");
+        // Views on a line through the object say nothing sideways; the read is still exact.
+        let line: Vec<[f64; 3]> = (0..8)
+            .map(|k| [0.1, -0.2, 0.04].map(|v| v * f64::from(k + 1) / 8.0))
+            .collect();
+        let y: Vec<f64> = line.iter().map(|&v| q(v)).collect();
+        let c = extrapolate_to_origin(&line, &y, &[1.0; 8]).unwrap();
+        assert!((c - 0.3).abs() < 1e-9, "{c}");
+        // Too few views, or a weight that is not finite: no read.
+        assert_eq!(extrapolate_to_origin(&line[..4], &y[..4], &[1.0; 4]), None);
+        let mut w = vec![1.0; 8];
+        w[3] = f64::NAN;
+        assert_eq!(extrapolate_to_origin(&line, &y, &w), None);
     }
 
     #[test]
