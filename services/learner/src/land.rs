@@ -97,9 +97,18 @@ impl LandLearner {
         camera.drain(..from);
         let mut sorted = camera.clone();
         sorted.sort_by(f64::total_cmp);
-        match sorted.get(sorted.len() / 2) {
-            Some(&median) if median >= self.cfg.clean_above => self.cfg.smooth_clean,
-            _ => self.cfg.smooth,
+        let median = sorted.get(sorted.len() / 2).copied();
+        let clean = median.is_some_and(|m| m >= self.cfg.clean_above);
+        tracing::debug!(
+            ?median,
+            clean,
+            goals = camera.len(),
+            "landing learner: camera reading (log10 SNR)"
+        );
+        if clean {
+            self.cfg.smooth_clean
+        } else {
+            self.cfg.smooth
         }
     }
 
