@@ -244,10 +244,14 @@ pub const ORIGIN_TERMS: usize = 5;
 /// relative to the object; a joint is then as smooth a function of ξ' as of the camera's
 /// place, near-affine over the last centimetres, with ξ'z² for the curvature of a long
 /// approach. Unlike a path extrapolated in depth alone, the lateral terms also take out a
-/// sideways miss the views still show. Columns are scaled to their largest value and the
-/// solve is minimum-norm, so a direction the views do not span is left out, not guessed.
-/// `None` with fewer views than coefficients, mismatched lengths, or values or weights that
-/// are not finite.
+/// sideways miss the views still show.
+///
+/// The views must move sideways apart from depth, as an approach's views do once
+/// exploration and the network's corrections have shaken it. Where ξ'x or ξ'y is affine in
+/// ξ'z over all the views, c is not determined, and the solve (minimum-norm, on columns
+/// scaled to their largest value) returns one of the fits; views on a line through the
+/// object still read right. `None` with fewer views than coefficients, mismatched lengths,
+/// or values or weights that are not finite.
 pub fn extrapolate_to_origin(x: &[[f64; 3]], y: &[f64], weights: &[f64]) -> Option<f64> {
     let m = x.len();
     if m != y.len() || m != weights.len() || m < ORIGIN_TERMS {
