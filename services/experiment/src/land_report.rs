@@ -21,6 +21,10 @@ pub struct LandReport {
     pub noise_level: f64,
     /// The first goal (1-based) from which on every goal ends below 1 mm at τd, if any.
     pub goals_until_below_1mm: Option<u32>,
+    /// The first goal (1-based) that ends below 1 mm at τd, if any (the paper's "after only
+    /// a few trials").
+    #[serde(default)]
+    pub first_goal_below_1mm: Option<u32>,
     pub wall_s: f64,
     pub goals: Vec<LandRecord>,
 }
@@ -34,19 +38,35 @@ pub fn goals_until_below(records: &[LandRecord], tol_m: f64) -> Option<u32> {
     }
 }
 
+/// The first goal (1-based) that lands within `tol_m`.
+pub fn first_below(records: &[LandRecord], tol_m: f64) -> Option<u32> {
+    records
+        .iter()
+        .position(|r| r.distance_at_tau_m < tol_m)
+        .map(|i| i as u32 + 1)
+}
+
+/// How far the hand ends beside the object's centre (in the disc's plane) and off its plane
+/// (up or down), metres.
+pub fn sideways_and_depth(r: &LandRecord) -> (f64, f64) {
+    let [x, y, z] = r.offset_at_tau_m;
+    (x.hypot(y), z.abs())
+}
+
 /// A goal overshoots when the hand ends past the object, below the disc's plane.
 pub fn overshoots(r: &LandRecord) -> bool {
     r.offset_at_tau_m[2] < 0.0
 }
 
-/// Mean and largest distance and speed at τd per block of goals.
+/// Mean and largest distance at τd per block of goals, the mean split into beside the
+/// centre and off the plane, mean and largest speed, and overshoots.
 pub fn table(records: &[LandRecord], block: usize) -> String {
     use std::fmt::Write;
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:>9} | {:>12} {:>12} | {:>14} {:>14} | {:>5}",
-        "goals", "mean dist", "max dist", "mean speed", "max speed", "over"
+        "{:>9} | {:>12} {:>12} | {:>11} {:>11} | {:>14} {:>14} | {:>5}",
+        "goals", "mean dist", "max dist", "beside", "off plane", "mean speed", "max speed", "over"
     );
     for (k, chunk) in records.chunks(block.max(1)).enumerate() {
         let n = chunk.len() as f64;
@@ -56,13 +76,21 @@ pub fn table(records: &[LandRecord], block: usize) -> String {
             .map(|r| r.speed_at_tau_m_per_tick * 1e3)
             .collect();
         let max = |x: &[f64]| x.iter().copied().fold(0.0, f64::max);
+        let (beside, off) = chunk
+            .iter()
+            .map(sideways_and_depth)
+            .fold((0.0, 0.0), |a, b| {
+                (a.0 + b.0 * 1e3 / n, a.1 + b.1 * 1e3 / n)
+            });
         let _ = writeln!(
             s,
-            "{:>4}-{:<4} | {:>9.2} mm {:>9.2} mm | {:>8.3} mm/tick {:>8.3} mm/tick | {:>5}",
+            "{:>4}-{:<4} | {:>9.2} mm {:>9.2} mm | {:>8.2} mm {:>8.2} mm | {:>8.3} mm/tick {:>8.3} mm/tick | {:>5}",
             k * block + 1,
             k * block + chunk.len(),
             d.iter().sum::<f64>() / n,
             max(&d),
+            beside,
+            off,
             v.iter().sum::<f64>() / n,
             max(&v),
             chunk.iter().filter(|r| overshoots(r)).count()
@@ -285,6 +313,24 @@ mod tests {
         assert_eq!(goals_until_below(&r[..4], 1e-3), None);
         assert_eq!(goals_until_below(&r[4..], 1e-3), Some(1));
         assert_eq!(goals_until_below(&[], 1e-3), None);
+        assert_eq!(first_below(&r, 1e-3), Some(3));
+        assert_eq!(first_below(&r[..2], 1e-3), None);
+    }
+
+    #[test]
+    fn the_table_splits_the_miss_into_beside_and_off_the_plane() {
+        let mut a = rec(0, 0.005, -0.004);
+        a.offset_at_tau_m = [0.003, 0.0, -0.004];
+        let mut b = rec(1, 0.001, 0.0);
+        b.offset_at_tau_m = [0.0, -0.001, 0.0];
+        let (side, off) = sideways_and_depth(&a);
+        assert!((side - 0.003).abs() < 1e-12 && (off - 0.004).abs() < 1e-12);
+        let t = table(&[a, b], 10);
+        let row = t.lines().nth(1).unwrap();
+        // Means: 3.00 mm distance, 2.00 mm beside, 2.00 mm off the plane; one overshoot.
+        assert!(row.contains("3.00 mm") && row.contains("2.00 mm"), "{t}");
+        assert!(t.lines().next().unwrap().contains("beside"), "{t}");
+        assert!(row.trim_end().ends_with('1'), "{t}");
     }
 
     #[test]

@@ -11,7 +11,7 @@ use anyhow::{bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gannet_experiment::land_report::{
-    goals_until_below, line_fit, table, write_land_run, write_noise_sweep,
+    first_below, goals_until_below, line_fit, table, write_land_run, write_noise_sweep,
 };
 use gannet_experiment::{LandRecord, LandReport, LandSpec, NoiseLevel, NoiseReport};
 
@@ -154,11 +154,16 @@ pub fn finish_land(
         ticks_to_contact: LandSpec::default().ticks,
         noise_level,
         goals_until_below_1mm: goals_until_below(&records, 1e-3),
+        first_goal_below_1mm: first_below(&records, 1e-3),
         wall_s,
         goals: records,
     };
     write_land_run(out, &report).map_err(anyhow::Error::msg)?;
     println!("{}", table(&report.goals, 10));
+    match report.first_goal_below_1mm {
+        Some(g) => println!("the first goal within 1 mm at τd is goal {g}"),
+        None => println!("no goal lands within 1 mm at τd"),
+    }
     match report.goals_until_below_1mm {
         Some(g) => println!("every goal from goal {g} on lands within 1 mm at τd"),
         None => println!("the last goal does not land within 1 mm at τd"),
