@@ -36,4 +36,4 @@ pub use wire::{decode, decode_header, encode, DecodeError, Message};
 ///   `landing`; [`EndReason::Time`]; [`Weights`] end with the learner's observation counts.
 /// - 3: [`Observation`] ends with `edge`, the disc seen whole from its edge when it is cut by
 ///   the image border.
-pub const SCHEMA_VERSION: u16 = 3;
+pub const SCHEMA_VERSION: u16 = 4;

@@ -194,6 +194,9 @@ pub struct CameraFrame {
     pub velocities_rad_s: Vec<f64>,
     /// Every joint's acceleration, rad/s², when the frame was grabbed (over the last substep).
     pub accelerations_rad_s2: Vec<f64>,
+    /// Setup II: the simulation time at which the goal asks to land, τd (its first frame's
+    /// time plus its duration); `None` for a reaching goal.
+    pub land_at_s: Option<f64>,
 }
 
 impl CameraFrame {
@@ -244,6 +247,8 @@ pub struct Observation {
     /// through its visible edge (centre relative to the image centre, area πR², pixels).
     /// `None` when it does not touch the border, or too little of its edge shows.
     pub edge: Option<Xi>,
+    /// Setup II: the time the goal asks to land, τd, as the plant stamped it on the frame.
+    pub land_at_s: Option<f64>,
 }
 
 /// What a command's values mean.
@@ -291,6 +296,10 @@ pub struct Weights {
     pub version: u64,
     /// The last goal whose samples were in the training set; `None` before any training.
     pub trained_through_goal: Option<u32>,
+    /// Setup II, learning within a goal: only the frames up to this one of
+    /// `trained_through_goal` were in the training set (the goals before it whole); `None`:
+    /// all of that goal.
+    pub trained_through_frame: Option<u32>,
     pub samples: u32,
     pub net: Option<NetParams>,
     /// Largest step per hand joint the controller may take with these weights, radians.

@@ -172,6 +172,7 @@ message!(CameraFrame, |m| {
     }
     finite("CameraFrame", "joints_rad", &m.joints_rad)?;
     finite("CameraFrame", "velocities_rad_s", &m.velocities_rad_s)?;
+    finite("CameraFrame", "land_at_s", m.land_at_s.as_slice())?;
     finite(
         "CameraFrame",
         "accelerations_rad_s2",
@@ -185,6 +186,7 @@ message!(Observation, |m| {
     finite("Observation", "xi", &m.xi.to_array())?;
     finite("Observation", "joints_rad", &m.joints_rad)?;
     finite("Observation", "velocities_rad_s", &m.velocities_rad_s)?;
+    finite("Observation", "land_at_s", m.land_at_s.as_slice())?;
     finite(
         "Observation",
         "accelerations_rad_s2",
@@ -195,6 +197,13 @@ message!(JointCommand, |m| {
     finite("JointCommand", "values", &m.values)
 });
 message!(Weights, |m| {
+    if m.trained_through_frame.is_some() && m.trained_through_goal.is_none() {
+        return Err(out_of_range(
+            "Weights",
+            "trained_through_frame",
+            "a frame of no goal (trained_through_goal is None)".into(),
+        ));
+    }
     if let Some(n) = &m.net {
         let sizes: Vec<usize> = n.layer_sizes.iter().map(|&s| s as usize).collect();
         if sizes.len() < 2 || sizes.contains(&0) {
@@ -274,7 +283,7 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = encode(&command());
         let want: Vec<u8> = [
-            vec![3, 0xac, 0x02, 5], // header: version 3, seq 300 (varint), stamp 5
+            vec![4, 0xac, 0x02, 5], // header: version 4, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
             vec![2],                // two values
             0.5f64.to_le_bytes().to_vec(),
@@ -321,9 +330,10 @@ mod tests {
                 y_px: 0.5,
                 area_px: 4.0,
             }),
+            land_at_s: Some(2.5),
         };
         let want: Vec<u8> = [
-            vec![3, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![4, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),
@@ -336,6 +346,8 @@ mod tests {
             (-1.0f64).to_le_bytes().to_vec(),
             0.5f64.to_le_bytes().to_vec(),
             4.0f64.to_le_bytes().to_vec(),
+            vec![1], // a landing time
+            2.5f64.to_le_bytes().to_vec(),
         ]
         .concat();
         assert_eq!(encode(&obs), want);
@@ -357,6 +369,7 @@ mod tests {
             header: header(),
             version: 7,
             trained_through_goal: Some(3),
+            trained_through_frame: Some(20),
             samples: 10,
             net: Some(NetParams {
                 layer_sizes: vec![2, 1],
@@ -388,6 +401,7 @@ mod tests {
             bits: vec![0b0000_0001, 1],
             velocities_rad_s: vec![0.0; 6],
             accelerations_rad_s2: vec![-2.0; 6],
+            land_at_s: Some(4.0),
         };
         let back = decode::<CameraFrame>(&encode(&f)).unwrap();
         assert!(back.pixel(0, 0) && back.pixel(2, 2) && !back.pixel(1, 0));
@@ -451,6 +465,7 @@ mod tests {
             bits: vec![0; 3],
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
+            land_at_s: None,
         };
         assert!(matches!(
             decode::<CameraFrame>(&encode(&f)),
@@ -512,6 +527,7 @@ mod tests {
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
             edge: None,
+            land_at_s: None,
         };
         assert_eq!(goal.verdict(&obs), Some(EndReason::Reached));
         obs.xi.area_px = 1020.0;

@@ -53,6 +53,7 @@ async fn a_service_survives_undecodable_payloads() {
         bits,
         velocities_rad_s: vec![0.5; 6],
         accelerations_rad_s2: vec![-1.0; 6],
+        land_at_s: Some(3.0),
     };
     raw.put(encode(&frame)).await.unwrap();
     let o = tokio::time::timeout(Duration::from_secs(10), obs.recv())
@@ -65,6 +66,7 @@ async fn a_service_survives_undecodable_payloads() {
         (vec![0.5; 6], vec![-1.0; 6]),
         "vision passes the joint rates on"
     );
+    assert_eq!(o.land_at_s, Some(3.0), "and the landing time");
     assert!(o.visible && o.xi.area_px == 8.0);
     let f = tokio::time::timeout(Duration::from_secs(10), frames.recv())
         .await

@@ -88,6 +88,7 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
         velocities_rad_s: vec![],
         accelerations_rad_s2: vec![],
         edge: None,
+        land_at_s: None,
     })
     .await
     .unwrap();

@@ -359,6 +359,7 @@ mod tests {
             velocities_rad_s: vec![0.1],
             accelerations_rad_s2: vec![0.0],
             edge,
+            land_at_s: None,
         }
     }
 

@@ -39,6 +39,24 @@ pub struct ControllerConfig {
     /// Setup II: landing goals are flown by a [`Lander`] with this configuration, on every
     /// frame (not only settled ones), with weights shaped for [`LanderConfig::land`].
     pub lander: Option<LanderConfig>,
+    /// Setup II, learning within a goal: on every frame f > 0 of a landing goal k with
+    /// f a multiple of this, the controller waits for the weights trained through frame f of
+    /// goal k and flies on them from there; a goal begins on the weights its predecessor
+    /// ended with. It must match the learner's `learn_every`. 0: goal k flies on the weights
+    /// trained through goal k − lag, as in Setup I.
+    pub learn_within_every: u32,
+}
+
+/// Where in the run weights were trained through: (goal, frame), [`WHOLE`] for all of the
+/// goal; `None`, before any training, sorts first.
+type Through = Option<(u32, u32)>;
+
+/// The frame of [`Through`] that stands for a whole goal.
+const WHOLE: u32 = u32::MAX;
+
+fn through(w: &Weights) -> Through {
+    w.trained_through_goal
+        .map(|g| (g, w.trained_through_frame.unwrap_or(WHOLE)))
 }
 
 /// Why weights were refused.
@@ -59,8 +77,8 @@ struct Loaded {
 pub struct Controller {
     cfg: ControllerConfig,
     goals: BTreeMap<u32, Goal>,
-    /// Accepted weights by the last goal they were trained on (`None` sorts first).
-    weights: BTreeMap<Option<u32>, Loaded>,
+    /// Accepted weights by where they were trained through.
+    weights: BTreeMap<Through, Loaded>,
     pending: VecDeque<Observation>,
     newest_version: Option<u64>,
     /// Wait for the weights of goal k − lag (a learner is there to make them).
@@ -145,15 +163,16 @@ impl Controller {
         }
         self.newest_version = Some(w.version);
         self.weights.insert(
-            w.trained_through_goal,
+            through(&w),
             Loaded {
                 net,
                 step_limit: w.step_limit_rad.clone(),
                 setpoint_limit: w.setpoint_limit.clone(),
             },
         );
-        // Keep what goals still to come may need.
-        while self.weights.len() > 4 {
+        // Keep what goals still to come may need (a goal's retrains within it and the
+        // lagged goals').
+        while self.weights.len() > 16 {
             let first = *self.weights.keys().next().unwrap_or(&None);
             self.weights.remove(&first);
         }
@@ -206,15 +225,10 @@ impl Controller {
         if matches!(self.cfg.policy, Policy::Oracle { .. }) || !self.wait_for_learner {
             return Readiness::Go;
         }
-        match o.goal.checked_sub(self.cfg.weights_lag) {
+        match self.needs(o) {
             None => Readiness::Go,
             Some(need) => {
-                if self
-                    .weights
-                    .keys()
-                    .next_back()
-                    .is_some_and(|k| *k >= Some(need))
-                {
+                if self.weights.keys().next_back().is_some_and(|k| *k >= need) {
                     Readiness::Go
                 } else {
                     Readiness::Wait
@@ -223,15 +237,40 @@ impl Controller {
         }
     }
 
-    fn weights_for(&self, goal: u32) -> Option<&Loaded> {
+    /// Whether the observation changes the weights its goal is flown on: a landing goal's
+    /// frame to retrain on when learning within goals, any goal's first otherwise.
+    fn takes_weights(&self, o: &Observation) -> bool {
+        let every = self.cfg.learn_within_every;
+        let goal = self.goals.get(&o.goal);
+        let landing = goal.is_some_and(|g| g.landing.is_some());
+        if landing && every > 0 {
+            // The goal's last frame gets no command, so the learner does not retrain on it.
+            let over = goal.is_some_and(|g| g.verdict(o).is_some());
+            o.frame > 0 && o.frame % every == 0 && !over
+        } else {
+            o.frame == 0
+        }
+    }
+
+    /// The weights an observation waits for, if any: the ones trained through frame f of its
+    /// goal k on a frame that takes weights within the goal, else those through goal k − lag.
+    fn needs(&self, o: &Observation) -> Option<Through> {
+        let landing = self.goals.get(&o.goal).is_some_and(|g| g.landing.is_some());
+        if landing && self.cfg.learn_within_every > 0 {
+            return self.takes_weights(o).then_some(Some((o.goal, o.frame)));
+        }
+        let need = o.goal.checked_sub(self.cfg.weights_lag)?;
+        Some(Some((need, WHOLE)))
+    }
+
+    /// The weights an observation is flown on: the newest held without a learner, else the
+    /// newest of those trained no further than it [`Controller::needs`].
+    fn weights_for(&self, o: &Observation) -> Option<&Loaded> {
         if !self.wait_for_learner {
             return self.weights.values().next_back();
         }
-        let need = goal.checked_sub(self.cfg.weights_lag)?;
-        self.weights
-            .range(..=Some(need))
-            .next_back()
-            .map(|(_, l)| l)
+        let need = self.needs(o)?;
+        self.weights.range(..=need).next_back().map(|(_, l)| l)
     }
 
     /// The command for a settled observation of a known goal, or `None` if the goal is over.
@@ -254,7 +293,7 @@ impl Controller {
                 };
                 oracle.command(&o.joints_rad, &o.xi, &goal.desired)
             }
-            Policy::Learned => match self.weights_for(o.goal) {
+            Policy::Learned => match self.weights_for(o) {
                 Some(Loaded {
                     net: Some(net),
                     step_limit,
@@ -279,17 +318,29 @@ impl Controller {
         })
     }
 
-    /// A landing goal's frame, flown by the lander; a goal's first frame starts the lander on
-    /// it with the weights trained through goal k − lag (as in lockstep).
+    /// A landing goal's frame, flown by the lander (as in lockstep). A goal's first frame
+    /// starts the lander on it, with the weights trained through goal k − lag; learning within
+    /// goals, the lander keeps the network it has (without a learner, it takes the newest),
+    /// and takes the weights trained through frame f on frame f.
     fn land(&mut self, o: &Observation) -> Option<JointCommand> {
         let goal = self.goals.get(&o.goal)?.clone();
+        let starts = self.lander.as_ref()?.goal_index() != Some(o.goal);
+        let within = self.cfg.learn_within_every > 0;
+        let take = match &self.cfg.policy {
+            Policy::Oracle { .. } => starts,
+            Policy::Learned => {
+                (starts && (!within || !self.wait_for_learner)) || (within && self.takes_weights(o))
+            }
+        };
         let net = match &self.cfg.policy {
-            Policy::Learned => self.weights_for(o.goal).and_then(|l| l.net.clone()),
-            Policy::Oracle { .. } => None,
+            Policy::Learned if take => self.weights_for(o).and_then(|l| l.net.clone()),
+            _ => None,
         };
         let lander = self.lander.as_mut()?;
-        if lander.goal_index() != Some(o.goal) {
+        if starts {
             lander.on_goal(goal);
+        }
+        if take {
             lander.set_network(net);
         }
         lander.on_observation(o).map(|(c, _)| c)
@@ -342,6 +393,7 @@ mod tests {
             weights_lag: 2,
             learner_grace_s: 5.0,
             lander: None,
+            learn_within_every: 0,
         }
     }
 
@@ -383,6 +435,7 @@ mod tests {
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
             edge: None,
+            land_at_s: None,
         }
     }
 
@@ -395,6 +448,7 @@ mod tests {
             },
             version,
             trained_through_goal: through,
+            trained_through_frame: None,
             samples: 0,
             net: net.map(|n| n.to_wire()),
             step_limit_rad: vec![0.1; 3],

@@ -318,6 +318,7 @@ mod tests {
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
             edge: None,
+            land_at_s: None,
         }
     }
 

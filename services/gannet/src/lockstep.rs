@@ -65,8 +65,12 @@ pub fn run(
     Ok(exp.records)
 }
 
-/// Setup II in lockstep: `goals` landing goals, each retrained on when it ends; returns their
-/// records. `progress` sees each.
+/// Setup II in lockstep: `goals` landing goals; returns their records. `progress` sees each.
+///
+/// The learner takes every frame as over the bus: a goal is retrained on when the first frame
+/// of the next arrives, and, learning within goals (`--land-learn-every`), on its frames so
+/// far every so many frames, whose weights then fly the rest of the goal. Without it, goal k
+/// flies on the network trained through goal k − 2.
 pub fn run_land(
     setup: &Setup,
     goals: u32,
@@ -81,7 +85,14 @@ pub fn run_land(
     // The learner service's logic, so that both learn the same.
     let mut learner = gannet_learner::Learner::new(setup.land_learner_service(), None);
     let mut records = Vec::new();
-    // As over the bus: goal k runs on the network trained through goal k − 2.
+    let within = setup.tuning.land_learn_every > 0;
+    let net_of = |w: &gannet_schema::Weights| {
+        w.net
+            .as_ref()
+            .and_then(|p| gannet_neural::Mlp::from_wire(p).ok())
+    };
+    // Without learning within goals, as over the bus: goal k runs on the network trained
+    // through goal k − 2.
     let mut nets: std::collections::BTreeMap<u32, gannet_neural::Mlp> = Default::default();
     for index in 0..goals {
         let goal = maker.next(index).map_err(|e| anyhow!(e))?;
@@ -90,7 +101,6 @@ pub fn run_land(
         }
         lander.on_goal(goal.clone());
         let mut scoring = LandScoring::new(goal.clone());
-        let mut frames: Vec<Observation> = Vec::new();
         let mut outs: VecDeque<Out> = plant.on_goal(&goal)?.into();
         let mut record = None;
         let mut phases = Vec::new();
@@ -98,17 +108,26 @@ pub fn run_land(
             match o {
                 Out::State(_) => {}
                 Out::Truth(t) => {
-                    if let Some(r) = scoring.on_truth(&t) {
-                        record = Some(r);
-                        break;
+                    if record.is_none() {
+                        record = scoring.on_truth(&t);
                     }
                 }
                 Out::Frame(f) => {
                     let obs = observe(&f, f.header);
-                    frames.push(obs.clone());
-                    if let Some(r) = scoring.on_observation(&obs) {
-                        record = Some(r);
-                        break;
+                    if let Some((g, frames)) = learner.on_observation(obs.clone()) {
+                        let (w, _) = learner.learn(g, &frames);
+                        if let (false, Some(net)) = (within, net_of(&w)) {
+                            nets.insert(g, net);
+                        }
+                    }
+                    if let Some((w, _)) = learner.learn_within() {
+                        lander.set_network(net_of(&w));
+                    }
+                    if record.is_none() {
+                        record = scoring.on_observation(&obs);
+                    }
+                    if record.is_some() {
+                        continue;
                     }
                     if let Some((c, phase)) = lander.on_observation(&obs) {
                         phases.push(phase);
@@ -131,14 +150,6 @@ pub fn run_land(
         );
         progress(&record);
         records.push(record);
-        let (w, _) = learner.learn(index, &frames);
-        if let Some(net) = w
-            .net
-            .as_ref()
-            .and_then(|p| gannet_neural::Mlp::from_wire(p).ok())
-        {
-            nets.insert(index, net);
-        }
     }
     Ok(records)
 }

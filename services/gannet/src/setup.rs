@@ -127,6 +127,13 @@ pub struct Tuning {
     /// goal durations ahead (0: not).
     #[arg(long, default_value_t = 2.0)]
     pub land_relabel: f64,
+    /// Setup II: the learner also retrains every this many ticks of the goal being flown, and
+    /// the controller flies the rest of the goal on those weights (it waits for them), as the
+    /// paper's loop learns on every tick; 0: only after each goal, and goal k flies on the
+    /// weights trained through goal k − 2. Each retrain within a goal costs the bus run a
+    /// wait for the learner.
+    #[arg(long, default_value_t = 10)]
+    pub land_learn_every: u32,
     /// Setup II: brake instead of asking the network while the depth constraint r_z stands
     /// above 1 by more than this (the arm moving away from the object).
     #[arg(long, default_value_t = 0.2)]
@@ -293,6 +300,7 @@ impl Setup {
             weights_lag: 2,
             learner_grace_s: self.tuning.learner_grace,
             lander: None,
+            learn_within_every: 0,
         }
     }
 
@@ -300,6 +308,7 @@ impl Setup {
     pub fn land_controller(&self) -> ControllerConfig {
         ControllerConfig {
             lander: Some(self.lander()),
+            learn_within_every: self.tuning.land_learn_every,
             ..self.controller(ControllerArg::Learned)
         }
     }
@@ -464,6 +473,7 @@ impl Setup {
             smooth_clean: t.land_smooth_clean,
             clean_above: t.land_clean_above,
             relabel: t.land_relabel,
+            learn_every: t.land_learn_every,
             seed: self.seed,
         }
     }

@@ -49,6 +49,10 @@ pub struct LandLearnerConfig {
     /// approach becomes a sample where the controller asks the network, at r = 0, though
     /// few ticks meet the goal's own τd; the physics are the same whatever τd was asked.
     pub relabel: f64,
+    /// Learning within a goal: the learner also retrains every this many frames of the goal
+    /// being flown, on the samples kept and that goal's frames so far, as the paper's loop
+    /// learns on every tick (0: only after each goal).
+    pub learn_every: u32,
     pub seed: u64,
 }
 
@@ -263,6 +267,7 @@ mod tests {
             smooth_clean: 1,
             clean_above: 2.0,
             relabel,
+            learn_every: 0,
             seed: 1,
         })
     }
@@ -295,6 +300,7 @@ mod tests {
                     velocities_rad_s: vec![1.0],
                     accelerations_rad_s2: vec![0.0],
                     edge: None,
+                    land_at_s: None,
                 }
             })
             .collect()

@@ -135,6 +135,8 @@ pub struct Learner {
     /// one more entry of the bin key.
     end_bins: Option<Bins>,
     land: Option<LandLearner>,
+    /// (goal, frame) of the last retrain within a goal, so a frame is not learned twice.
+    within: Option<(u32, u32)>,
 }
 
 impl Learner {
@@ -204,6 +206,7 @@ impl Learner {
             last,
             end_bins,
             land,
+            within: None,
         }
     }
 
@@ -421,6 +424,72 @@ impl Learner {
         c / self.state.last_fit.max(1e-6)
     }
 
+    /// Setup II, learning within a goal: when the frame taken in last is one to retrain on
+    /// (every [`LandLearnerConfig::learn_every`] frames of its goal), retrains on the samples
+    /// kept and the goal's frames so far, and returns those weights, trained through that
+    /// frame. The goal's samples are kept only when it is over ([`Learner::learn`]): a goal's
+    /// last ticks read its constraint with the frames after them.
+    pub fn learn_within(&mut self) -> Option<(Weights, Retrain)> {
+        let (at, tau_d) = self.within_due()?;
+        self.within = Some(at);
+        let land = self.land.as_mut()?;
+        let current = self.current.as_ref()?;
+        let last = current.frames.last()?;
+        let mut bins = self.state.bins.clone();
+        let mut camera = self.state.camera_snr.clone();
+        let net = land
+            .learn(&mut bins, &mut camera, current.goal, &current.frames, tau_d)?
+            .to_wire();
+        self.state.net = Some(net);
+        self.state.version += 1;
+        let retrain = Retrain {
+            goal: current.goal,
+            surprise: 0.0,
+            changed: false,
+            frames: current.frames.len(),
+            pairs: 0,
+            samples: bins.len(),
+            cost: self.state.last_cost,
+            iterations: 0,
+        };
+        tracing::debug!(
+            goal = current.goal,
+            frame = last.frame,
+            frames = current.frames.len(),
+            samples = bins.len(),
+            version = self.state.version,
+            "learner: retrained within the goal"
+        );
+        let mut w = self.weights();
+        w.trained_through_goal = Some(current.goal);
+        w.trained_through_frame = Some(last.frame);
+        Some((w, retrain))
+    }
+
+    /// Whether [`Learner::learn_within`] would retrain now: the (goal, frame) it would train
+    /// through, and that goal's τd.
+    pub fn within_due(&self) -> Option<((u32, u32), f64)> {
+        let every = self.land.as_ref()?.cfg.learn_every;
+        let current = self.current.as_ref()?;
+        let last = current.frames.last()?;
+        let at = (current.goal, last.frame);
+        if every == 0 || last.frame == 0 || last.frame % every != 0 || self.within >= Some(at) {
+            return None;
+        }
+        let tau_d = last.land_at_s?;
+        // The goal's last frame, at τd, gets no command: nothing would fly on these weights.
+        let tick = current
+            .frames
+            .iter()
+            .rev()
+            .nth(1)
+            .map_or(0.0, |p| last.sim_time_s - p.sim_time_s);
+        if tau_d - last.sim_time_s < 0.5 * tick {
+            return None;
+        }
+        Some((at, tau_d))
+    }
+
     /// A landing goal: its frames go to the [`LandLearner`], which lands at the last of them
     /// (a landing goal ends at τd, and only then).
     fn learn_landing(&mut self, goal: u32, frames: &[Observation]) -> (Weights, Retrain) {
@@ -470,6 +539,7 @@ impl Learner {
             header: Header::now(0),
             version: self.state.version,
             trained_through_goal: self.state.trained_through_goal,
+            trained_through_frame: None,
             samples: self.state.bins.len() as u32,
             net: self.state.net.clone(),
             step_limit_rad: self.step_limit(),
@@ -552,6 +622,7 @@ mod tests {
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
             edge: None,
+            land_at_s: None,
         }
     }
 
@@ -583,6 +654,7 @@ mod tests {
                 smooth_clean: 0,
                 clean_above: 2.0,
                 relabel: 2.0,
+                learn_every: 0,
                 seed: 1,
             }),
             ..cfg()

@@ -137,6 +137,20 @@ pub async fn run(
             }
             publish(w).await?;
         }
+        // Learning within a landing goal: the controller waits for these weights.
+        if learner.within_due().is_some() {
+            let (back, within) = tokio::task::spawn_blocking(move || {
+                let w = learner.learn_within();
+                (learner, w)
+            })
+            .await
+            .map_err(|e| LearnerError::Task(e.to_string()))?;
+            learner = back;
+            if let Some((w, r)) = within {
+                tracing::debug!(?r, frame = ?w.trained_through_frame, "retrained within the goal");
+                publish(w).await?;
+            }
+        }
         if let Some(w) = learner.close_missing() {
             if let Some(Err(e)) = state_dir.as_deref().map(|d| store::save(d, &learner.state)) {
                 tracing::error!("learner could not save its state: {e}");

@@ -31,6 +31,8 @@ pub enum Out {
 pub struct Plant {
     pub sim: Simulator,
     goal: Option<u32>,
+    /// A landing goal's τd: its first frame's time plus its duration.
+    land_at_s: Option<f64>,
     step: u32,
     frame: u32,
 }
@@ -40,6 +42,7 @@ impl Plant {
         Self {
             sim,
             goal: None,
+            land_at_s: None,
             step: 0,
             frame: 0,
         }
@@ -84,6 +87,7 @@ impl Plant {
             bits: f.bits,
             velocities_rad_s: f.velocities_rad_s,
             accelerations_rad_s2: f.accelerations_rad_s2,
+            land_at_s: self.land_at_s,
         }));
         self.frame += 1;
     }
@@ -99,6 +103,7 @@ impl Plant {
         self.frame = 0;
         let mut out = Vec::new();
         let f = self.sim.grab(true);
+        self.land_at_s = g.landing.map(|l| f.time_s + l.duration_s);
         self.publish(f, true, &mut out);
         Ok(out)
     }

@@ -187,6 +187,7 @@ pub fn observe(frame: &CameraFrame, header: Header) -> Observation {
         velocities_rad_s: frame.velocities_rad_s.clone(),
         accelerations_rad_s2: frame.accelerations_rad_s2.clone(),
         edge: b.edge,
+        land_at_s: frame.land_at_s,
     }
 }
 
@@ -213,6 +214,7 @@ mod tests {
             bits,
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
+            land_at_s: None,
         }
     }
 
