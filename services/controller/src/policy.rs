@@ -484,6 +484,126 @@ mod tests {
         assert_eq!(cmds[0].values, want);
     }
 
+    /// A landing controller that learns within goals every 4 frames, and the lander it
+    /// should behave as (the lockstep loop's), with a landing goal of 12 ticks.
+    fn landing() -> (Controller, Lander, impl Fn(u32) -> Goal) {
+        let lander = LanderConfig {
+            land: gannet_neural::Land {
+                hand: vec![0],
+                context: vec![],
+                n: 2,
+                window: 3,
+                order: 2,
+            },
+            explore_rad_s2: 0.1,
+            explore_hold_ticks: 5.0,
+            max_rad_s2: 3.0,
+            gain: 1.0,
+            brake_above: 0.6,
+            finish_ticks: 0,
+            end_frames: 10,
+            end_memory: 5.0,
+            seed: 1,
+        };
+        let c = Controller::new(ControllerConfig {
+            lander: Some(lander.clone()),
+            learn_within_every: 4,
+            ..cfg()
+        });
+        let scene = gannet_schema::Scene {
+            start_joints_rad: vec![0.0; 6],
+            target: gannet_schema::Disc {
+                centre_in_world_m: [0.5, 0.0, 0.0],
+                radius_m: 0.02,
+            },
+            camera_rotation_rad: 0.0,
+            noise_centroid_px: 0.0,
+            noise_area_frac: 0.0,
+            noise_seed: 0,
+        };
+        let goal = move |i| Goal::landing(i, 12, 0.48, scene.clone());
+        (c, Lander::new(lander), goal)
+    }
+
+    /// Frame `f` of landing goal `goal`: the disc growing as the arm comes closer.
+    fn landing_obs(goal: u32, f: u32) -> Observation {
+        let mut o = obs(goal, f);
+        o.frame = f;
+        o.settled = false;
+        o.sim_time_s = 0.04 * f64::from(f);
+        o.xi.area_px = 500.0 * (1.0 + 0.1 * f64::from(f)).powi(2);
+        o.velocities_rad_s = vec![0.1; 6];
+        o.accelerations_rad_s2 = vec![0.0; 6];
+        o
+    }
+
+    fn within(version: u64, goal: u32, frame: Option<u32>, net: &Mlp) -> Weights {
+        Weights {
+            trained_through_frame: frame,
+            ..weights(version, Some(goal), Some(net))
+        }
+    }
+
+    #[test]
+    fn learning_within_a_landing_goal_waits_on_its_frames_for_the_weights_trained_through_them() {
+        let (mut c, mut lander, goal) = landing();
+        let land = lander.cfg.land.clone();
+        let nets: Vec<Mlp> = (0..3)
+            .map(|s| Mlp::new(&[land.inputs(), 4, land.outputs()], s).unwrap())
+            .collect();
+        c.on_goal(goal(0));
+        lander.on_goal(goal(0));
+        let mut fly = |c: &mut Controller, lander: &mut Lander, g: u32, f: u32| {
+            let cmds = c.on_observation(landing_obs(g, f));
+            let want = lander.on_observation(&landing_obs(g, f)).map(|(c, _)| c.values);
+            (cmds, want)
+        };
+        // Frames 0–3 explore without waiting.
+        for f in 0..4 {
+            let (cmds, want) = fly(&mut c, &mut lander, 0, f);
+            assert_eq!(cmds.len(), 1, "frame {f}");
+            assert_eq!(Some(cmds[0].values.clone()), want);
+        }
+        // Frame 4 waits for the weights trained through it, then flies on them.
+        assert!(c.on_observation(landing_obs(0, 4)).is_empty());
+        let cmds = c.on_weights(within(1, 0, Some(4), &nets[0])).unwrap();
+        lander.set_network(Some(nets[0].clone()));
+        let want = lander.on_observation(&landing_obs(0, 4)).unwrap().0.values;
+        assert_eq!(cmds.len(), 1);
+        assert_eq!(cmds[0].values, want, "on the weights through frame 4");
+        // Frames 5–7 do not wait.
+        for f in 5..8 {
+            let (cmds, want) = fly(&mut c, &mut lander, 0, f);
+            assert_eq!(Some(cmds[0].values.clone()), want, "frame {f}");
+        }
+        // Weights through frame 8 that came early wait for frame 8 (which takes them).
+        c.on_weights(within(2, 0, Some(8), &nets[1])).unwrap();
+        lander.set_network(Some(nets[1].clone()));
+        for f in 8..12 {
+            let (cmds, want) = fly(&mut c, &mut lander, 0, f);
+            assert_eq!(Some(cmds[0].values.clone()), want, "frame {f}");
+        }
+        // The goal's last frame gets no command, and waits for nothing.
+        assert!(c.on_observation(landing_obs(0, 12)).is_empty());
+        // The weights of the whole goal come; goal 1 begins on the network goal 0 ended
+        // with (through frame 8), as the lockstep loop does, and does not wait for them.
+        c.on_weights(within(3, 0, None, &nets[2])).unwrap();
+        c.on_goal(goal(1));
+        lander.on_goal(goal(1));
+        for f in 0..4 {
+            let (cmds, want) = fly(&mut c, &mut lander, 1, f);
+            assert_eq!(Some(cmds[0].values.clone()), want, "goal 1, frame {f}");
+        }
+        // Without a learner, frame 4 does not wait: it takes the newest weights.
+        assert!(c.on_observation(landing_obs(1, 4)).is_empty());
+        let cmds = c.set_learner_present(false);
+        lander.set_network(Some(nets[2].clone()));
+        assert_eq!(
+            cmds[0].values,
+            lander.on_observation(&landing_obs(1, 4)).unwrap().0.values
+        );
+    }
+
     #[test]
     fn without_a_learner_goals_run_on_the_newest_weights() {
         let mut c = Controller::new(cfg());

@@ -679,6 +679,48 @@ mod tests {
     }
 
     #[test]
+    fn within_a_landing_goal_it_retrains_every_so_many_frames_and_keeps_the_samples_for_its_end() {
+        let mut cfg = land_cfg();
+        cfg.land.as_mut().unwrap().learn_every = 2;
+        let mut l = Learner::new(cfg, None);
+        // Goal 0 whole, then goal 1's frames 0–10, landing at frame 10 (t = 0.4 s).
+        let mut frames = land_frames(0);
+        frames.extend(land_frames(1).into_iter().take(11).map(|mut o| {
+            o.land_at_s = Some(0.4);
+            o
+        }));
+        let mut within = Vec::new();
+        let (mut kept, mut last_net) = (None, None);
+        for o in frames {
+            if let Some((g, done)) = l.on_observation(o.clone()) {
+                last_net = l.learn(g, &done).0.net;
+                kept = Some(l.state.bins.len());
+            }
+            if let Some((w, r)) = l.learn_within() {
+                assert!(w.net.is_some() && r.samples >= kept.unwrap(), "{r:?}");
+                assert_eq!(w.version, l.state.version);
+                within.push((w.trained_through_goal, w.trained_through_frame));
+                assert_eq!(r.frames as u32, o.frame + 1, "the goal's frames so far");
+                assert_ne!(w.net, last_net, "a retrain");
+                last_net = w.net.clone();
+            }
+            // A frame taken twice is retrained on once.
+            assert!(l.on_observation(o).is_none());
+            assert!(l.learn_within().is_none());
+        }
+        // Goal 0's frames carry no τd: it is learned only when it is over. Goal 1 is retrained
+        // on at frames 2, 4, 6 and 8; frame 10 is its last, at τd, which nothing flies after.
+        let f = |f| (Some(1), Some(f));
+        assert_eq!(within, [f(2), f(4), f(6), f(8)]);
+        assert_eq!(Some(l.state.bins.len()), kept);
+        assert!(
+            l.state.bins.samples().all(|s| s.goal == 0),
+            "goal 1's samples are kept only when it is over"
+        );
+        assert_eq!(l.state.trained_through_goal, Some(0));
+    }
+
+    #[test]
     fn a_landing_learner_keeps_its_samples_in_its_state_and_resumes_them() {
         let mut l = Learner::new(land_cfg(), None);
         let (w, r) = l.learn(0, &land_frames(0));
