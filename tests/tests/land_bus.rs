@@ -1,5 +1,6 @@
 //! Setup II over Zenoh: the five services fly, learn and score landing goals, and the run is
-//! record for record the one lockstep plays.
+//! record for record the one lockstep plays, learning within goals (the default) or only
+//! after each.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -26,4 +27,10 @@ async fn landing_over_zenoh_equals_lockstep() {
         mean(&d[..4]) * 1e3,
         mean(&d[16..]) * 1e3
     );
+    // Learning only after each goal (goal k on the weights through goal k − 2).
+    let mut s = s;
+    s.tuning.land_learn_every = 0;
+    let bus = run_land_over_zenoh(&s, 8, &[], |_| {}).await.unwrap();
+    assert_eq!(bus, lockstep::run_land(&s, 8, |_| {}).unwrap());
+    assert_ne!(bus, lock[..8], "a different run: it learns at other times");
 }

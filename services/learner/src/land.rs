@@ -124,6 +124,17 @@ impl LandLearner {
         tau_d: f64,
         smooth: usize,
     ) -> Vec<(Vec<f64>, Vec<f64>)> {
+        self.samples_until(frames, tau_d, smooth, frames.len())
+    }
+
+    /// As [`LandLearner::samples_of`], of the ticks that end before frame `until` only.
+    fn samples_until(
+        &self,
+        frames: &[Observation],
+        tau_d: f64,
+        smooth: usize,
+        until: usize,
+    ) -> Vec<(Vec<f64>, Vec<f64>)> {
         let land = &self.cfg.land;
         let seen = seen_of(frames);
         let views: Vec<(f64, Xi)> = seen.iter().map(|(_, v)| *v).collect();
@@ -156,7 +167,7 @@ impl LandLearner {
         // The sample's constraint before the tick is the one the controller acted on (it asks
         // the network with that one); the constraint after is what the tick achieved, as
         // well as the learner can tell.
-        (1..frames.len())
+        (1..until.min(frames.len()))
             .flat_map(|i| {
                 let mut out = Vec::with_capacity(2);
                 let (Some(a), Some(b)) = (then[i - 1], after[i]) else {
@@ -180,9 +191,11 @@ impl LandLearner {
             .collect()
     }
 
-    /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
-    /// new network. `camera` is the latest goals' depth signal-to-noise (see
-    /// [`LandLearner::smoothing`]).
+    /// Puts a goal's samples into `bins` and retrains on all they hold; returns the new
+    /// network. `camera` is the latest goals' depth signal-to-noise (see
+    /// [`LandLearner::smoothing`]). With `so_far`, the goal is still being flown: the ticks
+    /// of its last `smooth` frames, whose centred fits would see only the views before them,
+    /// give no samples yet.
     pub fn learn(
         &mut self,
         bins: &mut Bins,
@@ -190,9 +203,16 @@ impl LandLearner {
         goal: u32,
         frames: &[Observation],
         tau_d: f64,
+        so_far: bool,
     ) -> Option<&Mlp> {
         let smooth = self.smoothing(camera, frames);
-        for (input, output) in self.samples_of(frames, tau_d, smooth) {
+        // A goal still flown: its newest ticks' centred fits lack the views after them.
+        let until = if so_far {
+            frames.len().saturating_sub(smooth)
+        } else {
+            frames.len()
+        };
+        for (input, output) in self.samples_until(frames, tau_d, smooth, until) {
             let key = input.clone();
             bins.insert(
                 &key,

@@ -438,7 +438,14 @@ impl Learner {
         let mut bins = self.state.bins.clone();
         let mut camera = self.state.camera_snr.clone();
         let net = land
-            .learn(&mut bins, &mut camera, current.goal, &current.frames, tau_d)?
+            .learn(
+                &mut bins,
+                &mut camera,
+                current.goal,
+                &current.frames,
+                tau_d,
+                std::env::var("GANNET_SOFAR").is_ok(),
+            )?
             .to_wire();
         self.state.net = Some(net);
         self.state.version += 1;
@@ -497,7 +504,7 @@ impl Learner {
         let (bins, camera) = (&mut self.state.bins, &mut self.state.camera_snr);
         let net = frames
             .last()
-            .and_then(|o| land.learn(bins, camera, goal, frames, o.sim_time_s))
+            .and_then(|o| land.learn(bins, camera, goal, frames, o.sim_time_s, false))
             .map(Mlp::to_wire);
         if net.is_some() {
             self.state.net = net;
