@@ -6,6 +6,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::land::{Lander, LanderConfig};
+use gannet_neural::land::Within;
 use gannet_neural::{Mlp, Reach};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Weights};
 use gannet_sim::oracle::Oracle;
@@ -39,12 +40,12 @@ pub struct ControllerConfig {
     /// Setup II: landing goals are flown by a [`Lander`] with this configuration, on every
     /// frame (not only settled ones), with weights shaped for [`LanderConfig::land`].
     pub lander: Option<LanderConfig>,
-    /// Setup II, learning within a goal: on every frame f > 0 of a landing goal k with
-    /// f a multiple of this, the controller waits for the weights trained through frame f of
-    /// goal k and flies on them from there; a goal begins on the weights its predecessor
-    /// ended with. It must match the learner's `learn_every`. 0: goal k flies on the weights
-    /// trained through goal k − lag, as in Setup I.
-    pub learn_within_every: u32,
+    /// Setup II, learning within goals: on a frame f of a landing goal k that the learner
+    /// retrains on ([`Within::at`]), the controller waits for the weights trained through
+    /// frame f of goal k and flies on them from there; a goal learned within begins on the
+    /// weights its predecessor ended with. It must be the learner's. Other goals fly on the
+    /// weights trained through goal k − lag, as in Setup I.
+    pub within: Within,
 }
 
 /// Where in the run weights were trained through: (goal, frame), [`WHOLE`] for all of the
@@ -240,13 +241,12 @@ impl Controller {
     /// Whether the observation changes the weights its goal is flown on: a landing goal's
     /// frame to retrain on when learning within goals, any goal's first otherwise.
     fn takes_weights(&self, o: &Observation) -> bool {
-        let every = self.cfg.learn_within_every;
         let goal = self.goals.get(&o.goal);
         let landing = goal.is_some_and(|g| g.landing.is_some());
-        if landing && every > 0 {
+        if landing && self.cfg.within.applies(o.goal) {
             // The goal's last frame gets no command, so the learner does not retrain on it.
             let over = goal.is_some_and(|g| g.verdict(o).is_some());
-            o.frame > 0 && o.frame % every == 0 && !over
+            self.cfg.within.at(o.goal, o.frame) && !over
         } else {
             o.frame == 0
         }
@@ -256,7 +256,7 @@ impl Controller {
     /// goal k on a frame that takes weights within the goal, else those through goal k − lag.
     fn needs(&self, o: &Observation) -> Option<Through> {
         let landing = self.goals.get(&o.goal).is_some_and(|g| g.landing.is_some());
-        if landing && self.cfg.learn_within_every > 0 {
+        if landing && self.cfg.within.applies(o.goal) {
             return self.takes_weights(o).then_some(Some((o.goal, o.frame)));
         }
         let need = o.goal.checked_sub(self.cfg.weights_lag)?;
@@ -325,7 +325,7 @@ impl Controller {
     fn land(&mut self, o: &Observation) -> Option<JointCommand> {
         let goal = self.goals.get(&o.goal)?.clone();
         let starts = self.lander.as_ref()?.goal_index() != Some(o.goal);
-        let within = self.cfg.learn_within_every > 0;
+        let within = self.cfg.within.applies(o.goal);
         let take = match &self.cfg.policy {
             Policy::Oracle { .. } => starts,
             Policy::Learned => {
@@ -393,7 +393,7 @@ mod tests {
             weights_lag: 2,
             learner_grace_s: 5.0,
             lander: None,
-            learn_within_every: 0,
+            within: Within { every: 0, goals: 0 },
         }
     }
 
@@ -507,7 +507,7 @@ mod tests {
         };
         let c = Controller::new(ControllerConfig {
             lander: Some(lander.clone()),
-            learn_within_every: 4,
+            within: Within { every: 4, goals: 3 },
             ..cfg()
         });
         let scene = gannet_schema::Scene {
@@ -553,9 +553,11 @@ mod tests {
             .collect();
         c.on_goal(goal(0));
         lander.on_goal(goal(0));
-        let mut fly = |c: &mut Controller, lander: &mut Lander, g: u32, f: u32| {
+        let fly = |c: &mut Controller, lander: &mut Lander, g: u32, f: u32| {
             let cmds = c.on_observation(landing_obs(g, f));
-            let want = lander.on_observation(&landing_obs(g, f)).map(|(c, _)| c.values);
+            let want = lander
+                .on_observation(&landing_obs(g, f))
+                .map(|(c, _)| c.values);
             (cmds, want)
         };
         // Frames 0–3 explore without waiting.

@@ -85,7 +85,7 @@ pub fn run_land(
     // The learner service's logic, so that both learn the same.
     let mut learner = gannet_learner::Learner::new(setup.land_learner_service(), None);
     let mut records = Vec::new();
-    let within = setup.tuning.land_learn_every > 0;
+    let within = setup.within();
     let net_of = |w: &gannet_schema::Weights| {
         w.net
             .as_ref()
@@ -96,7 +96,10 @@ pub fn run_land(
     let mut nets: std::collections::BTreeMap<u32, gannet_neural::Mlp> = Default::default();
     for index in 0..goals {
         let goal = maker.next(index).map_err(|e| anyhow!(e))?;
-        if let Some(net) = index.checked_sub(2).and_then(|k| nets.remove(&k)) {
+        if let (false, Some(net)) = (
+            within.applies(index),
+            index.checked_sub(2).and_then(|k| nets.remove(&k)),
+        ) {
             lander.set_network(Some(net));
         }
         lander.on_goal(goal.clone());
@@ -116,8 +119,9 @@ pub fn run_land(
                     let obs = observe(&f, f.header);
                     if let Some((g, frames)) = learner.on_observation(obs.clone()) {
                         let (w, _) = learner.learn(g, &frames);
-                        if let (false, Some(net)) = (within, net_of(&w)) {
+                        if let Some(net) = net_of(&w) {
                             nets.insert(g, net);
+                            nets.retain(|&k, _| k + 2 >= g);
                         }
                     }
                     if let Some((w, _)) = learner.learn_within() {

@@ -7,6 +7,7 @@ use anyhow::{bail, Context, Result};
 use gannet_controller::{ControllerConfig, Policy};
 use gannet_experiment::{Experiment, ExperimentConfig, GoalMaker, GoalSpec};
 use gannet_learner::{BinKey, LearnerConfig, SetpointLimit, StepLimit};
+use gannet_neural::land::Within;
 use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
 use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;
@@ -134,6 +135,10 @@ pub struct Tuning {
     /// wait for the learner.
     #[arg(long, default_value_t = 10)]
     pub land_learn_every: u32,
+    /// Setup II: learn within the first this many goals only (--land-learn-every); the
+    /// goals after fly on the weights trained through goal k − 2.
+    #[arg(long, default_value_t = u32::MAX)]
+    pub land_learn_within: u32,
     /// Setup II: brake instead of asking the network while the depth constraint r_z stands
     /// above 1 by more than this (the arm moving away from the object).
     #[arg(long, default_value_t = 0.2)]
@@ -300,7 +305,7 @@ impl Setup {
             weights_lag: 2,
             learner_grace_s: self.tuning.learner_grace,
             lander: None,
-            learn_within_every: 0,
+            within: Within { every: 0, goals: 0 },
         }
     }
 
@@ -308,7 +313,7 @@ impl Setup {
     pub fn land_controller(&self) -> ControllerConfig {
         ControllerConfig {
             lander: Some(self.lander()),
-            learn_within_every: self.tuning.land_learn_every,
+            within: self.within(),
             ..self.controller(ControllerArg::Learned)
         }
     }
@@ -410,6 +415,14 @@ impl Setup {
         }
     }
 
+    /// Which landing goals, and which of their frames, are learned within.
+    pub fn within(&self) -> Within {
+        Within {
+            every: self.tuning.land_learn_every,
+            goals: self.tuning.land_learn_within,
+        }
+    }
+
     pub fn land_learner(&self) -> gannet_learner::LandLearnerConfig {
         let t = &self.tuning;
         let land = self.land();
@@ -473,7 +486,7 @@ impl Setup {
             smooth_clean: t.land_smooth_clean,
             clean_above: t.land_clean_above,
             relabel: t.land_relabel,
-            learn_every: t.land_learn_every,
+            within: self.within(),
             seed: self.seed,
         }
     }

@@ -11,7 +11,7 @@
 //! ([`LandLearner::smoothing`]), and each tick is learned a second time in hindsight, as a
 //! tick of the landing whose τd it met in depth ([`LandLearnerConfig::relabel`]).
 
-use gannet_neural::land::{depth_signal_to_noise, landing_view};
+use gannet_neural::land::{depth_signal_to_noise, landing_view, Within};
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{Observation, Xi};
 
@@ -49,10 +49,10 @@ pub struct LandLearnerConfig {
     /// approach becomes a sample where the controller asks the network, at r = 0, though
     /// few ticks meet the goal's own τd; the physics are the same whatever τd was asked.
     pub relabel: f64,
-    /// Learning within a goal: the learner also retrains every this many frames of the goal
-    /// being flown, on the samples kept and that goal's frames so far, as the paper's loop
-    /// learns on every tick (0: only after each goal).
-    pub learn_every: u32,
+    /// Learning within goals: which frames of which goals the learner also retrains on, with
+    /// the samples kept and that goal's frames so far, as the paper's loop learns on every
+    /// tick.
+    pub within: Within,
     pub seed: u64,
 }
 
@@ -61,7 +61,10 @@ pub struct LandLearnerConfig {
 #[derive(Debug)]
 pub struct LandLearner {
     pub cfg: LandLearnerConfig,
+    /// The network of the goals learned whole.
     net: Option<Mlp>,
+    /// The network of the latest retrain within a goal, and that goal.
+    within_net: Option<(u32, Mlp)>,
     pub retrains: u64,
 }
 
@@ -70,6 +73,7 @@ impl LandLearner {
         Self {
             cfg,
             net: None,
+            within_net: None,
             retrains: 0,
         }
     }
@@ -124,17 +128,6 @@ impl LandLearner {
         tau_d: f64,
         smooth: usize,
     ) -> Vec<(Vec<f64>, Vec<f64>)> {
-        self.samples_until(frames, tau_d, smooth, frames.len())
-    }
-
-    /// As [`LandLearner::samples_of`], of the ticks that end before frame `until` only.
-    fn samples_until(
-        &self,
-        frames: &[Observation],
-        tau_d: f64,
-        smooth: usize,
-        until: usize,
-    ) -> Vec<(Vec<f64>, Vec<f64>)> {
         let land = &self.cfg.land;
         let seen = seen_of(frames);
         let views: Vec<(f64, Xi)> = seen.iter().map(|(_, v)| *v).collect();
@@ -167,7 +160,7 @@ impl LandLearner {
         // The sample's constraint before the tick is the one the controller acted on (it asks
         // the network with that one); the constraint after is what the tick achieved, as
         // well as the learner can tell.
-        (1..until.min(frames.len()))
+        (1..frames.len())
             .flat_map(|i| {
                 let mut out = Vec::with_capacity(2);
                 let (Some(a), Some(b)) = (then[i - 1], after[i]) else {
@@ -191,11 +184,38 @@ impl LandLearner {
             .collect()
     }
 
-    /// Puts a goal's samples into `bins` and retrains on all they hold; returns the new
-    /// network. `camera` is the latest goals' depth signal-to-noise (see
-    /// [`LandLearner::smoothing`]). With `so_far`, the goal is still being flown: the ticks
-    /// of its last `smooth` frames, whose centred fits would see only the views before them,
-    /// give no samples yet.
+    /// Retrains within goal `goal`, still being flown, on the samples of `bins` and of its
+    /// frames so far, and returns the network; `bins` and `camera` are left as they are
+    /// (the goal's samples are kept when it is over, [`LandLearner::learn`]).
+    ///
+    /// The goal's first retrain starts from the network of the last goal learned whole, each
+    /// later one from the one before it in the same goal; the networks learned whole go on
+    /// from each other as if there were no retrains within goals. Letting those retrains
+    /// feed the next goal's warm start too trained the network five times as much per goal,
+    /// which at noise level 7 cost seed 3 24.5 mm over 200 goals against 6.2 mm.
+    pub fn learn_within(
+        &mut self,
+        bins: &Bins,
+        camera: &[f64],
+        goal: u32,
+        frames: &[Observation],
+        tau_d: f64,
+    ) -> Option<Mlp> {
+        let (mut bins, mut camera) = (bins.clone(), camera.to_vec());
+        let start = match self.within_net.take() {
+            Some((g, n)) if g == goal => Some(n),
+            _ => self.net.clone(),
+        };
+        let whole = std::mem::replace(&mut self.net, start);
+        self.learn(&mut bins, &mut camera, goal, frames, tau_d);
+        let net = std::mem::replace(&mut self.net, whole)?;
+        self.within_net = Some((goal, net.clone()));
+        Some(net)
+    }
+
+    /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
+    /// new network. `camera` is the latest goals' depth signal-to-noise (see
+    /// [`LandLearner::smoothing`]).
     pub fn learn(
         &mut self,
         bins: &mut Bins,
@@ -203,16 +223,9 @@ impl LandLearner {
         goal: u32,
         frames: &[Observation],
         tau_d: f64,
-        so_far: bool,
     ) -> Option<&Mlp> {
         let smooth = self.smoothing(camera, frames);
-        // A goal still flown: its newest ticks' centred fits lack the views after them.
-        let until = if so_far {
-            frames.len().saturating_sub(smooth)
-        } else {
-            frames.len()
-        };
-        for (input, output) in self.samples_until(frames, tau_d, smooth, until) {
+        for (input, output) in self.samples_of(frames, tau_d, smooth) {
             let key = input.clone();
             bins.insert(
                 &key,
@@ -287,7 +300,7 @@ mod tests {
             smooth_clean: 1,
             clean_above: 2.0,
             relabel,
-            learn_every: 0,
+            within: Within { every: 0, goals: 0 },
             seed: 1,
         })
     }

@@ -435,19 +435,14 @@ impl Learner {
         let land = self.land.as_mut()?;
         let current = self.current.as_ref()?;
         let last = current.frames.last()?;
-        let mut bins = self.state.bins.clone();
-        let mut camera = self.state.camera_snr.clone();
-        let net = land
-            .learn(
-                &mut bins,
-                &mut camera,
-                current.goal,
-                &current.frames,
-                tau_d,
-                std::env::var("GANNET_SOFAR").is_ok(),
-            )?
-            .to_wire();
-        self.state.net = Some(net);
+        let bins = &self.state.bins;
+        let net = land.learn_within(
+            bins,
+            &self.state.camera_snr,
+            current.goal,
+            &current.frames,
+            tau_d,
+        )?;
         self.state.version += 1;
         let retrain = Retrain {
             goal: current.goal,
@@ -467,20 +462,25 @@ impl Learner {
             version = self.state.version,
             "learner: retrained within the goal"
         );
-        let mut w = self.weights();
-        w.trained_through_goal = Some(current.goal);
-        w.trained_through_frame = Some(last.frame);
-        Some((w, retrain))
+        Some((
+            Weights {
+                trained_through_goal: Some(current.goal),
+                trained_through_frame: Some(last.frame),
+                net: Some(net.to_wire()),
+                ..self.weights()
+            },
+            retrain,
+        ))
     }
 
     /// Whether [`Learner::learn_within`] would retrain now: the (goal, frame) it would train
     /// through, and that goal's τd.
     pub fn within_due(&self) -> Option<((u32, u32), f64)> {
-        let every = self.land.as_ref()?.cfg.learn_every;
+        let within = self.land.as_ref()?.cfg.within;
         let current = self.current.as_ref()?;
         let last = current.frames.last()?;
         let at = (current.goal, last.frame);
-        if every == 0 || last.frame == 0 || last.frame % every != 0 || self.within >= Some(at) {
+        if !within.at(current.goal, last.frame) || self.within >= Some(at) {
             return None;
         }
         let tau_d = last.land_at_s?;
@@ -504,7 +504,7 @@ impl Learner {
         let (bins, camera) = (&mut self.state.bins, &mut self.state.camera_snr);
         let net = frames
             .last()
-            .and_then(|o| land.learn(bins, camera, goal, frames, o.sim_time_s, false))
+            .and_then(|o| land.learn(bins, camera, goal, frames, o.sim_time_s))
             .map(Mlp::to_wire);
         if net.is_some() {
             self.state.net = net;
@@ -661,7 +661,7 @@ mod tests {
                 smooth_clean: 0,
                 clean_above: 2.0,
                 relabel: 2.0,
-                learn_every: 0,
+                within: gannet_neural::land::Within { every: 0, goals: 0 },
                 seed: 1,
             }),
             ..cfg()
@@ -688,14 +688,16 @@ mod tests {
     #[test]
     fn within_a_landing_goal_it_retrains_every_so_many_frames_and_keeps_the_samples_for_its_end() {
         let mut cfg = land_cfg();
-        cfg.land.as_mut().unwrap().learn_every = 2;
+        cfg.land.as_mut().unwrap().within = gannet_neural::land::Within { every: 2, goals: 2 };
         let mut l = Learner::new(cfg, None);
-        // Goal 0 whole, then goal 1's frames 0–10, landing at frame 10 (t = 0.4 s).
+        // Goal 0 whole, then goals 1 and 2, frames 0–10, landing at frame 10 (t = 0.4 s).
         let mut frames = land_frames(0);
-        frames.extend(land_frames(1).into_iter().take(11).map(|mut o| {
-            o.land_at_s = Some(0.4);
-            o
-        }));
+        for g in [1, 2] {
+            frames.extend(land_frames(g).into_iter().take(11).map(|mut o| {
+                o.land_at_s = Some(0.4);
+                o
+            }));
+        }
         let mut within = Vec::new();
         let (mut kept, mut last_net) = (None, None);
         for o in frames {
@@ -709,6 +711,10 @@ mod tests {
                 within.push((w.trained_through_goal, w.trained_through_frame));
                 assert_eq!(r.frames as u32, o.frame + 1, "the goal's frames so far");
                 assert_ne!(w.net, last_net, "a retrain");
+                assert!(
+                    l.state.bins.samples().all(|s| s.goal < o.goal),
+                    "a goal's samples are kept only when it is over"
+                );
                 last_net = w.net.clone();
             }
             // A frame taken twice is retrained on once.
@@ -717,14 +723,11 @@ mod tests {
         }
         // Goal 0's frames carry no τd: it is learned only when it is over. Goal 1 is retrained
         // on at frames 2, 4, 6 and 8; frame 10 is its last, at τd, which nothing flies after.
+        // Goal 2 is past the goals learned within.
         let f = |f| (Some(1), Some(f));
         assert_eq!(within, [f(2), f(4), f(6), f(8)]);
         assert_eq!(Some(l.state.bins.len()), kept);
-        assert!(
-            l.state.bins.samples().all(|s| s.goal == 0),
-            "goal 1's samples are kept only when it is over"
-        );
-        assert_eq!(l.state.trained_through_goal, Some(0));
+        assert_eq!(l.state.trained_through_goal, Some(1));
     }
 
     #[test]

@@ -328,6 +328,28 @@ fn fits_at(frames: &[(f64, Xi)], order: usize, at: usize) -> Option<([LocalFit; 
     (fits[2].a0 > 0.0).then_some((fits, now))
 }
 
+/// When a landing run also learns within its goals: on every `every`-th frame (after the
+/// first) of each of its first `goals` goals, the learner retrains on what it has, the goal's
+/// frames so far included, and the controller flies the rest of the goal on those weights.
+/// The learner and the controller must be given the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Within {
+    pub every: u32,
+    pub goals: u32,
+}
+
+impl Within {
+    /// Whether goal `goal` is learned within.
+    pub fn applies(&self, goal: u32) -> bool {
+        self.every > 0 && goal < self.goals
+    }
+
+    /// Whether frame `frame` of goal `goal` is one to retrain on.
+    pub fn at(&self, goal: u32, frame: u32) -> bool {
+        self.applies(goal) && frame > 0 && frame % self.every == 0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
