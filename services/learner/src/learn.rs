@@ -690,6 +690,8 @@ mod tests {
         let mut cfg = land_cfg();
         cfg.land.as_mut().unwrap().within = gannet_neural::land::Within { every: 2, goals: 2 };
         let mut l = Learner::new(cfg, None);
+        // The same learner, learning after each goal only.
+        let mut whole = Learner::new(land_cfg(), None);
         // Goal 0 whole, then goals 1 and 2, frames 0–10, landing at frame 10 (t = 0.4 s).
         let mut frames = land_frames(0);
         for g in [1, 2] {
@@ -704,6 +706,11 @@ mod tests {
             if let Some((g, done)) = l.on_observation(o.clone()) {
                 last_net = l.learn(g, &done).0.net;
                 kept = Some(l.state.bins.len());
+                // The networks learned whole go on as if there were no retrains within.
+                let (g2, done2) = whole.on_observation(o.clone()).unwrap();
+                assert_eq!(last_net, whole.learn(g2, &done2).0.net, "goal {g}");
+            } else {
+                whole.on_observation(o.clone());
             }
             if let Some((w, r)) = l.learn_within() {
                 assert!(w.net.is_some() && r.samples >= kept.unwrap(), "{r:?}");
