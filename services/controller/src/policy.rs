@@ -238,18 +238,13 @@ impl Controller {
         }
     }
 
-    /// Whether the observation changes the weights its goal is flown on: a landing goal's
-    /// frame to retrain on when learning within goals, any goal's first otherwise.
+    /// Whether the observation is a landing goal's frame the learner retrains on, learning
+    /// within goals: the goal is flown on those weights from there.
     fn takes_weights(&self, o: &Observation) -> bool {
-        let goal = self.goals.get(&o.goal);
-        let landing = goal.is_some_and(|g| g.landing.is_some());
-        if landing && self.cfg.within.applies(o.goal) {
+        self.goals.get(&o.goal).is_some_and(|g| {
             // The goal's last frame gets no command, so the learner does not retrain on it.
-            let over = goal.is_some_and(|g| g.verdict(o).is_some());
-            self.cfg.within.at(o.goal, o.frame) && !over
-        } else {
-            o.frame == 0
-        }
+            g.landing.is_some() && self.cfg.within.at(o.goal, o.frame) && g.verdict(o).is_none()
+        })
     }
 
     /// The weights an observation waits for, if any: the ones trained through frame f of its

@@ -425,8 +425,8 @@ impl Learner {
     }
 
     /// Setup II, learning within a goal: when the frame taken in last is one to retrain on
-    /// (every [`LandLearnerConfig::learn_every`] frames of its goal), retrains on the samples
-    /// kept and the goal's frames so far, and returns those weights, trained through that
+    /// ([`LandLearnerConfig::within`]), retrains on the samples kept and the goal's frames so
+    /// far ([`LandLearner::learn_within`]), and returns those weights, trained through that
     /// frame. The goal's samples are kept only when it is over ([`Learner::learn`]): a goal's
     /// last ticks read its constraint with the frames after them.
     pub fn learn_within(&mut self) -> Option<(Weights, Retrain)> {

@@ -146,8 +146,7 @@ pub async fn run(
             .await
             .map_err(|e| LearnerError::Task(e.to_string()))?;
             learner = back;
-            if let Some((w, r)) = within {
-                tracing::debug!(?r, frame = ?w.trained_through_frame, "retrained within the goal");
+            if let Some((w, _)) = within {
                 publish(w).await?;
             }
         }
