@@ -119,7 +119,7 @@ pub struct Tuning {
     /// Setup II: the camera counts as clean while the median of the last 100 goals' depth
     /// signal-to-noise (log10 of how much a tick's change of acceleration moves the depth
     /// feature against the noise, as variances; the learner reads it from each goal's
-    /// frames) is at least this. Seed 1 reads 3.0 at noise level 0, 1.0 at level 3.
+    /// frames) is at least this. Seed 1 reads 2.75 at noise level 0, 1.0 at level 3.
     /// A large value smooths always as --land-smooth says.
     #[arg(long, default_value_t = 1.75)]
     pub land_clean_above: f64,
