@@ -300,30 +300,36 @@ pub fn finish_acceleration(distance: f64, speed: f64, t_left: f64) -> f64 {
     (6.0 * distance - 4.0 * speed * t_left) / (t_left * t_left)
 }
 
+/// A one-joint lander's configuration for tests.
+#[cfg(test)]
+pub(crate) fn test_config(finish_ticks: u32) -> LanderConfig {
+    LanderConfig {
+        land: Land {
+            hand: vec![0],
+            context: vec![],
+            n: 2,
+            window: 3,
+            order: 2,
+        },
+        explore_rad_s2: 0.1,
+        explore_hold_ticks: 5.0,
+        max_rad_s2: 3.0,
+        gain: 1.0,
+        brake_above: 0.6,
+        finish_ticks,
+        end_frames: 10,
+        end_memory: 5.0,
+        seed: 1,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use gannet_schema::{Disc, Scene, Xi};
 
     fn lander(finish_ticks: u32) -> Lander {
-        let mut l = Lander::new(LanderConfig {
-            land: Land {
-                hand: vec![0],
-                context: vec![],
-                n: 2,
-                window: 3,
-                order: 2,
-            },
-            explore_rad_s2: 0.1,
-            explore_hold_ticks: 5.0,
-            max_rad_s2: 3.0,
-            gain: 1.0,
-            brake_above: 0.6,
-            finish_ticks,
-            end_frames: 10,
-            end_memory: 5.0,
-            seed: 1,
-        });
+        let mut l = Lander::new(test_config(finish_ticks));
         let scene = Scene {
             start_joints_rad: vec![0.0],
             target: Disc {

@@ -482,24 +482,7 @@ mod tests {
     /// A landing controller that learns within goals every 4 frames, and the lander it
     /// should behave as (the lockstep loop's), with a landing goal of 12 ticks.
     fn landing() -> (Controller, Lander, impl Fn(u32) -> Goal) {
-        let lander = LanderConfig {
-            land: gannet_neural::Land {
-                hand: vec![0],
-                context: vec![],
-                n: 2,
-                window: 3,
-                order: 2,
-            },
-            explore_rad_s2: 0.1,
-            explore_hold_ticks: 5.0,
-            max_rad_s2: 3.0,
-            gain: 1.0,
-            brake_above: 0.6,
-            finish_ticks: 0,
-            end_frames: 10,
-            end_memory: 5.0,
-            seed: 1,
-        };
+        let lander = crate::land::test_config(0);
         let c = Controller::new(ControllerConfig {
             lander: Some(lander.clone()),
             within: Within { every: 4, goals: 3 },
