@@ -135,10 +135,11 @@ pub struct Tuning {
     /// wait for the learner.
     #[arg(long, default_value_t = 10)]
     pub land_learn_every: u32,
-    /// Setup II: learn within the first this many goals only (--land-learn-every); the
-    /// goals after fly on the weights trained through goal k − 2.
-    #[arg(long, default_value_t = u32::MAX)]
-    pub land_learn_within: u32,
+    /// Setup II: learn within the first this many goals only (--land-learn-every; without
+    /// it, within every goal); the goals after fly on the weights trained through goal k − 2,
+    /// without the waits.
+    #[arg(long)]
+    pub land_learn_within: Option<u32>,
     /// Setup II: brake instead of asking the network while the depth constraint r_z stands
     /// above 1 by more than this (the arm moving away from the object).
     #[arg(long, default_value_t = 0.2)]
@@ -419,7 +420,7 @@ impl Setup {
     pub fn within(&self) -> Within {
         Within {
             every: self.tuning.land_learn_every,
-            goals: self.tuning.land_learn_within,
+            goals: self.tuning.land_learn_within.unwrap_or(u32::MAX),
         }
     }
 
