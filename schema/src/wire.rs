@@ -471,6 +471,75 @@ mod tests {
             decode::<CameraFrame>(&encode(&f)),
             Err(DecodeError::OutOfRange { field: "bits", .. })
         ));
+        let f = CameraFrame {
+            bits: vec![0; CameraFrame::packed_len(16, 16)],
+            land_at_s: Some(f64::INFINITY),
+            ..f
+        };
+        assert!(matches!(
+            decode::<CameraFrame>(&encode(&f)),
+            Err(DecodeError::OutOfRange {
+                field: "land_at_s",
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn a_landing_time_must_be_finite_and_a_frame_trained_through_belongs_to_a_goal() {
+        let obs = Observation {
+            header: header(),
+            goal: 0,
+            step: 0,
+            frame: 0,
+            settled: false,
+            sim_time_s: 0.0,
+            joints_rad: vec![],
+            visible: false,
+            touches_border: false,
+            xi: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 0.0,
+            },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
+            edge: None,
+            land_at_s: Some(f64::NAN),
+        };
+        assert!(matches!(
+            decode::<Observation>(&encode(&obs)),
+            Err(DecodeError::OutOfRange {
+                field: "land_at_s",
+                ..
+            })
+        ));
+        let w = Weights {
+            header: header(),
+            version: 1,
+            trained_through_goal: None,
+            trained_through_frame: Some(10),
+            samples: 0,
+            net: None,
+            step_limit_rad: vec![0.1],
+            setpoint_limit: vec![1.0; 3],
+            cost: 0.0,
+            observations: 0,
+            missed_frames: 0,
+            missed_goals: 0,
+        };
+        assert!(matches!(
+            decode::<Weights>(&encode(&w)),
+            Err(DecodeError::OutOfRange {
+                field: "trained_through_frame",
+                ..
+            })
+        ));
+        let w = Weights {
+            trained_through_goal: Some(3),
+            ..w
+        };
+        assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);
     }
 
     #[test]
