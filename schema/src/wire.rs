@@ -306,9 +306,8 @@ mod tests {
         assert_eq!(decode::<JointCommand>(&bytes).unwrap(), c);
     }
 
-    #[test]
-    fn golden_bytes_of_an_observation() {
-        let obs = Observation {
+    fn observation() -> Observation {
+        Observation {
             header: header(),
             goal: 1,
             step: 0,
@@ -331,7 +330,37 @@ mod tests {
                 area_px: 4.0,
             }),
             land_at_s: Some(2.5),
-        };
+        }
+    }
+
+    fn weights() -> Weights {
+        Weights {
+            header: header(),
+            version: 7,
+            trained_through_goal: Some(3),
+            trained_through_frame: Some(20),
+            samples: 10,
+            net: Some(NetParams {
+                layer_sizes: vec![2, 1],
+                difference_inputs: vec![1],
+                input_mean: vec![0.0; 2],
+                input_scale: vec![1.0; 2],
+                output_mean: vec![0.0],
+                output_scale: vec![1.0],
+                params: vec![0.1, 0.2, 0.3],
+            }),
+            step_limit_rad: vec![0.1],
+            setpoint_limit: vec![10.0, 10.0, 0.01],
+            cost: 0.5,
+            observations: 7,
+            missed_frames: 2,
+            missed_goals: 0,
+        }
+    }
+
+    #[test]
+    fn golden_bytes_of_an_observation() {
+        let obs = observation();
         let want: Vec<u8> = [
             vec![4, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
@@ -365,28 +394,7 @@ mod tests {
     fn round_trips() {
         let c = command();
         assert_eq!(decode::<JointCommand>(&encode(&c)).unwrap(), c);
-        let w = Weights {
-            header: header(),
-            version: 7,
-            trained_through_goal: Some(3),
-            trained_through_frame: Some(20),
-            samples: 10,
-            net: Some(NetParams {
-                layer_sizes: vec![2, 1],
-                difference_inputs: vec![1],
-                input_mean: vec![0.0; 2],
-                input_scale: vec![1.0; 2],
-                output_mean: vec![0.0],
-                output_scale: vec![1.0],
-                params: vec![0.1, 0.2, 0.3],
-            }),
-            step_limit_rad: vec![0.1],
-            setpoint_limit: vec![10.0, 10.0, 0.01],
-            cost: 0.5,
-            observations: 7,
-            missed_frames: 2,
-            missed_goals: 0,
-        };
+        let w = weights();
         assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);
         let f = CameraFrame {
             header: header(),
@@ -488,24 +496,8 @@ mod tests {
     #[test]
     fn a_landing_time_must_be_finite_and_a_frame_trained_through_belongs_to_a_goal() {
         let obs = Observation {
-            header: header(),
-            goal: 0,
-            step: 0,
-            frame: 0,
-            settled: false,
-            sim_time_s: 0.0,
-            joints_rad: vec![],
-            visible: false,
-            touches_border: false,
-            xi: Xi {
-                x_px: 0.0,
-                y_px: 0.0,
-                area_px: 0.0,
-            },
-            velocities_rad_s: vec![],
-            accelerations_rad_s2: vec![],
-            edge: None,
             land_at_s: Some(f64::NAN),
+            ..observation()
         };
         assert!(matches!(
             decode::<Observation>(&encode(&obs)),
@@ -515,18 +507,8 @@ mod tests {
             })
         ));
         let w = Weights {
-            header: header(),
-            version: 1,
             trained_through_goal: None,
-            trained_through_frame: Some(10),
-            samples: 0,
-            net: None,
-            step_limit_rad: vec![0.1],
-            setpoint_limit: vec![1.0; 3],
-            cost: 0.0,
-            observations: 0,
-            missed_frames: 0,
-            missed_goals: 0,
+            ..weights()
         };
         assert!(matches!(
             decode::<Weights>(&encode(&w)),

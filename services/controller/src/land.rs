@@ -323,26 +323,32 @@ pub(crate) fn test_config(finish_ticks: u32) -> LanderConfig {
     }
 }
 
+/// A landing goal for tests: `ticks` ticks of 40 ms, a disc 2 cm in radius.
+#[cfg(test)]
+pub(crate) fn test_goal(index: u32, ticks: u32) -> Goal {
+    let scene = gannet_schema::Scene {
+        start_joints_rad: vec![0.0],
+        target: gannet_schema::Disc {
+            centre_in_world_m: [0.5, 0.0, 0.0],
+            radius_m: 0.02,
+        },
+        camera_rotation_rad: 0.0,
+        noise_centroid_px: 0.0,
+        noise_area_frac: 0.0,
+        noise_seed: 0,
+    };
+    Goal::landing(index, ticks, 0.04 * f64::from(ticks), scene)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gannet_schema::{Disc, Scene, Xi};
+    use gannet_schema::Xi;
 
     fn lander(finish_ticks: u32) -> Lander {
         let mut l = Lander::new(test_config(finish_ticks));
-        let scene = Scene {
-            start_joints_rad: vec![0.0],
-            target: Disc {
-                centre_in_world_m: [0.5, 0.0, 0.0],
-                radius_m: 0.02,
-            },
-            camera_rotation_rad: 0.0,
-            noise_centroid_px: 0.0,
-            noise_area_frac: 0.0,
-            noise_seed: 0,
-        };
         // Ten 40 ms ticks.
-        l.on_goal(Goal::landing(0, 10, 0.4, scene));
+        l.on_goal(test_goal(0, 10));
         l
     }
 

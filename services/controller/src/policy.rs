@@ -488,18 +488,7 @@ mod tests {
             within: Within { every: 4, goals: 3 },
             ..cfg()
         });
-        let scene = gannet_schema::Scene {
-            start_joints_rad: vec![0.0; 6],
-            target: gannet_schema::Disc {
-                centre_in_world_m: [0.5, 0.0, 0.0],
-                radius_m: 0.02,
-            },
-            camera_rotation_rad: 0.0,
-            noise_centroid_px: 0.0,
-            noise_area_frac: 0.0,
-            noise_seed: 0,
-        };
-        let goal = move |i| Goal::landing(i, 12, 0.48, scene.clone());
+        let goal = |i| crate::land::test_goal(i, 12);
         (c, Lander::new(lander), goal)
     }
 
