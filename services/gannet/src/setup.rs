@@ -123,6 +123,10 @@ pub struct Tuning {
     /// A large value smooths always as --land-smooth says.
     #[arg(long, default_value_t = 1.75)]
     pub land_clean_above: f64,
+    /// Setup II: conjugate-gradient iterations per retrain while the camera reads clean (see
+    /// --land-clean-above); --train-iters otherwise.
+    #[arg(long, default_value_t = 80)]
+    pub land_train_iters_clean: u64,
     /// Setup II: the learner also learns each tick in hindsight as one of the landing whose
     /// τd it suited (met the depth constraint exactly), if that τd lies at most this many
     /// goal durations ahead (0: not).
@@ -483,6 +487,7 @@ impl Setup {
                 decay_samples: t.decay_samples,
                 ..TrainConfig::default()
             },
+            train_clean_iters: t.land_train_iters_clean,
             smooth: t.land_smooth,
             smooth_clean: t.land_smooth_clean,
             clean_above: t.land_clean_above,

@@ -8,7 +8,7 @@
 //! through its edge circle, and a frame with no view gives no sample.
 //!
 //! r[i] is read from a fit centred on frame i, as wide as the camera's noise asks
-//! ([`LandLearner::smoothing`]), and each tick is learned a second time in hindsight, as a
+//! ([`LandLearner::reads_clean`]), and each tick is learned a second time in hindsight, as a
 //! tick of the landing whose τd it met in depth ([`LandLearnerConfig::relabel`]).
 
 use gannet_neural::land::{depth_signal_to_noise, landing_view, Within};
@@ -29,6 +29,10 @@ pub struct LandLearnerConfig {
     /// Samples kept (the least recently filled bin goes first).
     pub max_samples: usize,
     pub train: TrainConfig,
+    /// Conjugate-gradient iterations of a retrain while the camera reads clean (see
+    /// [`LandLearnerConfig::clean_above`]); `train.max_iters` otherwise. Without noise to
+    /// fit, longer training lands closer; with noise it fits the noise.
+    pub train_clean_iters: u64,
     /// The constraint a tick achieved (the sample's r[i]) comes from a fit centred on its
     /// frame, over this many views either side: the learner has the frames after it too,
     /// and a centred fit sees through noise that the controller's fit at the newest frame
@@ -93,10 +97,12 @@ impl LandLearner {
         self.net = Some(net);
     }
 
-    /// How many views either side the centred fit of a goal with `frames` spans: the goal's
-    /// depth signal-to-noise joins `camera` (the latest goals', kept in the learner's saved
-    /// state), and their median says whether the camera is clean.
-    pub fn smoothing(&self, camera: &mut Vec<f64>, frames: &[Observation]) -> usize {
+    /// Whether the camera reads clean with a goal of `frames`: the goal's depth
+    /// signal-to-noise joins `camera` (the latest goals', kept in the learner's saved state),
+    /// and their median says. A clean camera's samples are fitted over fewer views
+    /// ([`LandLearnerConfig::smooth_clean`]) and trained on longer
+    /// ([`LandLearnerConfig::train_clean_iters`]).
+    pub fn reads_clean(&self, camera: &mut Vec<f64>, frames: &[Observation]) -> bool {
         let views: Vec<(f64, Xi)> = seen_of(frames).into_iter().map(|(_, v)| v).collect();
         if let Some(snr) = depth_signal_to_noise(&views) {
             camera.push(snr);
@@ -113,6 +119,11 @@ impl LandLearner {
             goals = camera.len(),
             "landing learner: camera reading (log10 SNR)"
         );
+        clean
+    }
+
+    /// How many views either side the centred fit spans with the camera `clean` or not.
+    pub fn smoothing(&self, clean: bool) -> usize {
         if clean {
             self.cfg.smooth_clean
         } else {
@@ -224,7 +235,8 @@ impl LandLearner {
         frames: &[Observation],
         tau_d: f64,
     ) -> Option<&Mlp> {
-        let smooth = self.smoothing(camera, frames);
+        let clean = self.reads_clean(camera, frames);
+        let smooth = self.smoothing(clean);
         for (input, output) in self.samples_of(frames, tau_d, smooth) {
             let key = input.clone();
             bins.insert(
@@ -255,7 +267,11 @@ impl LandLearner {
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
-        train(&mut net, &x, &t, &self.cfg.train);
+        let mut cfg = self.cfg.train.clone();
+        if clean {
+            cfg.max_iters = self.cfg.train_clean_iters;
+        }
+        train(&mut net, &x, &t, &cfg);
         self.retrains += 1;
         self.net = Some(net);
         self.net.as_ref()
@@ -296,6 +312,7 @@ mod tests {
             bins: vec![],
             max_samples: 100,
             train: TrainConfig::default(),
+            train_clean_iters: TrainConfig::default().max_iters,
             smooth: 3,
             smooth_clean: 1,
             clean_above: 2.0,
@@ -378,23 +395,23 @@ mod tests {
         let (clean, noisy) = (approach(0.0), approach(0.01));
         let mut camera = Vec::new();
         // One goal decides alone: exact frames are clean, noisy ones are not.
-        assert_eq!(l.smoothing(&mut camera, &clean), 1);
+        assert_eq!(l.reads_clean(&mut camera, &clean), true);
         assert!(camera[0] >= 5.0, "{camera:?}");
         camera.clear();
-        assert_eq!(l.smoothing(&mut camera, &noisy), 3);
+        assert_eq!(l.reads_clean(&mut camera, &noisy), false);
         assert!(camera[0] < 2.0, "{camera:?}");
         // After 60 noisy goals, clean ones are smoothed as noisy until they are the latest
         // goals' majority; the record keeps only the latest goals.
         let mut camera = vec![camera[0]; 60];
         let switched = (1..=CAMERA_GOALS)
-            .find(|_| l.smoothing(&mut camera, &clean) == 1)
+            .find(|_| l.reads_clean(&mut camera, &clean))
             .unwrap();
         // The 50th: the latest 100 are then 50 noisy and 50 clean, and the median of an even
         // count is the upper middle one.
         assert_eq!(CAMERA_GOALS, 100);
         assert_eq!(switched, 50);
         for _ in 0..200 {
-            l.smoothing(&mut camera, &clean);
+            l.reads_clean(&mut camera, &clean);
         }
         assert_eq!(camera.len(), CAMERA_GOALS);
         // Frames without the object say nothing and leave the record as it is.
@@ -402,8 +419,42 @@ mod tests {
         for o in &mut blind {
             o.visible = false;
         }
-        assert_eq!(l.smoothing(&mut camera, &blind), 1);
+        assert_eq!(l.reads_clean(&mut camera, &blind), true);
         assert_eq!(camera.len(), CAMERA_GOALS);
+    }
+
+    #[test]
+    fn a_clean_camera_trains_longer_and_a_noisy_one_as_configured() {
+        // The same goal learned by a learner that trains a clean camera's retrains 30
+        // iterations longer and by one that does not: the networks differ exactly when the
+        // camera reads clean.
+        let net_of = |extra: u64, frames: &[Observation]| {
+            let mut l = learner();
+            l.cfg.train.max_iters = 5;
+            l.cfg.train_clean_iters = 5 + extra;
+            // A bin per tick, by the time left.
+            l.cfg.bins = vec![BinAxis {
+                input: 6,
+                lo: 0.0,
+                hi: 1.6,
+                parts: 40,
+                log: false,
+            }];
+            let (mut bins, mut camera) = (l.new_bins(), vec![]);
+            l.learn(&mut bins, &mut camera, 0, frames, 1.6)
+                .cloned()
+                .unwrap()
+        };
+        let varied = |mut frames: Vec<Observation>| {
+            for (k, o) in frames.iter_mut().enumerate() {
+                o.accelerations_rad_s2 = vec![(0.7 * k as f64).sin()];
+                o.velocities_rad_s = vec![1.0 + 0.1 * (0.3 * k as f64).cos()];
+            }
+            frames
+        };
+        let (clean, noisy) = (varied(approach(0.0)), varied(approach(0.01)));
+        assert_ne!(net_of(0, &clean).params, net_of(30, &clean).params);
+        assert_eq!(net_of(0, &noisy).params, net_of(30, &noisy).params);
     }
 
     #[test]

@@ -93,7 +93,7 @@ pub struct LearnerState {
     /// Goals in a row whose samples surprised the network.
     pub surprised_in_a_row: u32,
     /// Setup II: the latest goals' depth signal-to-noise, which says how much the samples
-    /// are smoothed (see [`LandLearner::smoothing`]).
+    /// are smoothed and trained (see [`LandLearner::reads_clean`]).
     pub camera_snr: Vec<f64>,
 }
 
@@ -657,6 +657,7 @@ mod tests {
                     max_iters: 3,
                     ..TrainConfig::default()
                 },
+                train_clean_iters: 3,
                 smooth: 0,
                 smooth_clean: 0,
                 clean_above: 2.0,
