@@ -28,7 +28,8 @@ pub struct Tuning {
     /// Hidden units of the network.
     #[arg(long, default_value_t = 40)]
     pub hidden: usize,
-    /// Conjugate-gradient iterations per retrain (after every goal).
+    /// Conjugate-gradient iterations per retrain (after every goal; in Setup II while the
+    /// camera reads noisy, see --land-train-iters-clean).
     #[arg(long, default_value_t = 25)]
     pub train_iters: u64,
     /// Size of the random moves before any weights exist, radians per joint.

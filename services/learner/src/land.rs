@@ -267,7 +267,7 @@ impl LandLearner {
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
-        let mut cfg = self.cfg.train.clone();
+        let mut cfg = self.cfg.train;
         if clean {
             cfg.max_iters = self.cfg.train_clean_iters;
         }
@@ -395,10 +395,10 @@ mod tests {
         let (clean, noisy) = (approach(0.0), approach(0.01));
         let mut camera = Vec::new();
         // One goal decides alone: exact frames are clean, noisy ones are not.
-        assert_eq!(l.reads_clean(&mut camera, &clean), true);
+        assert!(l.reads_clean(&mut camera, &clean));
         assert!(camera[0] >= 5.0, "{camera:?}");
         camera.clear();
-        assert_eq!(l.reads_clean(&mut camera, &noisy), false);
+        assert!(!l.reads_clean(&mut camera, &noisy));
         assert!(camera[0] < 2.0, "{camera:?}");
         // After 60 noisy goals, clean ones are smoothed as noisy until they are the latest
         // goals' majority; the record keeps only the latest goals.
@@ -419,7 +419,7 @@ mod tests {
         for o in &mut blind {
             o.visible = false;
         }
-        assert_eq!(l.reads_clean(&mut camera, &blind), true);
+        assert!(l.reads_clean(&mut camera, &blind));
         assert_eq!(camera.len(), CAMERA_GOALS);
     }
 
