@@ -394,6 +394,8 @@ mod tests {
         let l = learner();
         let (clean, noisy) = (approach(0.0), approach(0.01));
         let mut camera = Vec::new();
+        // A clean camera's fit spans `smooth_clean` views either side, a noisy one's `smooth`.
+        assert_eq!((l.smoothing(true), l.smoothing(false)), (1, 3));
         // One goal decides alone: exact frames are clean, noisy ones are not.
         assert!(l.reads_clean(&mut camera, &clean));
         assert!(camera[0] >= 5.0, "{camera:?}");
