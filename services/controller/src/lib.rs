@@ -8,7 +8,9 @@
 //! and never reads ground truth. The service ([`run`]) wires it to the bus and watches the
 //! learner's liveliness: with no learner alive for `learner_grace_s` (it never came, or it
 //! died) the loop goes on with the newest weights held instead of waiting; when a learner is
-//! back, goals wait for their lagged weights again.
+//! back, goals wait for their lagged weights again. A learner that is alive but sends none of
+//! the weights an observation waits for in `learner_stall_s` (one given another
+//! `--land-learn-every`) is warned of and treated as gone until its liveliness changes.
 
 pub mod land;
 pub mod policy;
@@ -28,8 +30,12 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     let out = bus.publisher::<JointCommand>(&keys.command()).await?;
     let mut learner = bus.presence(&keys.alive("learner")).await?;
     let _alive = bus.alive().await?;
-    let grace = std::time::Duration::from_secs_f64(cfg.learner_grace_s.max(0.0));
+    let grace = patience(cfg.learner_grace_s);
+    let stall = patience(cfg.learner_stall_s);
+    let every = cfg.within.every;
     let mut ctl = Controller::new(cfg);
+    // The weights an observation waits for with a learner alive, and since when.
+    let mut awaited: Option<((u32, Option<u32>), tokio::time::Instant)> = None;
     // No learner seen yet: wait for one this long.
     let mut give_up = Some(tokio::time::Instant::now() + grace);
     // A controller that starts late asks for the learner's latest weights at once.
@@ -77,6 +83,21 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
                 );
                 ctl.set_learner_present(false)
             }
+            _ = tokio::time::sleep_until(awaited.map_or_else(tokio::time::Instant::now, |(_, t)| t + stall)), if awaited.is_some() && give_up.is_none() => {
+                let ((goal, frame), _) = awaited.take().expect("guarded");
+                tracing::warn!(
+                    goal,
+                    frame,
+                    "the learner is alive but sent no weights trained through this goal (and \
+                     frame) in {stall:?}: is it given the same --land-learn-every ({every}) and \
+                     --land-learn-within as this controller? Going on with the newest weights held"
+                );
+                ctl.set_learner_present(false)
+            }
+        };
+        awaited = match (ctl.awaited(), awaited) {
+            (Some(a), Some((b, since))) if a == b => Some((b, since)),
+            (a, _) => a.map(|a| (a, tokio::time::Instant::now())),
         };
         for mut c in cmds {
             c.header = bus.header();
@@ -84,4 +105,10 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
         }
     }
     Ok(())
+}
+
+/// A patience in seconds as a duration: none for NaN or less, about ten years for infinity.
+fn patience(s: f64) -> std::time::Duration {
+    let s = if s.is_nan() { 0.0 } else { s.clamp(0.0, 3.0e8) };
+    std::time::Duration::from_secs_f64(s)
 }

@@ -37,6 +37,11 @@ pub struct ControllerConfig {
     /// it went), the controller stops waiting for the weights of goal k − lag and goes on with
     /// the newest it holds.
     pub learner_grace_s: f64,
+    /// The service's patience with a learner that is alive but sends no weights an
+    /// observation waits for: after this long it warns and goes on with the newest weights
+    /// held (as without a learner), so a learner given other settings (`--land-learn-every`)
+    /// cannot hang the loop.
+    pub learner_stall_s: f64,
     /// Setup II: landing goals are flown by a [`Lander`] with this configuration, on every
     /// frame (not only settled ones), with weights shaped for [`LanderConfig::land`].
     pub lander: Option<LanderConfig>,
@@ -106,6 +111,17 @@ impl Controller {
     pub fn set_learner_present(&mut self, present: bool) -> Vec<JointCommand> {
         self.wait_for_learner = present;
         self.drain()
+    }
+
+    /// The weights the oldest waiting observation waits for, if it waits for weights (not
+    /// for its goal): trained through (goal, frame), the frame `None` for a whole goal.
+    pub fn awaited(&self) -> Option<(u32, Option<u32>)> {
+        let o = self.pending.front()?;
+        if !self.goals.contains_key(&o.goal) || !matches!(self.ready(o), Readiness::Wait) {
+            return None;
+        }
+        let (goal, frame) = self.needs(o)??;
+        Some((goal, (frame != WHOLE).then_some(frame)))
     }
 
     /// Version of the newest weights accepted.
@@ -387,6 +403,7 @@ mod tests {
             seed: 1,
             weights_lag: 2,
             learner_grace_s: 5.0,
+            learner_stall_s: 30.0,
             lander: None,
             within: Within { every: 0, goals: 0 },
         }
@@ -534,8 +551,11 @@ mod tests {
             assert_eq!(Some(cmds[0].values.clone()), want);
         }
         // Frame 4 waits for the weights trained through it, then flies on them.
+        assert_eq!(c.awaited(), None, "nothing waits");
         assert!(c.on_observation(landing_obs(0, 4)).is_empty());
+        assert_eq!(c.awaited(), Some((0, Some(4))));
         let cmds = c.on_weights(within(1, 0, Some(4), &nets[0])).unwrap();
+        assert_eq!(c.awaited(), None);
         lander.set_network(Some(nets[0].clone()));
         let want = lander.on_observation(&landing_obs(0, 4)).unwrap().0.values;
         assert_eq!(cmds.len(), 1);
@@ -583,7 +603,9 @@ mod tests {
             c.on_observation(obs(9, 0)).is_empty(),
             "goal 9 waits for the weights of goal 7 while a learner is there"
         );
+        assert_eq!(c.awaited(), Some((7, None)), "the whole of goal 7");
         let cmds = c.set_learner_present(false);
+        assert_eq!(c.awaited(), None);
         assert_eq!(cmds.len(), 1, "the learner went: the waiting step goes on");
         let mut want = net.eval(&c.cfg.reach.input(
             &obs(9, 0).xi,
@@ -597,8 +619,11 @@ mod tests {
         );
         // Back again: the next goal waits for its weights once more.
         assert!(c.set_learner_present(true).is_empty());
-        c.on_goal(goal(10));
+        // An observation of a goal not yet known waits for its goal, not for weights.
         assert!(c.on_observation(obs(10, 0)).is_empty());
+        assert_eq!(c.awaited(), None);
+        assert!(c.on_goal(goal(10)).is_empty(), "and then for its weights");
+        assert_eq!(c.awaited(), Some((8, None)));
     }
 
     #[test]

@@ -163,6 +163,11 @@ pub struct Tuning {
     /// it went) before it goes on with the newest weights it holds.
     #[arg(long, default_value_t = 5.0)]
     pub learner_grace: f64,
+    /// Seconds the controller waits for weights from a learner that is alive but sends none
+    /// of those awaited (one given another --land-learn-every, say) before it warns and goes
+    /// on with the newest weights it holds.
+    #[arg(long, default_value_t = 30.0)]
+    pub learner_stall: f64,
     /// Observations vision keeps for a learner that restarts or briefly loses the network
     /// (≈ 100 bytes each; 50000 cover ~15 s of the loop at full speed).
     #[arg(long, default_value_t = 50_000)]
@@ -245,6 +250,9 @@ impl Setup {
         if !(tuning.learner_grace >= 0.0) {
             bail!("--learner-grace must be zero or more seconds");
         }
+        if !(tuning.learner_stall > 0.0) {
+            bail!("--learner-stall must be more than zero seconds (inf: wait for ever)");
+        }
         if tuning.observation_cache == 0 {
             bail!("--observation-cache must be at least 1");
         }
@@ -310,6 +318,7 @@ impl Setup {
             seed: self.seed,
             weights_lag: 2,
             learner_grace_s: self.tuning.learner_grace,
+            learner_stall_s: self.tuning.learner_stall,
             lander: None,
             within: Within { every: 0, goals: 0 },
         }

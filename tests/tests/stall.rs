@@ -1,0 +1,87 @@
+//! A learner that is alive but sends none of the weights the controller waits for (one given
+//! other settings, say) does not hang the loop: after `--learner-stall` the controller goes on
+//! with the newest weights it holds.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::time::{Duration, Instant};
+
+use gannet::setup::ControllerArg;
+use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
+use gannet_schema::{Goal, JointCommand, Observation, Xi};
+use gannet_tests::setup;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
+    let s = setup("deploy/robots/oscar6.urdf", 3);
+    let port = free_port().unwrap();
+    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap())
+        .await
+        .unwrap();
+    let client = ZenohOptions::loopback_client(port);
+    let (stop, stopped) = shutdown();
+    // The "learner": alive, and silent.
+    let learner = Bus::open(&client, &s.robot, "learner").await.unwrap();
+    let _token = learner.alive().await.unwrap();
+
+    let tester = Bus::open(&client, &s.robot, "experiment").await.unwrap();
+    let keys = tester.keys().clone();
+    let mut cmds = tester
+        .subscribe::<JointCommand>(&keys.command())
+        .await
+        .unwrap();
+    let goals = tester.publisher::<Goal>(&keys.goal()).await.unwrap();
+    let obs = tester
+        .publisher::<Observation>(&keys.observation())
+        .await
+        .unwrap();
+    let mut cfg = s.controller(ControllerArg::Learned);
+    let stall = 1.5;
+    cfg.learner_stall_s = stall;
+    let ctl_bus = Bus::open(&client, &s.robot, "controller").await.unwrap();
+    let ctl = tokio::spawn(gannet_controller::run(ctl_bus, cfg, stopped.clone()));
+    tokio::time::sleep(Duration::from_millis(500)).await;
+
+    // Goal 4 waits for the weights trained through goal 2, which never come.
+    let mut goal = s.experiment(5, 100, 0.0).start().unwrap();
+    goal.index = 4;
+    goals.put(&goal).await.unwrap();
+    let scene = goal.scene.clone().unwrap();
+    let asked = Instant::now();
+    obs.put(&Observation {
+        header: tester.header(),
+        goal: 4,
+        step: 0,
+        frame: 0,
+        settled: true,
+        sim_time_s: 0.0,
+        joints_rad: scene.start_joints_rad.clone(),
+        visible: true,
+        touches_border: false,
+        xi: Xi {
+            x_px: 30.0,
+            y_px: -20.0,
+            area_px: 900.0,
+        },
+        velocities_rad_s: vec![],
+        accelerations_rad_s2: vec![],
+        edge: None,
+        land_at_s: None,
+    })
+    .await
+    .unwrap();
+    let c = tokio::time::timeout(Duration::from_secs(30), cmds.recv())
+        .await
+        .expect("the controller went on after the stall time")
+        .unwrap();
+    let waited = asked.elapsed().as_secs_f64();
+    assert_eq!((c.goal, c.step), (4, 1));
+    // The timer cannot fire early; a late one is only a busy machine.
+    assert!(
+        waited >= 0.9 * stall,
+        "it waited {waited:.2} s, not {stall} s"
+    );
+    stop.fire();
+    ctl.await.unwrap().unwrap();
+    router.close().await.unwrap();
+}
