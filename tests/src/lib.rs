@@ -27,3 +27,36 @@ pub fn setup(urdf: &str, seed: u64) -> Setup {
     std::env::set_current_dir(root()).expect("workspace root");
     Setup::load(&root().join(urdf), None, seed, default_tuning()).expect("robot loads")
 }
+
+/// A goal's first settled observation, the object seen off-centre at its start joints: what a
+/// test hands a controller to see whether (and when) it commands.
+pub fn first_observation(
+    header: gannet_schema::Header,
+    goal: &gannet_schema::Goal,
+) -> gannet_schema::Observation {
+    let joints_rad = goal
+        .scene
+        .as_ref()
+        .map(|s| s.start_joints_rad.clone())
+        .unwrap_or_default();
+    gannet_schema::Observation {
+        header,
+        goal: goal.index,
+        step: 0,
+        frame: 0,
+        settled: true,
+        sim_time_s: 0.0,
+        joints_rad,
+        visible: true,
+        touches_border: false,
+        xi: gannet_schema::Xi {
+            x_px: 30.0,
+            y_px: -20.0,
+            area_px: 900.0,
+        },
+        velocities_rad_s: vec![],
+        accelerations_rad_s2: vec![],
+        edge: None,
+        land_at_s: None,
+    }
+}

@@ -8,8 +8,8 @@ use std::time::Duration;
 use gannet::setup::ControllerArg;
 use gannet::up::run_over_zenoh;
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
-use gannet_schema::{Goal, JointCommand, Observation, Xi};
-use gannet_tests::setup;
+use gannet_schema::{Goal, JointCommand, Observation};
+use gannet_tests::{first_observation, setup};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_late_controller_gets_the_latest_weights_at_once() {
@@ -69,29 +69,9 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     let mut goal = s.experiment(5, 100, 0.0).start().unwrap();
     goal.index = 4;
     goals.put(&goal).await.unwrap();
-    let scene = goal.scene.clone().unwrap();
-    obs.put(&Observation {
-        header: tester.header(),
-        goal: 4,
-        step: 0,
-        frame: 0,
-        settled: true,
-        sim_time_s: 0.0,
-        joints_rad: scene.start_joints_rad.clone(),
-        visible: true,
-        touches_border: false,
-        xi: Xi {
-            x_px: 30.0,
-            y_px: -20.0,
-            area_px: 900.0,
-        },
-        velocities_rad_s: vec![],
-        accelerations_rad_s2: vec![],
-        edge: None,
-        land_at_s: None,
-    })
-    .await
-    .unwrap();
+    obs.put(&first_observation(tester.header(), &goal))
+        .await
+        .unwrap();
     let c = tokio::time::timeout(Duration::from_secs(10), cmds.recv())
         .await
         .expect("the late controller commanded: it had the weights")

@@ -8,8 +8,8 @@ use std::time::{Duration, Instant};
 
 use gannet::setup::ControllerArg;
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
-use gannet_schema::{Goal, JointCommand, Observation, Xi};
-use gannet_tests::setup;
+use gannet_schema::{Goal, JointCommand, Observation};
+use gannet_tests::{first_observation, setup};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
@@ -46,30 +46,10 @@ async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
     let mut goal = s.experiment(5, 100, 0.0).start().unwrap();
     goal.index = 4;
     goals.put(&goal).await.unwrap();
-    let scene = goal.scene.clone().unwrap();
     let asked = Instant::now();
-    obs.put(&Observation {
-        header: tester.header(),
-        goal: 4,
-        step: 0,
-        frame: 0,
-        settled: true,
-        sim_time_s: 0.0,
-        joints_rad: scene.start_joints_rad.clone(),
-        visible: true,
-        touches_border: false,
-        xi: Xi {
-            x_px: 30.0,
-            y_px: -20.0,
-            area_px: 900.0,
-        },
-        velocities_rad_s: vec![],
-        accelerations_rad_s2: vec![],
-        edge: None,
-        land_at_s: None,
-    })
-    .await
-    .unwrap();
+    obs.put(&first_observation(tester.header(), &goal))
+        .await
+        .unwrap();
     let c = tokio::time::timeout(Duration::from_secs(30), cmds.recv())
         .await
         .expect("the controller went on after the stall time")
