@@ -60,3 +60,28 @@ pub fn first_observation(
         land_at_s: None,
     }
 }
+
+/// A test's seat on the bus in the experiment's place: it hears the controller's commands
+/// and puts goals and observations.
+#[allow(missing_debug_implementations)] // the bus's publishers and subscribers are not Debug
+pub struct Experimenter {
+    pub bus: gannet_bus::Bus,
+    pub cmds: gannet_bus::Subscriber<gannet_schema::JointCommand>,
+    pub goals: gannet_bus::Publisher<gannet_schema::Goal>,
+    pub obs: gannet_bus::Publisher<gannet_schema::Observation>,
+}
+
+impl Experimenter {
+    pub async fn open(client: &gannet_bus::ZenohOptions, robot: &str) -> Self {
+        let bus = gannet_bus::Bus::open(client, robot, "experiment")
+            .await
+            .expect("bus opens");
+        let keys = bus.keys().clone();
+        Self {
+            cmds: bus.subscribe(&keys.command()).await.expect("subscribes"),
+            goals: bus.publisher(&keys.goal()).await.expect("publishes"),
+            obs: bus.publisher(&keys.observation()).await.expect("publishes"),
+            bus,
+        }
+    }
+}

@@ -8,8 +8,7 @@ use std::time::Duration;
 use gannet::setup::ControllerArg;
 use gannet::up::run_over_zenoh;
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
-use gannet_schema::{Goal, JointCommand, Observation};
-use gannet_tests::{first_observation, setup};
+use gannet_tests::{first_observation, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_late_controller_gets_the_latest_weights_at_once() {
@@ -46,17 +45,12 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     // The learner resumes and publishes its weights before any controller exists.
     tokio::time::sleep(Duration::from_millis(800)).await;
 
-    let tester = Bus::open(&client, &s.robot, "experiment").await.unwrap();
-    let keys = tester.keys().clone();
-    let mut cmds = tester
-        .subscribe::<JointCommand>(&keys.command())
-        .await
-        .unwrap();
-    let goals = tester.publisher::<Goal>(&keys.goal()).await.unwrap();
-    let obs = tester
-        .publisher::<Observation>(&keys.observation())
-        .await
-        .unwrap();
+    let Experimenter {
+        bus: tester,
+        mut cmds,
+        goals,
+        obs,
+    } = Experimenter::open(&client, &s.robot).await;
     let ctl_bus = Bus::open(&client, &s.robot, "controller").await.unwrap();
     let ctl = tokio::spawn(gannet_controller::run(
         ctl_bus,

@@ -8,8 +8,7 @@ use std::time::{Duration, Instant};
 
 use gannet::setup::ControllerArg;
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
-use gannet_schema::{Goal, JointCommand, Observation};
-use gannet_tests::{first_observation, setup};
+use gannet_tests::{first_observation, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
@@ -24,17 +23,12 @@ async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
     let learner = Bus::open(&client, &s.robot, "learner").await.unwrap();
     let _token = learner.alive().await.unwrap();
 
-    let tester = Bus::open(&client, &s.robot, "experiment").await.unwrap();
-    let keys = tester.keys().clone();
-    let mut cmds = tester
-        .subscribe::<JointCommand>(&keys.command())
-        .await
-        .unwrap();
-    let goals = tester.publisher::<Goal>(&keys.goal()).await.unwrap();
-    let obs = tester
-        .publisher::<Observation>(&keys.observation())
-        .await
-        .unwrap();
+    let Experimenter {
+        bus: tester,
+        mut cmds,
+        goals,
+        obs,
+    } = Experimenter::open(&client, &s.robot).await;
     let mut cfg = s.controller(ControllerArg::Learned);
     let stall = 1.5;
     cfg.learner_stall_s = stall;
