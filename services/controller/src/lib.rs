@@ -112,3 +112,20 @@ fn patience(s: f64) -> std::time::Duration {
     let s = if s.is_nan() { 0.0 } else { s.clamp(0.0, 3.0e8) };
     std::time::Duration::from_secs_f64(s)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::patience;
+    use std::time::Duration;
+
+    #[test]
+    fn a_patience_is_a_duration_for_any_number() {
+        assert_eq!(patience(1.5), Duration::from_millis(1500));
+        assert_eq!(patience(-2.0), Duration::ZERO);
+        assert_eq!(patience(f64::NAN), Duration::ZERO);
+        // Infinite: about ten years, and a deadline that far off can still be computed.
+        let forever = patience(f64::INFINITY);
+        assert!(forever >= Duration::from_secs(300_000_000), "{forever:?}");
+        assert!(tokio::time::Instant::now().checked_add(forever).is_some());
+    }
+}

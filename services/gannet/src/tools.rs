@@ -133,8 +133,8 @@ pub struct Every {
 
 impl Every {
     fn check(&self) -> Result<()> {
-        if !(self.window > 0.0) {
-            anyhow::bail!("--window must be positive");
+        if !(self.window > 0.0 && self.window.is_finite()) {
+            anyhow::bail!("--window must be a positive, finite number of seconds");
         }
         Ok(())
     }
@@ -306,4 +306,22 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
     }
     session.close().await.map_err(|e| anyhow!("{e}"))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_report_window_must_be_a_positive_finite_time() {
+        let every = |window| Every {
+            window,
+            duration: None,
+        };
+        assert!(every(0.5).check().is_ok());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = every(bad).check().unwrap_err().to_string();
+            assert!(e.contains("--window"), "{bad}: {e}");
+        }
+    }
 }
