@@ -85,3 +85,14 @@ impl Experimenter {
         }
     }
 }
+
+/// A Zenoh router on a free loopback port, and the options of a client of it (no multicast
+/// scouting, so parallel tests never find each other).
+pub async fn loopback_router() -> (zenoh::Session, gannet_bus::ZenohOptions) {
+    let port = gannet_bus::free_port().expect("a free port");
+    let config = gannet_bus::ZenohOptions::loopback_router(port)
+        .to_config()
+        .expect("router config");
+    let router = zenoh::open(config).await.expect("router opens");
+    (router, gannet_bus::ZenohOptions::loopback_client(port))
+}

@@ -5,16 +5,13 @@
 
 use std::time::Duration;
 
-use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
+use gannet_bus::{shutdown, Bus};
 use gannet_schema::{encode, CameraFrame, Header, Observation};
+use gannet_tests::loopback_router;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_service_survives_undecodable_payloads() {
-    let port = free_port().unwrap();
-    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap())
-        .await
-        .unwrap();
-    let client = ZenohOptions::loopback_client(port);
+    let (router, client) = loopback_router().await;
     let vision = Bus::open(&client, "testbot", "vision").await.unwrap();
     let tester = Bus::open(&client, "testbot", "plant").await.unwrap();
     let keys = tester.keys().clone();

@@ -7,8 +7,8 @@ use std::time::Duration;
 
 use gannet::setup::ControllerArg;
 use gannet::up::run_over_zenoh;
-use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
-use gannet_tests::{first_observation, setup, Experimenter};
+use gannet_bus::{shutdown, Bus};
+use gannet_tests::{first_observation, loopback_router, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_late_controller_gets_the_latest_weights_at_once() {
@@ -29,11 +29,7 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     .await
     .unwrap();
 
-    let port = free_port().unwrap();
-    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap())
-        .await
-        .unwrap();
-    let client = ZenohOptions::loopback_client(port);
+    let (router, client) = loopback_router().await;
     let (stop, stopped) = shutdown();
     let learner_bus = Bus::open(&client, &s.robot, "learner").await.unwrap();
     let learner = tokio::spawn(gannet_learner::run(
@@ -45,12 +41,7 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     // The learner resumes and publishes its weights before any controller exists.
     tokio::time::sleep(Duration::from_millis(800)).await;
 
-    let Experimenter {
-        bus: tester,
-        mut cmds,
-        goals,
-        obs,
-    } = Experimenter::open(&client, &s.robot).await;
+    let mut tester = Experimenter::open(&client, &s.robot).await;
     let ctl_bus = Bus::open(&client, &s.robot, "controller").await.unwrap();
     let ctl = tokio::spawn(gannet_controller::run(
         ctl_bus,
@@ -62,11 +53,13 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     // Goal 4 runs on weights trained through goal 2: only the queried ones can serve it.
     let mut goal = s.experiment(5, 100, 0.0).start().unwrap();
     goal.index = 4;
-    goals.put(&goal).await.unwrap();
-    obs.put(&first_observation(tester.header(), &goal))
+    tester.goals.put(&goal).await.unwrap();
+    tester
+        .obs
+        .put(&first_observation(tester.bus.header(), &goal))
         .await
         .unwrap();
-    let c = tokio::time::timeout(Duration::from_secs(10), cmds.recv())
+    let c = tokio::time::timeout(Duration::from_secs(10), tester.cmds.recv())
         .await
         .expect("the late controller commanded: it had the weights")
         .unwrap();

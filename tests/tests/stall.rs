@@ -7,28 +7,19 @@
 use std::time::{Duration, Instant};
 
 use gannet::setup::ControllerArg;
-use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
-use gannet_tests::{first_observation, setup, Experimenter};
+use gannet_bus::{shutdown, Bus};
+use gannet_tests::{first_observation, loopback_router, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
     let s = setup("deploy/robots/oscar6.urdf", 3);
-    let port = free_port().unwrap();
-    let router = zenoh::open(ZenohOptions::loopback_router(port).to_config().unwrap())
-        .await
-        .unwrap();
-    let client = ZenohOptions::loopback_client(port);
+    let (router, client) = loopback_router().await;
     let (stop, stopped) = shutdown();
     // The "learner": alive, and silent.
     let learner = Bus::open(&client, &s.robot, "learner").await.unwrap();
     let _token = learner.alive().await.unwrap();
 
-    let Experimenter {
-        bus: tester,
-        mut cmds,
-        goals,
-        obs,
-    } = Experimenter::open(&client, &s.robot).await;
+    let mut tester = Experimenter::open(&client, &s.robot).await;
     let mut cfg = s.controller(ControllerArg::Learned);
     let stall = 1.5;
     cfg.learner_stall_s = stall;
@@ -39,12 +30,14 @@ async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
     // Goal 4 waits for the weights trained through goal 2, which never come.
     let mut goal = s.experiment(5, 100, 0.0).start().unwrap();
     goal.index = 4;
-    goals.put(&goal).await.unwrap();
+    tester.goals.put(&goal).await.unwrap();
     let asked = Instant::now();
-    obs.put(&first_observation(tester.header(), &goal))
+    tester
+        .obs
+        .put(&first_observation(tester.bus.header(), &goal))
         .await
         .unwrap();
-    let c = tokio::time::timeout(Duration::from_secs(30), cmds.recv())
+    let c = tokio::time::timeout(Duration::from_secs(30), tester.cmds.recv())
         .await
         .expect("the controller went on after the stall time")
         .unwrap();
