@@ -18,6 +18,8 @@ pub enum SimError {
     Profile { path: PathBuf, detail: String },
     #[error("no robot profile for {urdf}: looked for {tried}")]
     NoProfile { urdf: PathBuf, tried: String },
+    #[error("no built-in robot {name:?} (built in: {builtin}); a URDF file is given by its path, e.g. ./{name}.urdf")]
+    NoRobot { name: String, builtin: String },
     #[error("scene: {0}")]
     Scene(String),
 }

@@ -2,6 +2,7 @@
 //!
 //! - [`robot`]: a serial arm read from a URDF (meshes ignored), forward kinematics, and the
 //!   wrist's tool-orientation lock that keeps the optical axis pointing straight down.
+//! - [`builtin`]: the arms and profiles shipped inside the binary (OSCAR-6 by default).
 //! - [`profile`]: the small robot profile beside a URDF: which joints move the hand, which hold
 //!   the camera, where the camera sits, where goals may start.
 //! - [`dynamics`]: per-joint PID position control on an inertia with friction, at 1 ms.
@@ -14,6 +15,7 @@
 //! In the loop this crate sits behind the plant service (and the experiment uses its
 //! kinematics to place reachable targets).
 
+pub mod builtin;
 pub mod camera;
 pub mod dynamics;
 pub mod error;
@@ -22,6 +24,7 @@ pub mod profile;
 pub mod robot;
 pub mod simulator;
 
+pub use builtin::RobotSource;
 pub use camera::{Camera, RenderNoise};
 pub use error::SimError;
 pub use profile::Profile;

@@ -2,15 +2,18 @@
 //! the hand, which give the learner its context, which hold the camera, where the camera is
 //! mounted, how the joints are driven, and where goals may start.
 //!
-//! The profile for `path/to/arm.urdf` is `path/to/arm.toml` if it exists, else
-//! `deploy/robots/<robot name>.toml` (the URDF's `<robot name>`), so a description published
-//! by others can be used as it is.
+//! The profile for `path/to/arm.urdf` is the one given (`--profile`), else `path/to/arm.toml`
+//! if it exists, else `<dir>/<robot name>.toml` in each profile directory given (the URDF's
+//! `<robot name>`), else the profile built into the binary for that name ([`crate::builtin`]),
+//! so a description published by others can be used as it is. Nothing is looked up relative
+//! to the working directory.
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use serde::Deserialize;
 
+use crate::builtin::{builtin, RobotSource};
 use crate::dynamics::JointGains;
 use crate::error::SimError;
 use crate::robot::{Chain, RobotModel};
@@ -85,55 +88,76 @@ impl Profile {
             path: path.to_path_buf(),
             source,
         })?;
-        toml::from_str(&text).map_err(|e| SimError::ProfileSyntax {
+        Self::parse(&text, path)
+    }
+
+    /// Parses a profile's text; errors name `path`.
+    pub fn parse(text: &str, path: &Path) -> Result<Self, SimError> {
+        toml::from_str(text).map_err(|e| SimError::ProfileSyntax {
             path: path.to_path_buf(),
             detail: e.to_string(),
         })
     }
 
-    /// Where the profile of `urdf` is looked for, in order.
-    pub fn candidates(urdf: &Path, robot_name: &str, deploy_dir: &Path) -> Vec<PathBuf> {
-        vec![
-            urdf.with_extension("toml"),
-            deploy_dir.join(format!("{robot_name}.toml")),
-        ]
+    /// The files the profile of `urdf` is looked for in, in order (the built-in profile of
+    /// the robot's name comes after them).
+    pub fn candidates(urdf: &RobotSource, robot_name: &str, dirs: &[PathBuf]) -> Vec<PathBuf> {
+        let beside = match urdf {
+            RobotSource::File(p) => Some(p.with_extension("toml")),
+            RobotSource::Builtin(_) => None,
+        };
+        beside
+            .into_iter()
+            .chain(dirs.iter().map(|d| d.join(format!("{robot_name}.toml"))))
+            .collect()
+    }
+
+    /// The profile of `urdf` (robot `robot_name`): `explicit`, else the first of
+    /// [`Profile::candidates`] that exists, else the built-in one; and the path it came from.
+    pub fn find(
+        urdf: &RobotSource,
+        robot_name: &str,
+        explicit: Option<&Path>,
+        dirs: &[PathBuf],
+    ) -> Result<(Self, PathBuf), SimError> {
+        if let Some(p) = explicit {
+            return Ok((Self::load(p)?, p.to_path_buf()));
+        }
+        let tried = Self::candidates(urdf, robot_name, dirs);
+        if let Some(p) = tried.iter().find(|p| p.is_file()) {
+            return Ok((Self::load(p)?, p.clone()));
+        }
+        if let Some(b) = builtin(robot_name) {
+            let label = PathBuf::from(format!("<built-in {robot_name}.toml>"));
+            return Ok((Self::parse(b.profile, &label)?, label));
+        }
+        Err(SimError::NoProfile {
+            urdf: urdf.label(),
+            tried: tried
+                .iter()
+                .map(|p| p.display().to_string())
+                .chain([format!("a built-in profile for {robot_name:?}")])
+                .collect::<Vec<_>>()
+                .join(", "),
+        })
     }
 }
 
 /// Loads a URDF and its profile into a [`RobotModel`], checking one against the other.
-/// `profile` overrides the search of [`Profile::candidates`].
+/// `profile` overrides the search of [`Profile::find`]; `profile_dirs` are searched by robot
+/// name after the file beside the URDF.
 pub fn load_robot(
-    urdf: &Path,
+    urdf_source: &RobotSource,
     profile: Option<&Path>,
-    deploy_dir: &Path,
+    profile_dirs: &[PathBuf],
 ) -> Result<(RobotModel, Profile), SimError> {
-    let text = std::fs::read_to_string(urdf).map_err(|source| SimError::Io {
-        path: urdf.to_path_buf(),
-        source,
-    })?;
+    let (text, urdf) = urdf_source.read()?;
+    let urdf = urdf.as_path();
     let parsed = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
         path: urdf.to_path_buf(),
         detail: e.to_string(),
     })?;
-    let profile_path = match profile {
-        Some(p) => p.to_path_buf(),
-        None => {
-            let tried = Profile::candidates(urdf, &parsed.name, deploy_dir);
-            tried
-                .iter()
-                .find(|p| p.is_file())
-                .cloned()
-                .ok_or_else(|| SimError::NoProfile {
-                    urdf: urdf.to_path_buf(),
-                    tried: tried
-                        .iter()
-                        .map(|p| p.display().to_string())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })?
-        }
-    };
-    let prof = Profile::load(&profile_path)?;
+    let (prof, profile_path) = Profile::find(urdf_source, &parsed.name, profile, profile_dirs)?;
     let bad = |detail: String| SimError::Profile {
         path: profile_path.clone(),
         detail,

@@ -5,11 +5,21 @@
 use std::path::{Path, PathBuf};
 
 use gannet_schema::{Disc, Scene};
-use gannet_sim::profile::load_robot;
+use gannet_sim::profile::load_robot as load_file;
 use gannet_sim::Simulator;
+use gannet_sim::{Profile, RobotModel, RobotSource};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Loads the URDF at `urdf`, its profile looked for beside it and in `dir`.
+fn load_robot(
+    urdf: &Path,
+    profile: Option<&Path>,
+    dir: &Path,
+) -> Result<(RobotModel, Profile), gannet_sim::SimError> {
+    load_file(&RobotSource::File(urdf.into()), profile, &[dir.into()])
 }
 
 fn scene(sim: &Simulator, hand: &[f64], seed: &[f64]) -> Scene {
@@ -88,6 +98,21 @@ fn kuka_kr6_loads_as_published_and_moves() {
 }
 
 #[test]
+fn the_builtin_arm_loads_from_anywhere() {
+    let (model, prof) = load_file(&RobotSource::default(), None, &[]).unwrap();
+    assert_eq!(model.chain.robot_name, "oscar6");
+    assert_eq!(prof.hand_joints, ["base_rotation", "shoulder", "elbow"]);
+    // The same as the shipped files.
+    let (from_files, _) = load_robot(
+        &root().join("deploy/robots/oscar6.urdf"),
+        None,
+        &root().join("deploy/robots"),
+    )
+    .unwrap();
+    assert_eq!(format!("{model:?}"), format!("{from_files:?}"));
+}
+
+#[test]
 fn missing_and_malformed_inputs_name_the_file() {
     let dir = std::env::temp_dir().join(format!("gannet-sim-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -104,14 +129,23 @@ fn missing_and_malformed_inputs_name_the_file() {
         "{e}"
     );
     let good = std::fs::read_to_string(root().join("deploy/robots/oscar6.urdf")).unwrap();
-    std::fs::write(dir.join("arm.urdf"), &good).unwrap();
-    let e = load_robot(&dir.join("arm.urdf"), None, &dir)
+    // A robot of a name with no profile anywhere, built-in ones included.
+    std::fs::write(
+        dir.join("other.urdf"),
+        good.replace("<robot name=\"oscar6\">", "<robot name=\"other\">"),
+    )
+    .unwrap();
+    let e = load_robot(&dir.join("other.urdf"), None, &dir)
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("no robot profile") && e.contains("arm.toml"),
+        e.contains("no robot profile") && e.contains("other.toml") && e.contains("built-in"),
         "{e}"
     );
+    // A copy of OSCAR-6 with no profile beside it takes the built-in one of its name.
+    std::fs::write(dir.join("arm.urdf"), &good).unwrap();
+    let (_, prof) = load_robot(&dir.join("arm.urdf"), None, &dir).unwrap();
+    assert_eq!(prof.robot, "oscar6");
     std::fs::write(dir.join("arm.toml"), "robot = 3").unwrap();
     let e = load_robot(&dir.join("arm.urdf"), None, &dir)
         .unwrap_err()

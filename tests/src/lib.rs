@@ -2,30 +2,37 @@
 
 use std::path::PathBuf;
 
-use clap::Parser;
-
-use gannet::setup::{Setup, Tuning};
+use gannet::config::{RunFile, SetupArg};
+use gannet::setup::Setup;
 
 /// The workspace root (tests run from their crate's folder).
 pub fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-#[derive(Debug, Parser)]
-struct Defaults {
-    #[command(flatten)]
-    tuning: Tuning,
+/// A Setup I run of `robot` (a built-in name, or a URDF's path under the workspace root)
+/// with `seed` and every other setting at its default.
+pub fn setup(robot: &str, seed: u64) -> Setup {
+    setup_of(SetupArg::Reach, robot, seed)
 }
 
-/// The tuning `gannet up` runs with by default.
-pub fn default_tuning() -> Tuning {
-    Defaults::parse_from(["gannet"]).tuning
+/// A Setup II run of the built-in arm with `seed`, every other setting at its default.
+pub fn land_setup(seed: u64) -> Setup {
+    setup_of(SetupArg::Land, "oscar6", seed)
 }
 
-/// The setup of a robot description under the workspace root, with default tuning.
-pub fn setup(urdf: &str, seed: u64) -> Setup {
-    std::env::set_current_dir(root()).expect("workspace root");
-    Setup::load(&root().join(urdf), None, seed, default_tuning()).expect("robot loads")
+fn setup_of(which: SetupArg, robot: &str, seed: u64) -> Setup {
+    let mut run = RunFile {
+        setup: which,
+        seed,
+        ..RunFile::default()
+    };
+    if robot.ends_with(".urdf") {
+        run.robot.urdf = root().join(robot).display().to_string();
+    } else {
+        run.robot.urdf = robot.to_string();
+    }
+    Setup::load(&run).expect("robot loads")
 }
 
 /// A goal's first settled observation, the object seen off-centre at its start joints: what a

@@ -5,18 +5,33 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use gannet::lockstep;
-use gannet::up::run_land_over_zenoh;
-use gannet_tests::setup;
+use gannet::play::over_zenoh;
+use gannet::setup::Setup;
+use gannet_tests::land_setup;
+
+async fn zenoh_run(
+    s: &Setup,
+    goals: u32,
+    progress: impl FnMut(&gannet_experiment::LandRecord),
+) -> Vec<gannet_experiment::LandRecord> {
+    let services = s.services(gannet::config::ControllerArg::Learned);
+    over_zenoh(s, services, s.landing(goals), &[], progress)
+        .await
+        .unwrap()
+}
+
+fn lockstep_run(s: &Setup, goals: u32) -> Vec<gannet_experiment::LandRecord> {
+    let services = s.services(gannet::config::ControllerArg::Learned);
+    lockstep::run(s, services, s.landing(goals), |_| {}).unwrap()
+}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn landing_over_zenoh_equals_lockstep() {
-    let s = setup("deploy/robots/oscar6.urdf", 3);
+    let s = land_setup(3);
     let mut seen = 0;
-    let bus = run_land_over_zenoh(&s, 24, &[], |_| seen += 1)
-        .await
-        .unwrap();
+    let bus = zenoh_run(&s, 24, |_| seen += 1).await;
     assert_eq!(seen, 24, "progress saw every goal");
-    let lock = lockstep::run_land(&s, 24, |_| {}).unwrap();
+    let lock = lockstep_run(&s, 24);
     assert_eq!(bus, lock);
     // The controller flew on learned weights: the later goals land far closer than the first.
     let d: Vec<f64> = bus.iter().map(|r| r.distance_at_tau_m).collect();
@@ -29,8 +44,8 @@ async fn landing_over_zenoh_equals_lockstep() {
     );
     // Learning only after each goal (goal k on the weights through goal k − 2).
     let mut s = s;
-    s.tuning.land_learn_every = 0;
-    let bus = run_land_over_zenoh(&s, 8, &[], |_| {}).await.unwrap();
-    assert_eq!(bus, lockstep::run_land(&s, 8, |_| {}).unwrap());
+    s.run.land.learn_every = 0;
+    let bus = zenoh_run(&s, 8, |_| {}).await;
+    assert_eq!(bus, lockstep_run(&s, 8));
     assert_ne!(bus, lock[..8], "a different run: it learns at other times");
 }

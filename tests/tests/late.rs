@@ -5,36 +5,29 @@
 
 use std::time::Duration;
 
+use gannet::play::over_zenoh;
 use gannet::setup::ControllerArg;
-use gannet::up::run_over_zenoh;
 use gannet_bus::{shutdown, Bus};
 use gannet_tests::{first_observation, loopback_router, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn a_late_controller_gets_the_latest_weights_at_once() {
-    let s = setup("deploy/robots/oscar6.urdf", 3);
+    let s = setup("oscar6", 3);
     let state = std::env::temp_dir().join(format!("gannet-late-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&state);
     // A short run leaves a learner state trained through goal 2.
-    run_over_zenoh(
-        &s,
-        ControllerArg::Learned,
-        4,
-        100,
-        0.0,
-        &[],
-        Some(state.clone()),
-        |_| {},
-    )
-    .await
-    .unwrap();
+    let mut services = s.services(ControllerArg::Learned);
+    services.state_dir = Some(state.clone());
+    over_zenoh(&s, services, s.experiment(4, 100, 0.0), &[], |_| {})
+        .await
+        .unwrap();
 
     let (router, client) = loopback_router().await;
     let (stop, stopped) = shutdown();
     let learner_bus = Bus::open(&client, &s.robot, "learner").await.unwrap();
     let learner = tokio::spawn(gannet_learner::run(
         learner_bus,
-        s.learner(),
+        s.services(ControllerArg::Learned).learner,
         Some(state.clone()),
         stopped.clone(),
     ));
@@ -45,7 +38,7 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     let ctl_bus = Bus::open(&client, &s.robot, "controller").await.unwrap();
     let ctl = tokio::spawn(gannet_controller::run(
         ctl_bus,
-        s.controller(ControllerArg::Learned),
+        s.services(ControllerArg::Learned).controller,
         stopped.clone(),
     ));
     tokio::time::sleep(Duration::from_millis(500)).await;

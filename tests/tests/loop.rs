@@ -8,15 +8,28 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use gannet::lockstep;
+use gannet::play::over_zenoh;
 use gannet::setup::ControllerArg;
-use gannet::up::run_over_zenoh;
+use gannet::setup::Setup;
 use gannet_bus::{free_port, ZenohOptions};
 use gannet_schema::Keys;
 use gannet_tests::setup;
 
+/// Setup I in lockstep: `goals` goals with `which` controller, the camera turned by `deg`
+/// from goal `at` on.
+fn reach(
+    s: &Setup,
+    which: ControllerArg,
+    goals: u32,
+    at: u32,
+    deg: f64,
+) -> Vec<gannet_experiment::GoalRecord> {
+    lockstep::run(s, s.services(which), s.experiment(goals, at, deg), |_| {}).unwrap()
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
-    let s = setup("deploy/robots/oscar6.urdf", 7);
+    let s = setup("oscar6", 7);
     let port = free_port().unwrap();
     let listen = vec![format!("tcp/127.0.0.1:{port}")];
     let keys = Keys::new(&s.robot).unwrap();
@@ -28,17 +41,8 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
         let s = s.clone();
         let listen = listen.clone();
         tokio::spawn(async move {
-            run_over_zenoh(
-                &s,
-                ControllerArg::Learned,
-                12,
-                8,
-                45.0,
-                &listen,
-                None,
-                |_| {},
-            )
-            .await
+            let services = s.services(ControllerArg::Learned);
+            over_zenoh(&s, services, s.experiment(12, 8, 45.0), &listen, |_| {}).await
         })
     };
     let monitor = loop {
@@ -71,8 +75,8 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
         })
         .await
         .unwrap();
-    let over_zenoh = run.await.unwrap().unwrap();
-    assert_eq!(over_zenoh.len(), 12);
+    let on_bus = run.await.unwrap().unwrap();
+    assert_eq!(on_bus.len(), 12);
 
     let seen = seen.lock().unwrap().clone();
     for key in keys.all_topics() {
@@ -87,12 +91,13 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     }
 
     // Same seed, same records: again over Zenoh, and without a bus.
-    let again = run_over_zenoh(&s, ControllerArg::Learned, 12, 8, 45.0, &[], None, |_| {})
+    let services = s.services(ControllerArg::Learned);
+    let again = over_zenoh(&s, services, s.experiment(12, 8, 45.0), &[], |_| {})
         .await
         .unwrap();
-    assert_eq!(over_zenoh, again);
-    let direct = lockstep::run(&s, ControllerArg::Learned, 12, 8, 45.0, |_| {}).unwrap();
-    assert_eq!(over_zenoh, direct);
+    assert_eq!(on_bus, again);
+    let direct = reach(&s, ControllerArg::Learned, 12, 8, 45.0);
+    assert_eq!(on_bus, direct);
     // The camera turned where asked.
     assert!(direct
         .iter()
@@ -101,38 +106,14 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
 
 #[test]
 fn another_seed_gives_another_run() {
-    let a = lockstep::run(
-        &setup("deploy/robots/oscar6.urdf", 1),
-        ControllerArg::Learned,
-        4,
-        100,
-        0.0,
-        |_| {},
-    )
-    .unwrap();
-    let b = lockstep::run(
-        &setup("deploy/robots/oscar6.urdf", 2),
-        ControllerArg::Learned,
-        4,
-        100,
-        0.0,
-        |_| {},
-    )
-    .unwrap();
+    let a = reach(&setup("oscar6", 1), ControllerArg::Learned, 4, 100, 0.0);
+    let b = reach(&setup("oscar6", 2), ControllerArg::Learned, 4, 100, 0.0);
     assert_ne!(a, b);
 }
 
 #[test]
 fn the_oracle_reaches_within_a_millimetre() {
-    let recs = lockstep::run(
-        &setup("deploy/robots/oscar6.urdf", 3),
-        ControllerArg::Oracle,
-        20,
-        100,
-        0.0,
-        |_| {},
-    )
-    .unwrap();
+    let recs = reach(&setup("oscar6", 3), ControllerArg::Oracle, 20, 100, 0.0);
     let mean2: f64 = recs.iter().map(|g| g.error_after(2)).sum::<f64>() / recs.len() as f64;
     assert!(mean2 < 1e-3, "oracle mean error after 2 steps {mean2}");
 }
@@ -150,9 +131,10 @@ fn learns_the_kuka_kr6_as_it_is() {
         return;
     }
     let s = setup("../shared/robots/kuka_kr6.urdf", 1);
-    let recs = lockstep::run(&s, ControllerArg::Learned, 80, 1000, 0.0, |_| {}).unwrap();
-    let mean =
-        |r: &[gannet::up::Record]| r.iter().map(|g| g.error_after(2)).sum::<f64>() / r.len() as f64;
+    let recs = reach(&s, ControllerArg::Learned, 80, 1000, 0.0);
+    let mean = |r: &[gannet_experiment::GoalRecord]| {
+        r.iter().map(|g| g.error_after(2)).sum::<f64>() / r.len() as f64
+    };
     let (first, last) = (mean(&recs[..20]), mean(&recs[60..]));
     eprintln!("KR6: mean error after step 2, goals 1-20 {first:.4} m, goals 61-80 {last:.4} m");
     assert!(last < 0.01, "goals 61-80: {last} m");

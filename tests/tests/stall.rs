@@ -12,7 +12,7 @@ use gannet_tests::{first_observation, loopback_router, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
-    let s = setup("deploy/robots/oscar6.urdf", 3);
+    let s = setup("oscar6", 3);
     let (router, client) = loopback_router().await;
     let (stop, stopped) = shutdown();
     // The "learner": alive, and silent.
@@ -20,7 +20,7 @@ async fn a_silent_learner_holds_the_controller_up_only_for_the_stall_time() {
     let _token = learner.alive().await.unwrap();
 
     let mut tester = Experimenter::open(&client, &s.robot).await;
-    let mut cfg = s.controller(ControllerArg::Learned);
+    let mut cfg = s.services(ControllerArg::Learned).controller;
     let stall = 1.5;
     cfg.learner_stall_s = stall;
     let ctl_bus = Bus::open(&client, &s.robot, "controller").await.unwrap();

@@ -20,10 +20,10 @@ use serde::Serialize;
 use gannet_bus::{free_port, ZenohOptions};
 use gannet_schema::{encode, Header, JointCommand};
 
+use crate::config::{ControllerArg, RunArgs};
 use crate::launch::{set_flag, LaunchFile};
 use crate::netns::TwoHosts;
 use crate::procs::ZenohArgs;
-use crate::setup::{ControllerArg, Tuning};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct BenchArgs {
@@ -304,7 +304,7 @@ async fn ping_pong(
 pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     let exe = std::env::current_exe().context("finding the gannet binary")?;
     let out = a.out.clone().unwrap_or_else(|| {
-        let mut p = crate::up::default_run_folder();
+        let mut p = crate::play::default_run_folder();
         let name = format!(
             "bench-{}",
             p.file_name().and_then(|n| n.to_str()).unwrap_or("loop")
@@ -325,7 +325,7 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     // The oracle's loop keeps every process (weights still flow) but does not train, so
     // that what is left is the loop's own compute and its transport.
     let levers: &[&str] = match a.controller {
-        ControllerArg::Oracle => &["--train-iters", "0"],
+        ControllerArg::Oracle => &["--set", "learner.train_iters=0"],
         ControllerArg::Learned => &[],
     };
     let gannet = |args: &[&str]| {
@@ -337,12 +337,11 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     let mut skipped = Vec::new();
 
     // Payload sizes of the critical path: a command, a camera frame, an observation.
-    let setup = crate::setup::Setup::load(
-        Path::new("deploy/robots/oscar6.urdf"),
-        None,
-        a.seed,
-        Tuning::defaults(),
-    )?;
+    let run = RunArgs {
+        seed: Some(a.seed),
+        ..RunArgs::default()
+    };
+    let setup = crate::setup::Setup::load(&run.run_file()?)?;
     let frame = setup.sample_frame()?;
     let cmd = JointCommand {
         header: Header::now(0),

@@ -1,15 +1,24 @@
-//! The `gannet` binary's library: flags to configurations ([`setup`]), `gannet up` ([`up`])
-//! the bus-free lockstep loop used by tests and sweeps ([`lockstep`]), and each service as
-//! its own process ([`procs`]), the monitoring tools ([`tools`]) and two hosts on one machine
-//! for tests and benchmarks ([`netns`]).
+//! The `gannet` binary's library.
+//!
+//! - [`config`]: the run file (and [`checked`], its range-checked numbers); [`setup`]: from
+//!   the run file and the robot to the configuration of every service.
+//! - [`up`]: `gannet up`, over [`reaching`] (Setup I) and [`landing`] (Setup II), which play
+//!   through [`play`]: over Zenoh, or in [`lockstep`] without a bus.
+//! - [`procs`]: each service as its own process; [`launch`]: many processes from a file.
+//! - [`tools`]: echo, hz and monitor; [`bench`]: benchmarks; [`netns`]: two hosts on one
+//!   machine for tests and benchmarks; [`noise_unit`]: Setup II's unit of camera noise.
 
 pub mod bench;
-pub mod land;
+pub mod checked;
+pub mod config;
+pub mod landing;
 pub mod launch;
 pub mod lockstep;
 pub mod netns;
-pub mod noise;
+pub mod noise_unit;
+pub mod play;
 pub mod procs;
+pub mod reaching;
 pub mod setup;
 pub mod tools;
 pub mod up;

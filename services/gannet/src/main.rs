@@ -32,9 +32,23 @@ enum Command {
     Hz(gannet::tools::HzArgs),
     /// A live view: services alive, rate and latency per key, weights, latest goals.
     Monitor(gannet::tools::MonitorArgs),
+    /// The run file: `gannet config print [--setup land]` writes every setting with its
+    /// default and what it does.
+    #[command(subcommand)]
+    Config(ConfigCommand),
     /// Benchmarks: `gannet bench loop` (loop steps per second in each deployment, beside a
     /// Zenoh ping-pong).
     Bench(gannet::bench::BenchArgs),
+}
+
+#[derive(Debug, Subcommand)]
+enum ConfigCommand {
+    /// Print the run file with every default, commented (redirect it to a file to edit).
+    Print {
+        /// The setup the file starts with.
+        #[arg(long, value_enum, default_value_t = gannet::config::SetupArg::Reach)]
+        setup: gannet::config::SetupArg,
+    },
 }
 
 fn main() -> anyhow::Result<()> {
@@ -57,6 +71,10 @@ fn main() -> anyhow::Result<()> {
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),
+        Command::Config(ConfigCommand::Print { setup }) => {
+            print!("{}", gannet::config::RunFile::template(setup));
+            Ok(())
+        }
         Command::Bench(a) => rt.block_on(gannet::bench::bench(a)),
     }
 }

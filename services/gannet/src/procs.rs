@@ -1,22 +1,26 @@
 //! Each service as its own process (`gannet plant|vision|controller|learner|experiment`),
 //! Zenoh's own router (`gannet router`), and the options they share.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{anyhow, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 
 use gannet_bus::{shutdown, Bus, Shutdown, ZenohOptions};
 
-use crate::setup::{ControllerArg, Setup, Tuning};
-use crate::up::{default_run_folder, finish, prepare_run_folder, SetupArg};
+use crate::config::{ControllerArg, RunArgs, RunFile, SetupArg};
+use crate::landing::{self, UNIT_SAMPLES};
+use crate::noise_unit::quantisation_unit;
+use crate::play::{bar, default_run_folder, prepare_run_folder};
+use crate::reaching;
+use crate::setup::Setup;
+use crate::up::UpArgs;
 
 /// Zenoh's usual options, as the Zenoh examples spell them.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ZenohArgs {
     /// A Zenoh configuration file (json5); ZENOH_CONFIG is read when this is not given.
-    #[arg(long)]
+    #[arg(long = "zenoh-config", value_name = "FILE")]
     pub config: Option<PathBuf>,
     /// Zenoh mode.
     #[arg(long, value_parser = ["peer", "client", "router"])]
@@ -44,37 +48,14 @@ impl ZenohArgs {
     }
 }
 
-/// What every service process needs: the bus and the robot.
+/// What every service process needs: the bus and the run.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServiceArgs {
     #[command(flatten)]
     pub zenoh: ZenohArgs,
-    /// The robot's URDF; its name is the robot's name in the keys.
-    #[arg(long, default_value = "deploy/robots/oscar6.urdf")]
-    pub robot: PathBuf,
-    /// The robot profile, instead of looking for one.
-    #[arg(long)]
-    pub profile: Option<PathBuf>,
-    /// Seed of the run (every process of one run must share it).
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Which task (every process of one run must share it): Setup I's reaching or Setup II's
-    /// landing. The controller, learner and experiment differ; plant and vision do not.
-    #[arg(long, value_enum, default_value_t = SetupArg::Reach)]
-    pub setup: SetupArg,
+    /// Every process of one run must be given the same run (file, setup, seed, robot).
     #[command(flatten)]
-    pub tuning: Tuning,
-}
-
-impl ServiceArgs {
-    fn setup(&self) -> Result<Setup> {
-        Setup::load(
-            &self.robot,
-            self.profile.as_deref(),
-            self.seed,
-            self.tuning.clone(),
-        )
-    }
+    pub run: RunArgs,
 }
 
 /// Which service a process runs, with the settings only it has.
@@ -88,29 +69,34 @@ pub enum ServiceCommand {
     Controller {
         #[command(flatten)]
         args: ServiceArgs,
-        #[arg(long, value_enum, default_value_t = ControllerArg::Learned)]
-        controller: ControllerArg,
+        /// The learned network, or the oracle that knows the true kinematics and camera
+        /// (Setup I only).
+        #[arg(long, value_enum)]
+        controller: Option<ControllerArg>,
     },
     /// Run the learner (samples, bins, training, weights) in this process, until Ctrl-C.
     Learner {
         #[command(flatten)]
         args: ServiceArgs,
         /// Where the learner keeps its bins and weights, and resumes from.
-        #[arg(long)]
+        #[arg(long, value_name = "DIR")]
         state_dir: Option<PathBuf>,
     },
     /// Run the experiment (goals, scoring, report) in this process; exits when the run is over.
     Experiment {
         #[command(flatten)]
         args: ServiceArgs,
-        #[arg(long, default_value_t = 1200)]
-        goals: u32,
-        #[arg(long, default_value_t = 800)]
-        rotate_camera_at: u32,
-        #[arg(long, default_value_t = 45.0)]
-        rotate_camera_deg: f64,
-        /// Run folder (default runs/<timestamp>/).
+        /// Goals to play (default: 1200 reaching, 200 landing).
         #[arg(long)]
+        goals: Option<u32>,
+        /// Setup I: turn the camera from this goal (0-based) on.
+        #[arg(long, value_name = "GOAL")]
+        rotate_camera_at: Option<u32>,
+        /// Setup II: noise on the observations, in units of the camera's quantisation noise.
+        #[arg(long, value_name = "LEVEL")]
+        noise_level: Option<f64>,
+        /// Run folder (default runs/<UTC date-time>/).
+        #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// No progress bar.
         #[arg(long)]
@@ -128,6 +114,46 @@ impl ServiceCommand {
             Self::Experiment { args, .. } => (args, "experiment"),
         }
     }
+
+    /// The run as this process's flags give it.
+    fn run_file(&self) -> Result<RunFile> {
+        let up = match self {
+            Self::Controller { args, controller } => UpArgs {
+                controller: *controller,
+                ..up_args(args)
+            },
+            Self::Experiment {
+                args,
+                goals,
+                rotate_camera_at,
+                noise_level,
+                ..
+            } => UpArgs {
+                goals: *goals,
+                rotate_camera_at: *rotate_camera_at,
+                noise_level: *noise_level,
+                ..up_args(args)
+            },
+            _ => up_args(self.parts().0),
+        };
+        up.run_file()
+    }
+}
+
+/// The flags of `gannet up` that a service's flags stand for.
+fn up_args(a: &ServiceArgs) -> UpArgs {
+    UpArgs {
+        run: a.run.clone(),
+        goals: None,
+        controller: None,
+        rotate_camera_at: None,
+        noise_level: None,
+        noise_sweep: None,
+        out: None,
+        listen: Vec::new(),
+        no_bus: false,
+        quiet: true,
+    }
 }
 
 /// Fires on Ctrl-C.
@@ -143,8 +169,8 @@ fn ctrl_c() -> Shutdown {
 /// Runs one service in this process until Ctrl-C (the experiment: until the run is over).
 pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
     let (a, name) = cmd.parts();
-    let setup = a.setup()?;
-    let land = a.setup == SetupArg::Land;
+    let run = cmd.run_file()?;
+    let setup = Setup::load(&run)?;
     let bus = Bus::open(&a.zenoh.options(), &setup.robot, name)
         .await
         .with_context(|| format!("opening the {name}'s Zenoh session"))?;
@@ -152,79 +178,50 @@ pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
     match cmd {
         ServiceCommand::Plant(_) => gannet_plant::run(bus, setup.plant(), stop).await?,
         ServiceCommand::Vision(_) => {
-            gannet_vision::run(bus, setup.tuning.observation_cache, stop).await?
+            gannet_vision::run(bus, run.vision.observation_cache.get(), stop).await?
         }
-        ServiceCommand::Controller { controller, .. } => {
-            let cfg = if land {
-                if controller == ControllerArg::Oracle {
-                    anyhow::bail!("--controller oracle: Setup II has no oracle controller");
-                }
-                setup.land_controller()
-            } else {
-                setup.controller(controller)
-            };
+        ServiceCommand::Controller { .. } => {
+            let cfg = setup.services(run.controller.policy).controller;
             gannet_controller::run(bus, cfg, stop).await?
         }
         ServiceCommand::Learner { state_dir, .. } => {
-            let cfg = if land {
-                setup.land_learner_service()
-            } else {
-                setup.learner()
-            };
+            let cfg = setup.services(ControllerArg::Learned).learner;
             gannet_learner::run(bus, cfg, state_dir, stop).await?
         }
-        ServiceCommand::Experiment {
-            goals,
-            rotate_camera_at,
-            rotate_camera_deg,
-            out,
-            quiet,
-            ..
-        } => {
+        ServiceCommand::Experiment { out, quiet, .. } => {
             let out = out.unwrap_or_else(default_run_folder);
             prepare_run_folder(&out)?;
-            let pb = if quiet {
-                ProgressBar::hidden()
-            } else {
-                ProgressBar::new(u64::from(goals))
-            };
-            pb.set_style(
-                ProgressStyle::with_template(
-                    "[{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta}",
-                )
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-            );
-            let t0 = Instant::now();
-            if land {
-                let unit = crate::noise::quantisation_unit(&setup, crate::land::UNIT_SAMPLES)?;
-                let level = if unit.0 > 0.0 {
-                    setup.tuning.noise_px / unit.0
-                } else {
-                    0.0
-                };
-                let records =
-                    gannet_experiment::run(bus, setup.landing(goals), |_| pb.inc(1), stop).await?;
-                pb.finish_and_clear();
-                let wall_s = t0.elapsed().as_secs_f64();
-                return crate::land::finish_land(&out, &setup, level, records, wall_s);
-            }
-            let exp = setup.experiment(goals, rotate_camera_at, rotate_camera_deg);
-            let records = gannet_experiment::run(bus, exp, |_| pb.inc(1), stop).await?;
-            pb.finish_and_clear();
-            let wall_s = t0.elapsed().as_secs_f64();
-            finish(
-                &out,
-                &setup,
-                "learned",
-                rotate_camera_at,
-                rotate_camera_deg,
-                records,
-                None,
-                wall_s,
-            )?;
+            experiment(bus, setup, &out, quiet, stop).await?
         }
     }
     Ok(())
+}
+
+/// The experiment service of either setup, and its report.
+async fn experiment(bus: Bus, setup: Setup, out: &Path, quiet: bool, stop: Shutdown) -> Result<()> {
+    let goals = setup.run.goals();
+    let pb = bar(goals, quiet, "goals");
+    let t0 = Instant::now();
+    match setup.run.setup {
+        SetupArg::Land => {
+            let unit = quantisation_unit(&setup, UNIT_SAMPLES)?;
+            let level = setup.run.land.experiment.noise_level.get();
+            let mut s = setup.clone();
+            s.land_noise = (level * unit.0, level * unit.1);
+            let records =
+                gannet_experiment::run(bus, s.landing(goals), |_| pb.inc(1), stop).await?;
+            pb.finish_and_clear();
+            landing::finish(out, &s, level, records, t0.elapsed().as_secs_f64())
+        }
+        SetupArg::Reach => {
+            let e = &setup.run.reach.experiment;
+            let exp = setup.experiment(goals, e.rotate_camera_at, e.rotate_camera_deg);
+            let records = gannet_experiment::run(bus, exp, |_| pb.inc(1), stop).await?;
+            pb.finish_and_clear();
+            let wall_s = t0.elapsed().as_secs_f64();
+            reaching::finish(out, &setup, "learned", records, None, wall_s)
+        }
+    }
 }
 
 /// `gannet router`: a Zenoh session in router mode, listening where asked, until Ctrl-C.

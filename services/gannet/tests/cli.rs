@@ -10,10 +10,15 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
+/// `gannet ARGS` run in an empty folder of its own: nothing is found from the checkout.
 fn gannet(args: &[&str]) -> (bool, String) {
+    gannet_in(&tmp("cwd"), args)
+}
+
+fn gannet_in(dir: &Path, args: &[&str]) -> (bool, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_gannet"))
         .args(args)
-        .current_dir(root())
+        .current_dir(dir)
         .output()
         .expect("gannet runs");
     let text =
@@ -23,7 +28,9 @@ fn gannet(args: &[&str]) -> (bool, String) {
 }
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("gannet-cli-{}-{name}", std::process::id()));
+    static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let d = std::env::temp_dir().join(format!("gannet-cli-{}-{name}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
@@ -51,21 +58,77 @@ fn a_malformed_profile_is_named() {
 }
 
 #[test]
-fn impossible_flags_are_refused() {
+fn impossible_settings_are_refused_by_name() {
     let (ok, text) = gannet(&["up", "--goals", "many"]);
     assert!(!ok && text.contains("--goals"), "{text}");
-    let (ok, text) = gannet(&["up", "--rotate-camera-deg", "NaN", "--goals", "1"]);
-    assert!(!ok && text.contains("--rotate-camera-deg"), "{text}");
-    let (ok, text) = gannet(&["up", "--max-steps", "0", "--goals", "1"]);
-    assert!(!ok && text.contains("--max-steps"), "{text}");
-    for (flag, arg) in [
-        ("--land-relabel", "--land-relabel=-1"),
-        ("--land-clean-above", "--land-clean-above=NaN"),
-        ("--land-end-memory", "--land-end-memory=0"),
+    for (setup, set, name) in [
+        (
+            "reach",
+            "reach.experiment.rotate_camera_deg=nan",
+            "rotate_camera_deg",
+        ),
+        ("reach", "reach.experiment.max_steps=0", "max_steps"),
+        ("reach", "learner.hiden=3", "hiden"),
+        ("land", "land.learner.relabel=-1", "relabel"),
+        ("land", "land.learner.clean_above=nan", "clean_above"),
+        ("land", "land.controller.end_memory=0", "end_memory"),
     ] {
-        let (ok, text) = gannet(&["up", "--setup", "land", arg, "--goals", "1"]);
-        assert!(!ok && text.contains(flag), "{arg}: {text}");
+        let (ok, text) = gannet(&["up", "--setup", setup, "--set", set, "--goals", "1"]);
+        assert!(!ok && text.contains(name), "{set}: {text}");
     }
+    let (ok, text) = gannet(&["up", "--setup", "land", "--controller", "oracle"]);
+    assert!(!ok && text.contains("no oracle"), "{text}");
+    let (ok, text) = gannet(&["up", "--noise-level", "3", "--goals", "1"]);
+    assert!(!ok && text.contains("--noise-level"), "{text}");
+    let (ok, text) = gannet(&["up", "--robot", "oscar7"]);
+    assert!(
+        !ok && text.contains("oscar7") && text.contains("oscar6"),
+        "{text}"
+    );
+    // A run file with a setting it does not know is named, file and key.
+    let d = tmp("bad-run-file");
+    std::fs::write(d.join("run.toml"), "[learner]\nhidden = 10\nlayers = 3\n").unwrap();
+    let (ok, text) = gannet_in(&d, &["up", "--config", "run.toml"]);
+    assert!(
+        !ok && text.contains("run.toml") && text.contains("layers"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_printed_run_file_runs() {
+    let d = tmp("config-print");
+    let (ok, text) = gannet_in(&d, &["config", "print", "--setup", "land"]);
+    assert!(ok && text.contains("setup = \"land\""), "{text}");
+    std::fs::write(d.join("run.toml"), &text).unwrap();
+    let (ok, text) = gannet_in(
+        &d,
+        &[
+            "up", "--config", "run.toml", "--goals", "2", "--no-bus", "--quiet", "--out", "r",
+        ],
+    );
+    assert!(ok, "{text}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("r/report.json")).unwrap()).unwrap();
+    assert_eq!(report["setup"], "land");
+    assert_eq!(report["goals"].as_array().unwrap().len(), 2);
+}
+
+/// The binary needs nothing from the checkout: the default arm is built in, and a run in an
+/// empty folder writes its run folder there.
+#[test]
+fn the_default_run_works_in_an_empty_folder() {
+    let d = tmp("empty");
+    let (ok, text) = gannet_in(&d, &["up", "--goals", "20", "--quiet"]);
+    assert!(ok, "{text}");
+    let runs: Vec<_> = std::fs::read_dir(d.join("runs")).unwrap().collect();
+    assert_eq!(runs.len(), 1, "one run folder under runs/");
+    let folder = runs[0].as_ref().unwrap().path();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["goals"].as_array().unwrap().len(), 20);
+    assert_eq!(report["robot"], "oscar6");
 }
 
 #[test]
@@ -78,8 +141,8 @@ fn a_short_run_writes_the_run_folder() {
         "6",
         "--rotate-camera-at",
         "3",
-        "--oracle-goals",
-        "2",
+        "--set",
+        "reach.experiment.oracle_goals=2",
         "--quiet",
         "--out",
         out.to_str().unwrap(),

@@ -24,7 +24,17 @@ async fn a_killed_learner_leaves_the_loop_running_and_resumes_without_losing_a_s
     let _ = std::fs::remove_dir_all(&dir);
     let (state, out) = (dir.join("learner"), dir.join("run"));
     let [m, c, e, ep, ns] = client_args(&endpoint);
-    let client = [m, c, e, ep, ns, "--seed", "7", "--learner-grace", "1"];
+    let client = [
+        m,
+        c,
+        e,
+        ep,
+        ns,
+        "--seed",
+        "7",
+        "--set",
+        "controller.learner_grace_s=1",
+    ];
     let with = |svc: &[&str]| -> Vec<String> {
         svc.iter()
             .chain(client.iter())

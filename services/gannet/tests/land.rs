@@ -6,8 +6,7 @@
 
 mod common;
 
-use common::default_setup;
-use gannet::lockstep::run_land;
+use common::land_lockstep;
 
 fn mean(v: impl Iterator<Item = f64>) -> f64 {
     let v: Vec<f64> = v.collect();
@@ -16,8 +15,7 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
 
 #[test]
 fn a_short_landing_run_learns() {
-    let setup = default_setup(1);
-    let records = run_land(&setup, 60, |_| {}).unwrap();
+    let records = land_lockstep(1, 60);
     assert_eq!(records.len(), 60);
     let early = mean(records[..10].iter().map(|r| r.distance_at_tau_m));
     let late = mean(records[40..].iter().map(|r| r.distance_at_tau_m));
@@ -40,5 +38,5 @@ fn a_short_landing_run_learns() {
             r.radius_m
         );
     }
-    assert_eq!(run_land(&setup, 12, |_| {}).unwrap(), records[..12]);
+    assert_eq!(land_lockstep(1, 12), records[..12]);
 }

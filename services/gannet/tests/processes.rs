@@ -8,10 +8,8 @@ mod common;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{default_setup, records, root, spawn, wait, Kill};
+use common::{reach_lockstep, records, root, spawn, wait, Kill};
 use gannet::bench::client_args;
-use gannet::lockstep;
-use gannet::setup::ControllerArg;
 
 #[test]
 fn five_processes_and_a_router_play_the_same_run() {
@@ -47,8 +45,7 @@ fn five_processes_and_a_router_play_the_same_run() {
     drop(kids);
 
     let over_processes = records(&out);
-    let setup = default_setup(5);
-    let direct = lockstep::run(&setup, ControllerArg::Learned, 10, 800, 45.0, |_| {}).unwrap();
+    let direct = reach_lockstep(5, 10);
     assert_eq!(over_processes, direct);
     std::fs::remove_dir_all(&out).ok();
 }
@@ -94,8 +91,7 @@ fn launch_runs_the_loop_and_restarts_what_dies() {
         "{stderr}"
     );
     let launched = records(&out);
-    let setup = default_setup(6);
-    let direct = lockstep::run(&setup, ControllerArg::Learned, 8, 800, 45.0, |_| {}).unwrap();
+    let direct = reach_lockstep(6, 8);
     assert_eq!(launched, direct);
     std::fs::remove_dir_all(&dir).ok();
 }

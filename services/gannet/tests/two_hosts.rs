@@ -12,11 +12,9 @@ use std::path::Path;
 use std::process::Stdio;
 use std::time::Duration;
 
-use common::{default_setup, records, root, spawn_with, wait, Kill};
+use common::{reach_lockstep, records, root, spawn_with, wait, Kill};
 use gannet::bench::{client_args, two_host_loop};
-use gannet::lockstep;
 use gannet::netns::TwoHosts;
-use gannet::setup::ControllerArg;
 use gannet_experiment::report::mean_errors;
 
 const GOALS: u32 = 100;
@@ -29,7 +27,6 @@ fn the_learner_on_another_host_teaches_the_controller() {
         eprintln!("skipped: {why}");
         return;
     }
-    std::env::set_current_dir(root()).unwrap(); // the services find deploy/ from here
     let hosts = TwoHosts::create(std::process::id()).unwrap();
     let bin = Path::new(env!("CARGO_BIN_EXE_gannet"));
     let dir = std::env::temp_dir().join(format!("gannet-two-hosts-{}", std::process::id()));
@@ -96,8 +93,7 @@ fn the_learner_on_another_host_teaches_the_controller() {
     // The run is the in-thread run of the same seed: nothing was lost on the way, and it
     // learns as `gannet up` does.
     let two_hosts = records(&out);
-    let setup = default_setup(SEED.parse().unwrap());
-    let direct = lockstep::run(&setup, ControllerArg::Learned, GOALS, 800, 45.0, |_| {}).unwrap();
+    let direct = reach_lockstep(SEED.parse().unwrap(), GOALS);
     assert_eq!(two_hosts, direct);
     let early = mean_errors(&two_hosts[..20].iter().collect::<Vec<_>>()).unwrap();
     let late = mean_errors(&two_hosts[80..].iter().collect::<Vec<_>>()).unwrap();

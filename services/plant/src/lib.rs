@@ -197,12 +197,11 @@ pub async fn run(bus: Bus, mut plant: Plant, mut shutdown: Shutdown) -> Result<(
 mod tests {
     use super::*;
     use gannet_schema::{Disc, Scene, Tolerance, Xi};
-    use std::path::Path;
 
     fn plant_and_goal() -> (Plant, Goal) {
-        let deploy = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/robots");
         let (model, profile) =
-            gannet_sim::profile::load_robot(&deploy.join("oscar6.urdf"), None, &deploy).unwrap();
+            gannet_sim::profile::load_robot(&gannet_sim::RobotSource::default(), None, &[])
+                .unwrap();
         let sim = Simulator::new(model, &profile);
         let mut start = vec![0.0; sim.model.chain.dof()];
         for (&w, &s) in sim.model.wrist.iter().zip(&profile.start.wrist_seed_rad) {

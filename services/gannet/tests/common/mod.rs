@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use clap::Parser;
-
-use gannet::setup::{Setup, Tuning};
+use gannet::config::{ControllerArg, RunFile, SetupArg};
+use gannet::lockstep;
+use gannet::setup::Setup;
 
 /// The checkout (the shipped `deploy/` is found from it).
 pub fn root() -> PathBuf {
@@ -53,21 +53,31 @@ pub fn wait(child: &mut Child, limit: Duration, what: &str) -> std::process::Exi
     }
 }
 
-#[derive(Debug, Parser)]
-struct Defaults {
-    #[command(flatten)]
-    tuning: Tuning,
+/// The default run of `setup` on the built-in OSCAR-6 with `seed`.
+pub fn default_setup(setup: SetupArg, seed: u64) -> Setup {
+    Setup::load(&RunFile {
+        setup,
+        seed,
+        ..RunFile::default()
+    })
+    .unwrap()
 }
 
-/// The default setup of the shipped OSCAR-6 with `seed`.
-pub fn default_setup(seed: u64) -> Setup {
-    std::env::set_current_dir(root()).unwrap();
-    let tuning = Defaults::parse_from(["gannet"]).tuning;
-    Setup::load(
-        &root().join("deploy/robots/oscar6.urdf"),
-        None,
-        seed,
-        tuning,
+/// The records of `goals` Setup I goals in lockstep (camera turned from goal 800).
+pub fn reach_lockstep(seed: u64, goals: u32) -> Vec<gannet_experiment::GoalRecord> {
+    let s = default_setup(SetupArg::Reach, seed);
+    let task = s.experiment(goals, 800, 45.0);
+    lockstep::run(&s, s.services(ControllerArg::Learned), task, |_| {}).unwrap()
+}
+
+/// The records of `goals` Setup II goals in lockstep.
+pub fn land_lockstep(seed: u64, goals: u32) -> Vec<gannet_experiment::LandRecord> {
+    let s = default_setup(SetupArg::Land, seed);
+    lockstep::run(
+        &s,
+        s.services(ControllerArg::Learned),
+        s.landing(goals),
+        |_| {},
     )
     .unwrap()
 }

@@ -1,24 +1,21 @@
-//! `gannet up --setup land`: Setup II, landing on discs of unknown size at τd, over Zenoh
-//! (or in lockstep with `--no-bus`).
+//! A Setup II run (`gannet up --setup land`): landing on discs of unknown size at τd.
 //! One run writes report.json (per goal: index, distance and speed between hand and object
 //! at τd) and fig11.svg; `--noise-sweep A:B` runs every noise level from A to B and writes
 //! noise.json and fig12.svg.
 
 use std::path::Path;
-use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 
 use gannet_experiment::land_report::{
     first_below, goals_until_below, line_fit, table, write_land_run, write_noise_sweep,
 };
 use gannet_experiment::{LandRecord, LandReport, LandSpec, NoiseLevel, NoiseReport};
 
-use crate::lockstep;
-use crate::noise::quantisation_unit;
+use crate::config::ControllerArg;
+use crate::noise_unit::quantisation_unit;
+use crate::play::{play, How};
 use crate::setup::Setup;
-use crate::up::UpArgs;
 
 /// Start views the noise unit is measured on.
 pub const UNIT_SAMPLES: u32 = 400;
@@ -37,109 +34,91 @@ pub fn parse_sweep(s: &str) -> Result<Vec<f64>> {
     Ok((a..=b).map(f64::from).collect())
 }
 
-fn bar(total: u32, quiet: bool, prefix: String) -> ProgressBar {
-    let pb = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(u64::from(total))
-    };
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix:>10} [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    pb.set_prefix(prefix);
-    pb
-}
-
-/// The run at noise `level` (in units of `unit`), over Zenoh unless `--no-bus`.
+/// The run at noise `level` (in units of `unit`).
 async fn run_level(
-    a: &UpArgs,
+    how: &How,
     setup: &Setup,
     level: f64,
     unit: (f64, f64),
 ) -> Result<(Vec<LandRecord>, f64)> {
-    let (goals, quiet) = (a.goals, a.quiet);
     let mut s = setup.clone();
-    s.tuning.noise_px = level * unit.0;
-    s.tuning.noise_area = level * unit.1;
-    let pb = bar(goals, quiet, format!("noise {level}"));
-    let t0 = Instant::now();
-    let progress = |r: &LandRecord| {
-        pb.set_message(format!(
+    s.land_noise = (level * unit.0, level * unit.1);
+    let task = s.landing(s.run.goals());
+    let message = |r: &LandRecord| {
+        Some(format!(
             "last: {:.1} mm, {:.2} mm/tick",
             r.distance_at_tau_m * 1e3,
             r.speed_at_tau_m_per_tick * 1e3
-        ));
-        pb.inc(1);
+        ))
     };
-    let records = if a.no_bus {
-        lockstep::run_land(&s, goals, progress)?
-    } else {
-        crate::up::run_land_over_zenoh(&s, goals, &a.listen, progress).await?
-    };
-    pb.finish_and_clear();
-    Ok((records, t0.elapsed().as_secs_f64()))
+    let label = format!("noise {level}");
+    play(
+        how,
+        &s,
+        s.services(ControllerArg::Learned),
+        task,
+        &label,
+        message,
+    )
+    .await
 }
 
-pub async fn up_land(a: &UpArgs, setup: &Setup, out: &Path) -> Result<()> {
-    let sweep = a.noise_sweep.as_deref().map(parse_sweep).transpose()?;
-    if !(a.noise_level >= 0.0) {
-        bail!("--noise-level {}: want zero or more", a.noise_level);
-    }
+/// `gannet up` for Setup II: one run at the run file's noise level, or a sweep of levels.
+pub async fn up(how: &How, setup: &Setup, sweep: Option<&str>, out: &Path) -> Result<()> {
+    let sweep = sweep.map(parse_sweep).transpose()?;
     let unit = quantisation_unit(setup, UNIT_SAMPLES)?;
     println!(
         "noise unit (quantisation at mid-range): centroid {:.4} px, area {:.4} %",
         unit.0,
         unit.1 * 100.0
     );
-    if let Some(sweep) = sweep {
-        let mut levels = Vec::new();
-        for l in sweep {
-            let (records, _) = run_level(a, setup, l, unit).await?;
-            let lv = NoiseLevel::of(l, &records);
-            println!(
-                "noise level {l}: mean distance at τd {:.2} mm (σ {:.2} mm), {} overshoots, mean speed {:.3} mm/tick",
-                lv.mean_distance_m * 1e3,
-                lv.std_distance_m * 1e3,
-                lv.overshoots,
-                lv.mean_speed_m_per_tick * 1e3
-            );
-            levels.push(lv);
-        }
-        let pts: Vec<(f64, f64)> = levels
-            .iter()
-            .filter(|l| l.level <= 7.0)
-            .map(|l| (l.level, l.mean_distance_m))
-            .collect();
-        let report = NoiseReport {
-            robot: setup.robot.clone(),
-            seed: setup.seed,
-            goals_per_level: a.goals,
-            unit_centroid_px: unit.0,
-            unit_area_frac: unit.1,
-            linear_fit_0_7: line_fit(&pts),
-            levels,
-        };
-        write_noise_sweep(out, &report).map_err(anyhow::Error::msg)?;
-        if let Some(([b, k], rms)) = report.linear_fit_0_7 {
-            println!(
-                "levels 0–7: distance ≈ {:.2} mm + {:.2} mm × level, RMS residual {:.2} mm",
-                b * 1e3,
-                k * 1e3,
-                rms * 1e3
-            );
-        }
-        println!("noise.json and fig12.svg in {}", out.display());
-        return Ok(());
+    let Some(sweep) = sweep else {
+        let level = setup.run.land.experiment.noise_level.get();
+        let (records, wall_s) = run_level(how, setup, level, unit).await?;
+        return finish(out, setup, level, records, wall_s);
+    };
+    let mut levels = Vec::new();
+    for l in sweep {
+        let (records, _) = run_level(how, setup, l, unit).await?;
+        let lv = NoiseLevel::of(l, &records);
+        println!(
+            "noise level {l}: mean distance at τd {:.2} mm (σ {:.2} mm), {} overshoots, mean speed {:.3} mm/tick",
+            lv.mean_distance_m * 1e3,
+            lv.std_distance_m * 1e3,
+            lv.overshoots,
+            lv.mean_speed_m_per_tick * 1e3
+        );
+        levels.push(lv);
     }
-    let (records, wall_s) = run_level(a, setup, a.noise_level, unit).await?;
-    finish_land(out, setup, a.noise_level, records, wall_s)
+    let pts: Vec<(f64, f64)> = levels
+        .iter()
+        .filter(|l| l.level <= 7.0)
+        .map(|l| (l.level, l.mean_distance_m))
+        .collect();
+    let report = NoiseReport {
+        robot: setup.robot.clone(),
+        seed: setup.seed,
+        goals_per_level: setup.run.goals(),
+        unit_centroid_px: unit.0,
+        unit_area_frac: unit.1,
+        linear_fit_0_7: line_fit(&pts),
+        levels,
+    };
+    write_noise_sweep(out, &report).map_err(anyhow::Error::msg)?;
+    if let Some(([b, k], rms)) = report.linear_fit_0_7 {
+        println!(
+            "levels 0–7: distance ≈ {:.2} mm + {:.2} mm × level, RMS residual {:.2} mm",
+            b * 1e3,
+            k * 1e3,
+            rms * 1e3
+        );
+    }
+    println!("noise.json and fig12.svg in {}", out.display());
+    Ok(())
 }
 
 /// Writes a landing run's report.json and fig11.svg and prints its table.
-pub fn finish_land(
+pub fn finish(
     out: &Path,
     setup: &Setup,
     noise_level: f64,

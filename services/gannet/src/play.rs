@@ -1,0 +1,186 @@
+//! Playing one run of any setup: over Zenoh (the five services in this process, each with its
+//! own session, through an in-process router on a loopback port, multicast scouting off) or
+//! in lockstep without a bus ([`crate::lockstep`]); the progress bar; the run folder.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
+use gannet_experiment::Task;
+
+use crate::lockstep;
+use crate::setup::{Services, Setup};
+
+/// How a run is played: over Zenoh (with extra router endpoints for tools to attach) or in
+/// lockstep without a bus; with a progress bar or quietly.
+#[derive(Debug, Clone, Default)]
+pub struct How {
+    pub no_bus: bool,
+    pub listen: Vec<String>,
+    pub quiet: bool,
+}
+
+/// A progress bar over `total` goals, `label` before it; hidden when `quiet`.
+pub fn bar(total: u32, quiet: bool, label: &str) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(u64::from(total));
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{prefix:>10} [{elapsed_precise}] {bar:40} {pos}/{len} goals, eta {eta} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    pb.set_prefix(label.to_string());
+    pb
+}
+
+/// Plays `task` as `how` says, with a bar labelled `label`; `message` says what the bar shows
+/// beside it after each record. Returns the records and the wall time in seconds.
+pub async fn play<T: Task>(
+    how: &How,
+    setup: &Setup,
+    services: Services,
+    task: T,
+    label: &str,
+    mut message: impl FnMut(&T::Record) -> Option<String>,
+) -> Result<(Vec<T::Record>, f64)> {
+    let pb = bar(task.total(), how.quiet, label);
+    let t0 = Instant::now();
+    let progress = |r: &T::Record| {
+        pb.inc(1);
+        if let Some(m) = message(r) {
+            pb.set_message(m);
+        }
+    };
+    let records = if how.no_bus {
+        lockstep::run(setup, services, task, progress)?
+    } else {
+        over_zenoh(setup, services, task, &how.listen, progress).await?
+    };
+    pb.finish_and_clear();
+    Ok((records, t0.elapsed().as_secs_f64()))
+}
+
+/// Plays `task` over Zenoh: router, five services, each its own session. `listen` adds
+/// endpoints to the router so tools can attach.
+pub async fn over_zenoh<T: Task>(
+    setup: &Setup,
+    services: Services,
+    task: T,
+    listen: &[String],
+    mut progress: impl FnMut(&T::Record),
+) -> Result<Vec<T::Record>> {
+    // Not a port the caller asked the router to listen on as well (a free port handed out
+    // just before can come back).
+    let port = loop {
+        let p = free_port().context("finding a free loopback port")?;
+        if !listen.iter().any(|l| l.ends_with(&format!(":{p}"))) {
+            break p;
+        }
+    };
+    let mut router_opts = ZenohOptions::loopback_router(port);
+    router_opts.listen.extend(listen.iter().cloned());
+    let router = zenoh::open(router_opts.to_config()?)
+        .await
+        .map_err(|e| anyhow!("opening the router on 127.0.0.1:{port}: {e}"))?;
+    let client = ZenohOptions::loopback_client(port);
+    let robot = setup.robot.as_str();
+    let (stop, stopped) = shutdown();
+    let open = |name| Bus::open(&client, robot, name);
+    let (plant_bus, vision_bus, ctl_bus, learner_bus, exp_bus) = (
+        open("plant").await?,
+        open("vision").await?,
+        open("controller").await?,
+        open("learner").await?,
+        open("experiment").await?,
+    );
+    let plant = tokio::spawn(gannet_plant::run(plant_bus, setup.plant(), stopped.clone()));
+    let cache = setup.run.vision.observation_cache.get();
+    let vision = tokio::spawn(gannet_vision::run(vision_bus, cache, stopped.clone()));
+    let ctl = tokio::spawn(gannet_controller::run(
+        ctl_bus,
+        services.controller,
+        stopped.clone(),
+    ));
+    let learner = tokio::spawn(gannet_learner::run(
+        learner_bus,
+        services.learner,
+        services.state_dir,
+        stopped.clone(),
+    ));
+    let result = gannet_experiment::run(exp_bus, task, &mut progress, stopped.clone()).await;
+    stop.fire();
+    for (name, h) in [("plant", plant), ("vision", vision), ("controller", ctl)] {
+        match tokio::time::timeout(Duration::from_secs(10), h).await {
+            Ok(Ok(Ok(()))) => {}
+            Ok(Ok(Err(e))) => tracing::warn!("{name} ended with: {e}"),
+            Ok(Err(e)) => tracing::warn!("{name} task failed: {e}"),
+            Err(_) => tracing::warn!("{name} did not stop within 10 s"),
+        }
+    }
+    match tokio::time::timeout(Duration::from_secs(30), learner).await {
+        Ok(Ok(Err(e))) => tracing::warn!("learner ended with: {e}"),
+        Ok(Err(e)) => tracing::warn!("learner task failed: {e}"),
+        Err(_) => tracing::warn!("learner did not stop within 30 s"),
+        _ => {}
+    }
+    router.close().await.ok();
+    Ok(result?)
+}
+
+/// Creates the run folder, refusing one that holds a report already.
+pub fn prepare_run_folder(out: &Path) -> Result<()> {
+    std::fs::create_dir_all(out)
+        .with_context(|| format!("creating the run folder {}", out.display()))?;
+    if out.join("report.json").exists() {
+        anyhow::bail!(
+            "{} already holds a report.json; pick another --out",
+            out.display()
+        );
+    }
+    Ok(())
+}
+
+/// The default run folder: runs/<UTC date-time>/, e.g. runs/20261213-082900/.
+pub fn default_run_folder() -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from(format!("runs/{}", utc_stamp(secs)))
+}
+
+/// YYYYMMDD-HHMMSS of a Unix time (days to civil date after H. Hinnant).
+pub fn utc_stamp(secs: u64) -> String {
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1_460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem % 3600 / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn utc_stamps() {
+        assert_eq!(super::utc_stamp(0), "19700101-000000");
+        assert_eq!(super::utc_stamp(951_782_400), "20000229-000000");
+        assert_eq!(super::utc_stamp(1_797_150_633), "20261213-083033");
+    }
+}
