@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use gannet::setup::ControllerArg;
 use gannet_bus::{shutdown, Bus};
+use gannet_experiment::Task;
 use gannet_tests::{first_observation, loopback_router, setup, Experimenter};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

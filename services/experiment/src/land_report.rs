@@ -2,12 +2,13 @@
 //! table, Fig. 11 (distance and speed at τd against the goal) and, over noise levels, Fig. 12
 //! (mean distance at τd against the level) with a straight-line fit.
 
+use crate::{plot, write, ReportError};
 use std::path::Path;
 
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::land::LandRecord;
+use crate::landing::LandRecord;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LandReport {
@@ -100,11 +101,9 @@ pub fn table(records: &[LandRecord], block: usize) -> String {
 }
 
 /// Writes report.json and fig11.svg into `dir`.
-pub fn write_land_run(dir: &Path, r: &LandReport) -> Result<(), String> {
-    let p = dir.join("report.json");
-    let text = serde_json::to_string_pretty(r).map_err(|e| e.to_string())?;
-    std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
-    fig11(&dir.join("fig11.svg"), r).map_err(|e| format!("fig11.svg: {e}"))
+pub fn write_land_run(dir: &Path, r: &LandReport) -> Result<(), ReportError> {
+    write(&dir.join("report.json"), serde_json::to_string_pretty(r)?)?;
+    plot(&dir.join("fig11.svg"), |p| fig11(p, r))
 }
 
 /// A pane of Fig. 11: its label and what it plots of a goal.
@@ -228,11 +227,9 @@ pub fn line_fit(points: &[(f64, f64)]) -> Option<([f64; 2], f64)> {
 }
 
 /// Writes noise.json and fig12.svg into `dir`.
-pub fn write_noise_sweep(dir: &Path, r: &NoiseReport) -> Result<(), String> {
-    let p = dir.join("noise.json");
-    let text = serde_json::to_string_pretty(r).map_err(|e| e.to_string())?;
-    std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))?;
-    fig12(&dir.join("fig12.svg"), r).map_err(|e| format!("fig12.svg: {e}"))
+pub fn write_noise_sweep(dir: &Path, r: &NoiseReport) -> Result<(), ReportError> {
+    write(&dir.join("noise.json"), serde_json::to_string_pretty(r)?)?;
+    plot(&dir.join("fig12.svg"), |p| fig12(p, r))
 }
 
 /// The paper's Fig. 12: mean distance at τd against the noise level, with the line fitted

@@ -5,149 +5,73 @@
 //! - [`scene`]: seeded goals, a reachable start pose and a target in view.
 //! - [`score`]: settled observation + ground truth of each step → the true error; the end of
 //!   a goal ([`gannet_schema::Goal::verdict`], the same rule the controller applies).
-//! - [`land`]: Setup II's landing goals and their score at τd.
+//! - [`task`]: the shell — an [`Experiment`] of goals over one [`Part`] per setup.
+//! - [`reaching`]: Setup I's part (scenes from [`scene`], scoring from [`score`]).
+//! - [`landing`]: Setup II's part: landing goals and their score at τd.
 //! - [`land_report`]: Setup II's report, Fig. 11 and the noise sweep's Fig. 12.
 //! - [`report`]: headline figures, the summary table, and the run folder.
 //! - [`run`]: the service.
 
-pub mod land;
 pub mod land_report;
+pub mod landing;
+pub mod reaching;
 pub mod report;
 pub mod scene;
 pub mod score;
+pub mod task;
 
-pub use land::{LandMaker, LandRecord, LandScoring, LandSpec, Landing};
 pub use land_report::{LandReport, NoiseLevel, NoiseReport};
+pub use landing::{LandMaker, LandRecord, LandScoring, LandSpec, LandTask};
+pub use reaching::ReachTask;
 pub use report::{Floor, Report, Timing};
 pub use scene::{GoalMaker, GoalSpec};
 pub use score::{GoalRecord, Scoring};
+pub use task::{Experiment, Part, Progress, Task};
 
+use std::path::PathBuf;
 use std::time::Duration;
 
 use gannet_bus::{Bus, BusError, Shutdown};
 use gannet_schema::{Goal, GoalResult, GroundTruth, Observation, SERVICES};
 
-#[derive(Debug, Clone)]
-pub struct ExperimentConfig {
-    pub goals: u32,
-    pub rotate_camera_at: u32,
-    pub rotate_camera_deg: f64,
+/// Why a task could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum TaskError {
+    #[error("goal {index}: {why}")]
+    NoScene { index: u32, why: String },
 }
 
-/// The experiment's logic: goals out, records in.
-#[derive(Debug)]
-pub struct Experiment {
-    pub cfg: ExperimentConfig,
-    maker: GoalMaker,
-    scoring: Option<Scoring>,
-    pub records: Vec<GoalRecord>,
+/// Why a report could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("writing {path}: {source}")]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("encoding the report: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("drawing {path}: {detail}")]
+    Plot { path: PathBuf, detail: String },
 }
 
-/// What an input did.
-#[derive(Debug)]
-pub enum Progress<R = GoalRecord> {
-    Nothing,
-    /// A goal ended; the next one, unless the run is over.
-    Ended(R, Option<Box<Goal>>),
+/// Writes `text` to `path`, naming the path if it cannot.
+pub(crate) fn write(path: &std::path::Path, text: impl AsRef<[u8]>) -> Result<(), ReportError> {
+    std::fs::write(path, text).map_err(|source| ReportError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
-/// A goal ended with `rec`; `next` is the next goal, `None` when the run is over.
-pub(crate) fn ended<R>(rec: R, next: Option<Goal>) -> Progress<R> {
-    Progress::Ended(rec, next.map(Box::new))
-}
-
-/// A run of goals as the experiment service plays it: Setup I's [`Experiment`] or Setup II's
-/// [`Landing`]. Goals out, observations and truth in, one record per goal.
-pub trait Task {
-    type Record: Clone;
-    /// Goals in the run.
-    fn total(&self) -> u32;
-    /// The first goal.
-    fn start(&mut self) -> Result<Goal, String>;
-    fn on_observation(&mut self, o: Observation) -> Result<Progress<Self::Record>, String>;
-    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<Self::Record>, String>;
-    /// What monitors see of a record, on the result key (header filled in by the caller).
-    fn result(&self, rec: &Self::Record) -> GoalResult;
-    fn records(&self) -> &[Self::Record];
-}
-
-impl Task for Experiment {
-    type Record = GoalRecord;
-    fn total(&self) -> u32 {
-        self.cfg.goals
-    }
-    fn start(&mut self) -> Result<Goal, String> {
-        Experiment::start(self)
-    }
-    fn on_observation(&mut self, o: Observation) -> Result<Progress, String> {
-        Experiment::on_observation(self, o)
-    }
-    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress, String> {
-        Experiment::on_truth(self, t)
-    }
-    fn result(&self, rec: &GoalRecord) -> GoalResult {
-        GoalResult {
-            header: gannet_schema::Header::now(0),
-            index: rec.index,
-            steps: rec.steps,
-            errors_m: rec.errors_m.clone(),
-            end: rec.end,
-        }
-    }
-    fn records(&self) -> &[GoalRecord] {
-        &self.records
-    }
-}
-
-impl Experiment {
-    pub fn new(cfg: ExperimentConfig, maker: GoalMaker) -> Self {
-        Self {
-            cfg,
-            maker,
-            scoring: None,
-            records: Vec::new(),
-        }
-    }
-
-    fn goal(&mut self, index: u32) -> Result<Goal, String> {
-        let rot = if index >= self.cfg.rotate_camera_at {
-            self.cfg.rotate_camera_deg.to_radians()
-        } else {
-            0.0
-        };
-        let g = self.maker.next(index, rot)?;
-        self.scoring = Some(Scoring::new(g.clone(), self.maker.profile.camera.focal_px));
-        Ok(g)
-    }
-
-    /// The first goal of the run.
-    pub fn start(&mut self) -> Result<Goal, String> {
-        self.goal(0)
-    }
-
-    fn after(&mut self, rec: Option<GoalRecord>) -> Result<Progress, String> {
-        let Some(rec) = rec else {
-            return Ok(Progress::Nothing);
-        };
-        self.records.push(rec.clone());
-        let next = (rec.index + 1 < self.cfg.goals)
-            .then(|| self.goal(rec.index + 1))
-            .transpose()?;
-        if next.is_none() {
-            self.scoring = None;
-        }
-        Ok(ended(rec, next))
-    }
-
-    pub fn on_observation(&mut self, o: Observation) -> Result<Progress, String> {
-        let rec = self.scoring.as_mut().and_then(|s| s.on_observation(o));
-        self.after(rec)
-    }
-
-    pub fn on_truth(&mut self, t: GroundTruth) -> Result<Progress, String> {
-        let rec = self.scoring.as_mut().and_then(|s| s.on_truth(t));
-        self.after(rec)
-    }
+/// A figure drawn to `path`, its error named with the path.
+pub(crate) fn plot(
+    path: &std::path::Path,
+    draw: impl FnOnce(&std::path::Path) -> Result<(), Box<dyn std::error::Error>>,
+) -> Result<(), ReportError> {
+    draw(path).map_err(|e| ReportError::Plot {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
+    })
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -155,7 +79,7 @@ pub enum ExperimentError {
     #[error(transparent)]
     Bus(#[from] BusError),
     #[error("experiment: {0}")]
-    Goal(String),
+    Task(#[from] TaskError),
     #[error("experiment stopped before the run finished ({done} of {total} goals)")]
     Stopped { done: usize, total: u32 },
 }
@@ -214,7 +138,7 @@ pub async fn run<T: Task>(
     if total == 0 {
         return Ok(Vec::new());
     }
-    let mut g = exp.start().map_err(ExperimentError::Goal)?;
+    let mut g = exp.start()?;
     g.header = bus.header();
     goals.put(&g).await?;
     loop {
@@ -228,8 +152,7 @@ pub async fn run<T: Task>(
                 Some(t) => exp.on_truth(t),
                 None => break,
             },
-        }
-        .map_err(ExperimentError::Goal)?;
+        }?;
         if let Progress::Ended(rec, next) = p {
             progress(&rec);
             let mut result = exp.result(&rec);

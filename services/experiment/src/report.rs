@@ -1,6 +1,7 @@
 //! The run's report: per-goal records, the headline figures, the summary table, and the run
 //! folder (`report.json`, `goals.csv`, `fig8.svg`).
 
+use crate::{plot, write, ReportError};
 use std::path::Path;
 
 use plotters::prelude::*;
@@ -175,11 +176,12 @@ pub fn summary_table(r: &Report, block: usize) -> String {
 }
 
 /// Writes `report.json`, `goals.csv` and `fig8.svg` into `dir`.
-pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let json = serde_json::to_string_pretty(r).map_err(|e| e.to_string())?;
-    let p = dir.join("report.json");
-    std::fs::write(&p, json).map_err(|e| format!("{}: {e}", p.display()))?;
+pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Write {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write(&dir.join("report.json"), serde_json::to_string_pretty(r)?)?;
     let mut csv = String::from("index,steps,end,camera_rotation_deg,start_error_m,error_step1_m,error_step2_m,error_step3_m,final_error_m\n");
     for g in &r.goals {
         csv.push_str(&format!(
@@ -195,9 +197,8 @@ pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), String> {
             g.errors_m.last().copied().unwrap_or(g.start_error_m)
         ));
     }
-    let p = dir.join("goals.csv");
-    std::fs::write(&p, csv).map_err(|e| format!("{}: {e}", p.display()))?;
-    fig8(&dir.join("fig8.svg"), r).map_err(|e| format!("fig8.svg: {e}"))
+    write(&dir.join("goals.csv"), csv)?;
+    plot(&dir.join("fig8.svg"), |p| fig8(p, r))
 }
 
 /// The paper's Fig. 8: error after steps 1, 2, 3 against goal number; top row from scratch,

@@ -1,6 +1,7 @@
 //! Goals: a seeded random start pose the arm can hold with the camera looking down, and a
 //! target disc on the table somewhere in the camera's view whose grasp point the arm reaches.
 
+use crate::TaskError;
 use nalgebra::{Point3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -94,7 +95,7 @@ impl GoalMaker {
     }
 
     /// The next goal; `camera_rotation_rad` is the mount's rotation for it.
-    pub fn next(&mut self, index: u32, camera_rotation_rad: f64) -> Result<Goal, String> {
+    pub fn next(&mut self, index: u32, camera_rotation_rad: f64) -> Result<Goal, TaskError> {
         let p = &self.profile;
         let (w, h, f) = (
             p.camera.width_px as f64,
@@ -148,9 +149,12 @@ impl GoalMaker {
                 landing: None,
             });
         }
-        Err(format!(
-            "no start pose in the profile's start box puts the camera between {} and {} m above the table with a reachable target; check [start] of the robot profile",
-            p.start.height_min_m, p.start.height_max_m
-        ))
+        Err(TaskError::NoScene {
+            index,
+            why: format!(
+                "no start pose in the profile's start box puts the camera between {} and {} m above the table with a reachable target; check [start] of the robot profile",
+                p.start.height_min_m, p.start.height_max_m
+            ),
+        })
     }
 }

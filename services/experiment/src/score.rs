@@ -69,21 +69,25 @@ impl Scoring {
             start_error: f64::NAN,
         }
     }
+}
 
-    pub fn on_observation(&mut self, o: Observation) -> Option<GoalRecord> {
+impl crate::task::Score<GoalRecord> for Scoring {
+    fn on_observation(&mut self, o: Observation) -> Option<GoalRecord> {
         if o.goal == self.goal.index && o.settled {
             self.obs.insert(o.step, o);
         }
         self.advance()
     }
 
-    pub fn on_truth(&mut self, t: GroundTruth) -> Option<GoalRecord> {
+    fn on_truth(&mut self, t: GroundTruth) -> Option<GoalRecord> {
         if t.goal == self.goal.index {
             self.truth.insert(t.step, t);
         }
         self.advance()
     }
+}
 
+impl Scoring {
     fn advance(&mut self) -> Option<GoalRecord> {
         while let (Some(o), Some(t)) = (
             self.obs.get(&self.next_step),

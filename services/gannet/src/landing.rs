@@ -104,7 +104,7 @@ pub async fn up(how: &How, setup: &Setup, sweep: Option<&str>, out: &Path) -> Re
         linear_fit_0_7: line_fit(&pts),
         levels,
     };
-    write_noise_sweep(out, &report).map_err(anyhow::Error::msg)?;
+    write_noise_sweep(out, &report)?;
     if let Some(([b, k], rms)) = report.linear_fit_0_7 {
         println!(
             "levels 0–7: distance ≈ {:.2} mm + {:.2} mm × level, RMS residual {:.2} mm",
@@ -137,7 +137,7 @@ pub fn finish(
         wall_s,
         goals: records,
     };
-    write_land_run(out, &report).map_err(anyhow::Error::msg)?;
+    write_land_run(out, &report)?;
     println!("{}", table(&report.goals, 10));
     match report.first_goal_below_1mm {
         Some(g) => println!("the first goal within 1 mm at τd is goal {g}"),

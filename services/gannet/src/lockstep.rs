@@ -33,18 +33,18 @@ pub fn run<T: Task>(
     let mut plant = setup.plant();
     let mut ctl = Controller::new(services.controller);
     let mut learner = Learner::new(services.learner, None);
-    let mut queue: VecDeque<Goal> = VecDeque::from([task.start().map_err(|e| anyhow!(e))?]);
+    let mut queue: VecDeque<Goal> = VecDeque::from([task.start()?]);
     while let Some(goal) = queue.pop_front() {
         ctl.on_goal(goal.clone());
         let mut outs: VecDeque<Out> = plant.on_goal(&goal)?.into();
         while let Some(o) = outs.pop_front() {
             let p = match o {
                 Out::State(_) => continue,
-                Out::Truth(t) => task.on_truth(t).map_err(|e| anyhow!(e))?,
+                Out::Truth(t) => task.on_truth(t)?,
                 Out::Frame(f) => {
                     let obs: Observation = observe(&f, f.header);
                     let mut cmds = learn(&mut learner, &mut ctl, &obs)?;
-                    let p = task.on_observation(obs.clone()).map_err(|e| anyhow!(e))?;
+                    let p = task.on_observation(obs.clone())?;
                     if matches!(p, Progress::Nothing) {
                         cmds.extend(ctl.on_observation(obs));
                     }

@@ -19,7 +19,7 @@ pub fn quantisation_unit(setup: &Setup, samples: u32) -> Result<(f64, f64)> {
     let f = setup.profile.camera.focal_px;
     let (mut dc, mut da) = (Vec::new(), Vec::new());
     for i in 0..samples {
-        let goal = maker.next(i).map_err(|e| anyhow!(e))?;
+        let goal = maker.next(i)?;
         let scene = goal
             .scene
             .as_ref()

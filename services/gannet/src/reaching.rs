@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use anyhow::Result;
 
 use gannet_experiment::report::{figures, mean_errors, summary_table, write_run_folder};
 use gannet_experiment::{Floor, GoalRecord, Report, Timing};
@@ -113,7 +113,7 @@ pub fn finish(
             frames,
         },
     };
-    write_run_folder(out, &report).map_err(|e| anyhow!(e))?;
+    write_run_folder(out, &report)?;
     println!("{}", summary_table(&report, 100));
     let f = &report.figures;
     if let Some(e) = f.mean_error_701_800_m {

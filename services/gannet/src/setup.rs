@@ -3,7 +3,7 @@
 use anyhow::{Context, Result};
 
 use gannet_controller::{ControllerConfig, Policy};
-use gannet_experiment::{Experiment, ExperimentConfig, GoalMaker, GoalSpec};
+use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{BinKey, LearnerConfig, SetpointLimit, StepLimit};
 use gannet_neural::land::Within;
 use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
@@ -74,10 +74,7 @@ impl Setup {
 
     /// The first camera frame of this setup's first goal (for payload sizes and tests).
     pub fn sample_frame(&self) -> Result<gannet_schema::CameraFrame> {
-        let goal = self
-            .experiment(1, u32::MAX, 0.0)
-            .start()
-            .map_err(|e| anyhow::anyhow!(e))?;
+        let goal = self.experiment(1, u32::MAX, 0.0).start()?;
         self.plant()
             .on_goal(&goal)?
             .into_iter()
@@ -136,8 +133,13 @@ impl Setup {
     }
 
     /// The experiment of a landing run (Setup II).
-    pub fn landing(&self, goals: u32) -> gannet_experiment::Landing {
-        gannet_experiment::Landing::new(goals, self.land_maker())
+    pub fn landing(&self, goals: u32) -> Experiment<LandTask> {
+        Experiment::new(
+            goals,
+            LandTask {
+                maker: self.land_maker(),
+            },
+        )
     }
 
     fn learner(&self) -> LearnerConfig {
@@ -316,7 +318,9 @@ impl Setup {
         )
     }
 
-    pub fn experiment(&self, goals: u32, rotate_at: u32, rotate_deg: f64) -> Experiment {
+    /// The experiment of a reaching run (Setup I): `goals` goals, the camera turned by
+    /// `rotate_deg` from goal `rotate_at` on.
+    pub fn experiment(&self, goals: u32, rotate_at: u32, rotate_deg: f64) -> Experiment<ReachTask> {
         let maker = GoalMaker::new(
             self.model.clone(),
             self.profile.clone(),
@@ -324,12 +328,12 @@ impl Setup {
             self.seed,
         );
         Experiment::new(
-            ExperimentConfig {
-                goals,
+            goals,
+            ReachTask {
+                maker,
                 rotate_camera_at: rotate_at,
                 rotate_camera_deg: rotate_deg,
             },
-            maker,
         )
     }
 }

@@ -9,7 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use gannet_schema::{Disc, EndReason, Goal, GoalResult, GroundTruth, Header, Observation, Scene};
 
-use crate::{Progress, Task};
+use crate::task::{Indexed, Part, Score};
+use crate::TaskError;
 use gannet_sim::{Profile, RobotModel};
 
 use crate::scene::random_start_pose;
@@ -63,7 +64,7 @@ impl LandMaker {
 
     /// The next goal: a start pose with the camera down, and a disc in view below it whose
     /// centre the camera can reach with its axis still down.
-    pub fn next(&mut self, index: u32) -> Result<Goal, String> {
+    pub fn next(&mut self, index: u32) -> Result<Goal, TaskError> {
         let p = &self.profile;
         let (w, f) = (p.camera.width_px as f64, p.camera.focal_px);
         let s = &self.spec;
@@ -103,69 +104,32 @@ impl LandMaker {
                 },
             ));
         }
-        Err(format!(
-            "no landing goal found for goal {index} in 10000 tries"
-        ))
+        Err(TaskError::NoScene {
+            index,
+            why: "no landing goal found in 10000 tries (a start pose with the camera down, a \
+                  disc in view below it whose centre the camera reaches); check [start] of \
+                  the robot profile"
+                .into(),
+        })
     }
 }
 
-/// Setup II's run of landing goals, for the experiment service: goals from a [`LandMaker`],
-/// each scored at τd by a [`LandScoring`].
+/// Setup II's part of the experiment: goals from a [`LandMaker`], each scored at τd by a
+/// [`LandScoring`].
 #[derive(Debug)]
-pub struct Landing {
-    pub goals: u32,
-    maker: LandMaker,
-    scoring: Option<LandScoring>,
-    pub records: Vec<LandRecord>,
+pub struct LandTask {
+    pub maker: LandMaker,
 }
 
-impl Landing {
-    pub fn new(goals: u32, maker: LandMaker) -> Self {
-        Self {
-            goals,
-            maker,
-            scoring: None,
-            records: Vec::new(),
-        }
-    }
-
-    fn goal(&mut self, index: u32) -> Result<Goal, String> {
-        let g = self.maker.next(index)?;
-        self.scoring = Some(LandScoring::new(g.clone()));
-        Ok(g)
-    }
-
-    fn after(&mut self, rec: Option<LandRecord>) -> Result<Progress<LandRecord>, String> {
-        let Some(rec) = rec else {
-            return Ok(Progress::Nothing);
-        };
-        self.records.push(rec.clone());
-        let next = (rec.index + 1 < self.goals)
-            .then(|| self.goal(rec.index + 1))
-            .transpose()?;
-        if next.is_none() {
-            self.scoring = None;
-        }
-        Ok(crate::ended(rec, next))
-    }
-}
-
-impl Task for Landing {
+impl Part for LandTask {
     type Record = LandRecord;
-    fn total(&self) -> u32 {
-        self.goals
+    type Scoring = LandScoring;
+
+    fn goal(&mut self, index: u32) -> Result<(Goal, LandScoring), TaskError> {
+        let g = self.maker.next(index)?;
+        Ok((g.clone(), LandScoring::new(g)))
     }
-    fn start(&mut self) -> Result<Goal, String> {
-        self.goal(0)
-    }
-    fn on_observation(&mut self, o: Observation) -> Result<Progress<LandRecord>, String> {
-        let rec = self.scoring.as_mut().and_then(|s| s.on_observation(&o));
-        self.after(rec)
-    }
-    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<LandRecord>, String> {
-        let rec = self.scoring.as_mut().and_then(|s| s.on_truth(&t));
-        self.after(rec)
-    }
+
     /// The distance at τd as the one error, over the goal's ticks.
     fn result(&self, rec: &LandRecord) -> GoalResult {
         GoalResult {
@@ -176,8 +140,11 @@ impl Task for Landing {
             end: rec.end,
         }
     }
-    fn records(&self) -> &[LandRecord] {
-        &self.records
+}
+
+impl Indexed for LandRecord {
+    fn index(&self) -> u32 {
+        self.index
     }
 }
 
@@ -216,21 +183,25 @@ impl LandScoring {
             done: false,
         }
     }
+}
 
-    pub fn on_truth(&mut self, t: &GroundTruth) -> Option<LandRecord> {
+impl Score<LandRecord> for LandScoring {
+    fn on_truth(&mut self, t: GroundTruth) -> Option<LandRecord> {
         if t.goal == self.goal.index {
             self.hands.push((t.step, t.hand_in_world_m));
         }
         self.record()
     }
 
-    pub fn on_observation(&mut self, o: &Observation) -> Option<LandRecord> {
+    fn on_observation(&mut self, o: Observation) -> Option<LandRecord> {
         if o.goal == self.goal.index && self.ended.is_none() {
-            self.ended = self.goal.verdict(o).map(|end| (o.step, end));
+            self.ended = self.goal.verdict(&o).map(|end| (o.step, end));
         }
         self.record()
     }
+}
 
+impl LandScoring {
     fn record(&mut self) -> Option<LandRecord> {
         if self.done {
             return None;
@@ -325,19 +296,19 @@ mod tests {
     #[test]
     fn the_score_at_tau_d_does_not_depend_on_arrival_order() {
         let mut a = LandScoring::new(goal());
-        assert_eq!(a.on_truth(&truth(1, 0.104)), None);
-        assert_eq!(a.on_observation(&obs(1)), None, "not yet τd");
-        assert_eq!(a.on_truth(&truth(2, 0.101)), None);
-        let ra = a.on_observation(&obs(2)).unwrap();
+        assert_eq!(a.on_truth(truth(1, 0.104)), None);
+        assert_eq!(a.on_observation(obs(1)), None, "not yet τd");
+        assert_eq!(a.on_truth(truth(2, 0.101)), None);
+        let ra = a.on_observation(obs(2)).unwrap();
         // The end observation first, its truth after.
         let mut b = LandScoring::new(goal());
-        b.on_truth(&truth(1, 0.104));
-        assert_eq!(b.on_observation(&obs(2)), None);
-        let rb = b.on_truth(&truth(2, 0.101)).unwrap();
+        b.on_truth(truth(1, 0.104));
+        assert_eq!(b.on_observation(obs(2)), None);
+        let rb = b.on_truth(truth(2, 0.101)).unwrap();
         assert_eq!(ra, rb);
         assert!((ra.distance_at_tau_m - 0.001).abs() < 1e-12);
         assert!((ra.speed_at_tau_m_per_tick - 0.003).abs() < 1e-12);
         assert_eq!(ra.end, EndReason::Time);
-        assert_eq!(b.on_truth(&truth(2, 0.0)), None, "one record a goal");
+        assert_eq!(b.on_truth(truth(2, 0.0)), None, "one record a goal");
     }
 }

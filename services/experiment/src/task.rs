@@ -1,0 +1,114 @@
+//! The experiment's shell over one part per setup: goals out, observations and truth in, one
+//! record per goal. The shell ([`Experiment`]) owns the run's bookkeeping — which goal is
+//! under way, when the run is over, the records — and a setup's [`Part`] makes its goals
+//! and scores them ([`crate::reaching::ReachTask`], [`crate::landing::LandTask`]).
+
+use gannet_schema::{Goal, GoalResult, GroundTruth, Observation};
+
+use crate::TaskError;
+
+/// What an input did.
+#[derive(Debug)]
+pub enum Progress<R> {
+    Nothing,
+    /// A goal ended; the next one, unless the run is over.
+    Ended(R, Option<Box<Goal>>),
+}
+
+/// A run of goals as the experiment service and the lockstep driver play it.
+pub trait Task {
+    type Record: Clone;
+    /// Goals in the run.
+    fn total(&self) -> u32;
+    /// The first goal.
+    fn start(&mut self) -> Result<Goal, TaskError>;
+    fn on_observation(&mut self, o: Observation) -> Result<Progress<Self::Record>, TaskError>;
+    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<Self::Record>, TaskError>;
+    /// What monitors see of a record, on the result key (header filled in by the caller).
+    fn result(&self, rec: &Self::Record) -> GoalResult;
+    fn records(&self) -> &[Self::Record];
+}
+
+/// A goal's score as it is made: the record once the goal is over.
+pub trait Score<R> {
+    fn on_observation(&mut self, o: Observation) -> Option<R>;
+    fn on_truth(&mut self, t: GroundTruth) -> Option<R>;
+}
+
+/// A record's goal index.
+pub trait Indexed {
+    fn index(&self) -> u32;
+}
+
+/// One setup's part of the experiment: its goals, and how one is scored.
+pub trait Part {
+    type Record: Clone + Indexed;
+    type Scoring: Score<Self::Record>;
+    /// Goal `index` and its scoring.
+    fn goal(&mut self, index: u32) -> Result<(Goal, Self::Scoring), TaskError>;
+    /// What monitors see of a record.
+    fn result(&self, rec: &Self::Record) -> GoalResult;
+}
+
+/// The experiment of one run: `goals` goals of `part`.
+#[derive(Debug)]
+pub struct Experiment<P: Part> {
+    pub goals: u32,
+    pub part: P,
+    scoring: Option<P::Scoring>,
+    pub records: Vec<P::Record>,
+}
+
+impl<P: Part> Experiment<P> {
+    pub fn new(goals: u32, part: P) -> Self {
+        Self {
+            goals,
+            part,
+            scoring: None,
+            records: Vec::new(),
+        }
+    }
+
+    fn goal(&mut self, index: u32) -> Result<Goal, TaskError> {
+        let (g, scoring) = self.part.goal(index)?;
+        self.scoring = Some(scoring);
+        Ok(g)
+    }
+
+    fn after(&mut self, rec: Option<P::Record>) -> Result<Progress<P::Record>, TaskError> {
+        let Some(rec) = rec else {
+            return Ok(Progress::Nothing);
+        };
+        self.records.push(rec.clone());
+        let next = rec.index() + 1;
+        let next = (next < self.goals).then(|| self.goal(next)).transpose()?;
+        if next.is_none() {
+            self.scoring = None;
+        }
+        Ok(Progress::Ended(rec, next.map(Box::new)))
+    }
+}
+
+impl<P: Part> Task for Experiment<P> {
+    type Record = P::Record;
+    fn total(&self) -> u32 {
+        self.goals
+    }
+    fn start(&mut self) -> Result<Goal, TaskError> {
+        self.goal(0)
+    }
+    fn on_observation(&mut self, o: Observation) -> Result<Progress<P::Record>, TaskError> {
+        let rec = self.scoring.as_mut().and_then(|s| s.on_observation(o));
+        self.after(rec)
+    }
+    fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<P::Record>, TaskError> {
+        let rec = self.scoring.as_mut().and_then(|s| s.on_truth(t));
+        self.after(rec)
+    }
+    fn result(&self, rec: &P::Record) -> GoalResult {
+        self.part.result(rec)
+    }
+    fn records(&self) -> &[P::Record] {
+        &self.records
+    }
+}
