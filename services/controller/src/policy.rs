@@ -169,13 +169,16 @@ impl Controller {
                 Some(net)
             }
         };
-        if w.step_limit_rad.len() != self.cfg.reach.outputs()
-            || w.step_limit_rad.iter().any(|&l| !(l > 0.0))
-        {
+        // A landing network carries no step limit: the lander bounds its accelerations.
+        let steps = if self.cfg.lander.is_some() {
+            0
+        } else {
+            self.cfg.reach.outputs()
+        };
+        if w.step_limit_rad.len() != steps || w.step_limit_rad.iter().any(|&l| !(l > 0.0)) {
             return Err(Rejected::Shape(format!(
-                "step_limit_rad {:?}: want {} positive values",
+                "step_limit_rad {:?}: want {steps} positive values",
                 w.step_limit_rad,
-                self.cfg.reach.outputs()
             )));
         }
         self.newest_version = Some(w.version);
@@ -521,9 +524,12 @@ mod tests {
         o
     }
 
+    /// Landing weights: no step or setpoint limit (the lander bounds its accelerations).
     fn within(version: u64, goal: u32, frame: Option<u32>, net: &Mlp) -> Weights {
         Weights {
             trained_through_frame: frame,
+            step_limit_rad: vec![],
+            setpoint_limit: vec![],
             ..weights(version, Some(goal), Some(net))
         }
     }

@@ -32,7 +32,7 @@ pub fn run<T: Task>(
     }
     let mut plant = setup.plant();
     let mut ctl = Controller::new(services.controller);
-    let mut learner = Learner::new(services.learner, None);
+    let mut learner = Learner::new(services.learner, None)?;
     let mut queue: VecDeque<Goal> = VecDeque::from([task.start()?]);
     while let Some(goal) = queue.pop_front() {
         ctl.on_goal(goal.clone());

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 
 use gannet_controller::{ControllerConfig, Policy};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
-use gannet_learner::{BinKey, LearnerConfig, SetpointLimit, StepLimit};
+use gannet_learner::{BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit};
 use gannet_neural::land::Within;
 use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
 use gannet_plant::Plant;
@@ -94,7 +94,7 @@ impl Setup {
         match self.run.setup {
             SetupArg::Reach => Services {
                 controller: self.controller(which),
-                learner: self.learner(),
+                learner: LearnerConfig::Reach(self.learner()),
                 state_dir: None,
             },
             SetupArg::Land => Services {
@@ -103,10 +103,7 @@ impl Setup {
                     within: self.within(),
                     ..self.controller(ControllerArg::Learned)
                 },
-                learner: LearnerConfig {
-                    land: Some(self.land_learner()),
-                    ..self.learner()
-                },
+                learner: LearnerConfig::Land(self.land_learner()),
                 state_dir: None,
             },
         }
@@ -142,7 +139,7 @@ impl Setup {
         )
     }
 
-    fn learner(&self) -> LearnerConfig {
+    fn learner(&self) -> ReachLearnerConfig {
         let (l, t) = (&self.run.learner, &self.run.reach.learner);
         let ranges: Vec<(f64, f64)> = self
             .model
@@ -158,7 +155,7 @@ impl Setup {
             })
             .collect();
         let c = &self.profile.camera;
-        LearnerConfig {
+        ReachLearnerConfig {
             reach: self.reach.clone(),
             hidden: l.hidden.get(),
             difference: !t.plain_network,
@@ -190,7 +187,6 @@ impl Setup {
                 min: vec![1.0, 1.0, 1e-4],
             },
             seed: self.seed,
-            land: None,
         }
     }
 

@@ -14,14 +14,25 @@
 //! frame numbers are counted in the state (`missed_frames`, `missed_goals`) and logged.
 //!
 //! The latest weights are also answered on query, so a controller that starts late gets them
-//! at once. [`learn`] is the pure logic, [`store`] the state directory, [`run`] the service.
+//! at once.
+//!
+//! - [`learner`]: the shell, pure — goals, replays, gaps, versions, the state — over a
+//!   [`Retrainer`] per setup ([`retrain`]): Setup I's [`reach`] (samples by
+//!   [`interpolation`], [`change`] detection) and Setup II's [`landing`].
+//! - [`store`]: the state directory; [`run`]: the service.
 
-pub mod land;
-pub mod learn;
+pub mod change;
+pub mod interpolation;
+pub mod landing;
+pub mod learner;
+pub mod reach;
+pub mod retrain;
 pub mod store;
 
-pub use land::{LandLearner, LandLearnerConfig};
-pub use learn::{BinKey, Learner, LearnerConfig, LearnerState, Retrain, SetpointLimit, StepLimit};
+pub use landing::{LandLearner, LandLearnerConfig};
+pub use learner::{Learner, LearnerConfig, LearnerState, Mismatch};
+pub use reach::{BinKey, ReachLearner, ReachLearnerConfig, SetpointLimit, StepLimit};
+pub use retrain::{Kept, Limits, Retrain, Retrainer};
 
 use std::path::PathBuf;
 
@@ -53,17 +64,14 @@ pub async fn run(
         Some(d) => store::load(d)?,
         None => None,
     };
-    if let (Some(land), Some(st), Some(dir)) = (&cfg.land, &resumed, &state_dir) {
-        if st.bins.axes != land.bins {
-            return Err(LearnerError::State(format!(
-                "{}: the saved state is not a landing learner's (its bins are laid out for \
-                 another task); give this learner another --state-dir",
-                dir.display()
-            )));
-        }
-    }
     let was_resumed = resumed.is_some();
-    let mut learner = Learner::new(cfg, resumed);
+    let mut learner = Learner::new(cfg, resumed).map_err(|e| {
+        let dir = state_dir.as_deref().unwrap_or(std::path::Path::new("?"));
+        LearnerError::State(format!(
+            "{}: {e}; give this learner another --state-dir",
+            dir.display()
+        ))
+    })?;
     // History from vision's cache on start (what came while this learner was down), and
     // recovery of what a short disconnect loses.
     let mut obs = bus
@@ -81,7 +89,7 @@ pub async fn run(
     if was_resumed {
         tracing::info!(
             version = learner.state.version,
-            samples = learner.state.bins.len(),
+            samples = learner.state.kept.bins.len(),
             "learner resumed from its state directory"
         );
         publish(learner.weights()).await?;

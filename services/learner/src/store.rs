@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use crate::learn::LearnerState;
+use crate::learner::LearnerState;
 
 const FILE: &str = "learner-state.postcard";
 /// Bumped when [`LearnerState`]'s layout changes.
-const FORMAT: u16 = 3;
+const FORMAT: u16 = 4;
 
 #[derive(Debug, Error)]
 pub enum StoreError {
@@ -22,6 +22,8 @@ pub enum StoreError {
         "{path}: not a learner state of this version ({detail}); move it away to start afresh"
     )]
     Corrupt { path: PathBuf, detail: String },
+    #[error("encoding the learner state for {path}: {detail}; the file is left as it was")]
+    Encode { path: PathBuf, detail: String },
 }
 
 /// The state file inside `dir`.
@@ -60,9 +62,13 @@ pub fn save(dir: &Path, state: &LearnerState) -> Result<(), StoreError> {
         let path = path.to_path_buf();
         move |source| StoreError::Io { path, source }
     };
+    let encode = |e: postcard::Error| StoreError::Encode {
+        path: path(dir),
+        detail: e.to_string(),
+    };
+    let mut bytes = postcard::to_stdvec(&FORMAT).map_err(encode)?;
+    bytes.extend(postcard::to_stdvec(state).map_err(encode)?);
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let mut bytes = postcard::to_stdvec(&FORMAT).unwrap_or_default();
-    bytes.extend(postcard::to_stdvec(state).unwrap_or_default());
     let tmp = dir.join(format!("{FILE}.tmp"));
     {
         use std::io::Write;
@@ -82,20 +88,18 @@ mod tests {
 
     fn state() -> LearnerState {
         LearnerState {
-            bins: Bins::new(vec![]),
-            net: None,
+            setup: "reach".into(),
+            kept: crate::Kept {
+                bins: Bins::new(vec![]),
+                net: None,
+                last_cost: 0.5,
+            },
             version: 4,
             trained_through_goal: Some(3),
             observations: 99,
             missed_frames: 1,
             missed_goals: 0,
-            last_cost: 0.5,
-            feature_span: [1.0, 2.0, 3.0],
-            last_fit: 0.1,
-            since_goal: 0,
-            changes: 0,
-            surprised_in_a_row: 0,
-            camera_snr: vec![0.5, 2.5],
+            memory: vec![1, 2, 3],
         }
     }
 

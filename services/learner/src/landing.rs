@@ -11,9 +11,10 @@
 //! ([`LandLearner::reads_clean`]), and each tick is learned a second time in hindsight, as a
 //! tick of the landing whose τd it met in depth ([`LandLearnerConfig::relabel`]).
 
+use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::land::{depth_signal_to_noise, landing_view, Within};
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
-use gannet_schema::{Observation, Xi};
+use gannet_schema::{NetParams, Observation, Xi};
 
 /// How many of the latest goals decide whether the camera counts as clean: enough that one
 /// goal's odd motion does not swing it, few enough to follow a camera that changes.
@@ -70,6 +71,9 @@ pub struct LandLearner {
     /// The network of the latest retrain within a goal, and that goal.
     within_net: Option<(u32, Mlp)>,
     pub retrains: u64,
+    /// The latest goals' depth signal-to-noise ([`LandLearner::reads_clean`]), remembered
+    /// across a restart.
+    pub camera_snr: Vec<f64>,
 }
 
 impl LandLearner {
@@ -79,22 +83,13 @@ impl LandLearner {
             net: None,
             within_net: None,
             retrains: 0,
+            camera_snr: Vec::new(),
         }
     }
 
     /// Empty bins of this learner's layout.
-    pub fn new_bins(&self) -> Bins {
+    pub fn empty_bins(&self) -> Bins {
         Bins::with_capacity(self.cfg.bins.clone(), self.cfg.max_samples)
-    }
-
-    /// Whether `bins` are of this learner's layout (a saved state may be another's).
-    pub fn fits(&self, bins: &Bins) -> bool {
-        bins.axes == self.cfg.bins
-    }
-
-    /// Goes on from `net` (a restarted learner's weights).
-    pub fn resume(&mut self, net: Mlp) {
-        self.net = Some(net);
     }
 
     /// Whether the camera reads clean with a goal of `frames`: the goal's depth
@@ -204,7 +199,7 @@ impl LandLearner {
     /// from each other as if there were no retrains within goals. Letting those retrains
     /// feed the next goal's warm start too trained the network five times as much per goal,
     /// which at noise level 7 cost seed 3 24.5 mm over 200 goals against 6.2 mm.
-    pub fn learn_within(
+    pub fn fit_within(
         &mut self,
         bins: &Bins,
         camera: &[f64],
@@ -218,23 +213,23 @@ impl LandLearner {
             _ => self.net.clone(),
         };
         let whole = std::mem::replace(&mut self.net, start);
-        self.learn(&mut bins, &mut camera, goal, frames, tau_d);
+        self.fit_goal(&mut bins, &mut camera, goal, frames, tau_d);
         let net = std::mem::replace(&mut self.net, whole)?;
         self.within_net = Some((goal, net.clone()));
         Some(net)
     }
 
     /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
-    /// new network. `camera` is the latest goals' depth signal-to-noise (see
-    /// [`LandLearner::smoothing`]).
-    pub fn learn(
+    /// new network and its training cost. `camera` is the latest goals' depth
+    /// signal-to-noise (see [`LandLearner::smoothing`]).
+    pub fn fit_goal(
         &mut self,
         bins: &mut Bins,
         camera: &mut Vec<f64>,
         goal: u32,
         frames: &[Observation],
         tau_d: f64,
-    ) -> Option<&Mlp> {
+    ) -> Option<(&Mlp, f64)> {
         let clean = self.reads_clean(camera, frames);
         let smooth = self.smoothing(clean);
         for (input, output) in self.samples_of(frames, tau_d, smooth) {
@@ -249,7 +244,7 @@ impl LandLearner {
             );
         }
         if bins.is_empty() {
-            return self.net.as_ref();
+            return None;
         }
         let (ins, outs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = bins
             .samples()
@@ -271,10 +266,94 @@ impl LandLearner {
         if clean {
             cfg.max_iters = self.cfg.train_clean_iters;
         }
-        train(&mut net, &x, &t, &cfg);
+        let r = train(&mut net, &x, &t, &cfg);
         self.retrains += 1;
         self.net = Some(net);
-        self.net.as_ref()
+        self.net.as_ref().map(|n| (n, r.cost_after))
+    }
+}
+
+impl Retrainer for LandLearner {
+    fn setup(&self) -> &'static str {
+        "land"
+    }
+
+    fn new_bins(&self) -> Bins {
+        self.empty_bins()
+    }
+
+    fn resume(&mut self, net: Option<&NetParams>, memory: &[u8]) -> Result<(), String> {
+        let land = &self.cfg.land;
+        self.net = net
+            .and_then(|p| Mlp::from_wire(p).ok())
+            .filter(|n| n.inputs() == land.inputs() && n.outputs() == land.outputs());
+        if !memory.is_empty() {
+            self.camera_snr = postcard::from_bytes(memory).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    fn memory(&self) -> Vec<u8> {
+        postcard::to_stdvec(&self.camera_snr).unwrap_or_default()
+    }
+
+    /// A landing goal lands at its last frame (it ends at τd, and only then).
+    fn learn(&mut self, kept: &mut Kept, goal: u32, frames: &[Observation]) -> Retrain {
+        let mut camera = std::mem::take(&mut self.camera_snr);
+        let fitted = frames.last().and_then(|o| {
+            self.fit_goal(&mut kept.bins, &mut camera, goal, frames, o.sim_time_s)
+                .map(|(n, cost)| (n.to_wire(), cost))
+        });
+        self.camera_snr = camera;
+        if let Some((net, cost)) = fitted {
+            kept.net = Some(net);
+            kept.last_cost = cost;
+        }
+        Retrain {
+            goal,
+            surprise: 0.0,
+            changed: false,
+            frames: frames.len(),
+            pairs: 0,
+            samples: kept.bins.len(),
+            cost: kept.last_cost,
+            iterations: 0,
+        }
+    }
+
+    fn within_due(&self, goal: u32, frames: &[Observation]) -> Option<f64> {
+        let last = frames.last()?;
+        if !self.cfg.within.at(goal, last.frame) {
+            return None;
+        }
+        let tau_d = last.land_at_s?;
+        // The goal's last frame, at τd, gets no command: nothing would fly on these weights.
+        let tick = frames
+            .iter()
+            .rev()
+            .nth(1)
+            .map_or(0.0, |p| last.sim_time_s - p.sim_time_s);
+        (tau_d - last.sim_time_s >= 0.5 * tick).then_some(tau_d)
+    }
+
+    fn learn_within(
+        &mut self,
+        kept: &Kept,
+        goal: u32,
+        frames: &[Observation],
+        tau_d: f64,
+    ) -> Option<Mlp> {
+        let camera = self.camera_snr.clone();
+        self.fit_within(&kept.bins, &camera, goal, frames, tau_d)
+    }
+
+    /// The lander limits its accelerations itself: a landing network carries no step or
+    /// setpoint limit.
+    fn limits(&self, _kept: &Kept) -> Limits {
+        Limits {
+            step_limit_rad: Vec::new(),
+            setpoint_limit: Vec::new(),
+        }
     }
 }
 
@@ -442,9 +521,9 @@ mod tests {
                 parts: 40,
                 log: false,
             }];
-            let (mut bins, mut camera) = (l.new_bins(), vec![]);
-            l.learn(&mut bins, &mut camera, 0, frames, 1.6)
-                .cloned()
+            let (mut bins, mut camera) = (l.empty_bins(), vec![]);
+            l.fit_goal(&mut bins, &mut camera, 0, frames, 1.6)
+                .map(|(n, _)| n.clone())
                 .unwrap()
         };
         let varied = |mut frames: Vec<Observation>| {

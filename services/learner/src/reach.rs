@@ -1,0 +1,272 @@
+//! Setup I's retrainer: a finished reaching goal's pairs of frames become samples (learning
+//! by interpolation, [`crate::interpolation`]) in the hypercube of bins, change detection
+//! forgets the samples of a world that changed ([`crate::change`]), and the network is
+//! retrained on a seeded choice of the samples kept, from its current weights. Its weights
+//! carry how far the controller may step and move its setpoint, grown from what the samples
+//! hold.
+
+use rand::seq::index::sample;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::change::ChangeDetector;
+use crate::interpolation::{pairs, sample_of, usable};
+use crate::retrain::{Kept, Limits, Retrain, Retrainer};
+use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
+use gannet_schema::{NetParams, Observation};
+
+/// How far the controller may step: `growth` times the largest rotation the samples hold
+/// per joint, between `min_rad` and `max_rad`. The network is not trusted far outside what
+/// it has seen, and the trust grows with experience.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StepLimit {
+    pub min_rad: f64,
+    pub growth: f64,
+    pub max_rad: f64,
+}
+
+/// How far the controller may move its visual setpoint in one step: `growth` times the
+/// largest change of each observation feature among the kept samples, at least `min`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetpointLimit {
+    pub growth: f64,
+    pub min: Vec<f64>,
+}
+
+/// Which pairs of frames the bins keep apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BinKey {
+    /// Bins over the start ξ[j] and context θ[j] (the paper): per start bin the newest pair
+    /// wins, which within a goal is the pair that ends on the goal's last frame.
+    Start,
+    /// Bins over the start and, with `parts` parts per component, the end ξ[k] too.
+    StartAndEnd { parts: u32 },
+}
+
+#[derive(Debug, Clone)]
+pub struct ReachLearnerConfig {
+    pub reach: Reach,
+    pub hidden: usize,
+    /// Train a difference network (zero move for zero asked change), see [`Mlp`].
+    pub difference: bool,
+    pub bins: Vec<BinAxis>,
+    pub key: BinKey,
+    /// Most samples kept (the least recently filled bin goes first).
+    pub max_samples: usize,
+    /// Pairs offered to the bins per goal at most (a seeded random choice of all pairs).
+    pub pairs_per_goal: usize,
+    /// Samples one retrain fits at most (a seeded random choice of the kept ones).
+    pub train_samples: usize,
+    /// Change detection's threshold ([`crate::change`]); 0 disables it.
+    pub surprise: f64,
+    pub train: TrainConfig,
+    pub step_limit: StepLimit,
+    pub setpoint_limit: SetpointLimit,
+    pub seed: u64,
+}
+
+/// What Setup I's retrainer remembers across a restart.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReachMemory {
+    /// Largest change of each observation feature over any pair taken in.
+    pub feature_span: [f64; 3],
+    /// The network's data cost on its training set after the last retrain.
+    pub last_fit: f64,
+    pub change: ChangeDetector,
+}
+
+#[derive(Debug)]
+pub struct ReachLearner {
+    pub cfg: ReachLearnerConfig,
+    pub memory: ReachMemory,
+    /// With [`BinKey::StartAndEnd`]: the partition of the end ξ[k], whose cell number becomes
+    /// one more entry of the bin key.
+    end_bins: Option<Bins>,
+}
+
+impl ReachLearner {
+    pub fn new(cfg: ReachLearnerConfig) -> Self {
+        let end_bins = match cfg.key {
+            BinKey::Start => None,
+            BinKey::StartAndEnd { parts } => Some(Bins::new(
+                cfg.bins
+                    .iter()
+                    .take(3)
+                    .map(|a| BinAxis { parts, ..*a })
+                    .collect(),
+            )),
+        };
+        Self {
+            cfg,
+            memory: ReachMemory {
+                feature_span: [0.0; 3],
+                last_fit: f64::NAN,
+                change: ChangeDetector::default(),
+            },
+            end_bins,
+        }
+    }
+
+    /// The current network's error on new samples over its error on its training set.
+    fn surprise(&self, net: Option<&NetParams>, fresh: &[(Vec<f64>, Sample)]) -> f64 {
+        let Some(net) = net.and_then(|p| Mlp::from_wire(p).ok()) else {
+            return 0.0;
+        };
+        if fresh.is_empty() || !self.memory.last_fit.is_finite() {
+            return 0.0;
+        }
+        let ins: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.input.clone()).collect();
+        let outs: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.output.clone()).collect();
+        let (c, _) = net.cost_and_gradient(
+            &net.params,
+            &net.normalise_inputs(&ins),
+            &net.normalise_outputs(&outs),
+        );
+        c / self.memory.last_fit.max(1e-6)
+    }
+
+    /// The network to train from: the current one, or a new one of this setup's shape.
+    fn start_net(&self, net: Option<&NetParams>) -> Mlp {
+        if let Some(n) = net.and_then(|p| Mlp::from_wire(p).ok()) {
+            return n;
+        }
+        let reach = &self.cfg.reach;
+        let mut n = Mlp::new(
+            &[reach.inputs(), self.cfg.hidden, reach.outputs()],
+            self.cfg.seed,
+        )
+        .expect("layer sizes are positive");
+        if self.cfg.difference {
+            n.difference_inputs = reach.change_inputs();
+        }
+        n
+    }
+
+    /// Retrains on a seeded choice of the samples kept; returns the cost and iterations.
+    fn retrain(&mut self, kept: &mut Kept, rng: &mut ChaCha8Rng) -> (usize, f64, u64) {
+        let mut samples: Vec<&Sample> = kept.bins.samples().collect();
+        if samples.len() > self.cfg.train_samples {
+            let mut idx = sample(rng, samples.len(), self.cfg.train_samples).into_vec();
+            idx.sort_unstable();
+            samples = idx.into_iter().map(|i| samples[i]).collect();
+        }
+        if samples.is_empty() {
+            return (0, kept.last_cost, 0);
+        }
+        let ins: Vec<Vec<f64>> = samples.iter().map(|s| s.input.clone()).collect();
+        let outs: Vec<Vec<f64>> = samples.iter().map(|s| s.output.clone()).collect();
+        let mut net = self.start_net(kept.net.as_ref());
+        net.fit_normalisation(&ins, &outs);
+        let x = net.normalise_inputs(&ins);
+        let t = net.normalise_outputs(&outs);
+        let r = train(&mut net, &x, &t, &self.cfg.train);
+        self.memory.last_fit = net.cost_and_gradient(&net.params, &x, &t).0;
+        kept.net = Some(net.to_wire());
+        (samples.len(), r.cost_after, r.iterations)
+    }
+}
+
+impl Retrainer for ReachLearner {
+    fn setup(&self) -> &'static str {
+        "reach"
+    }
+
+    fn new_bins(&self) -> Bins {
+        let mut axes = self.cfg.bins.clone();
+        if let BinKey::StartAndEnd { parts } = self.cfg.key {
+            let cells = parts.pow(3);
+            axes.push(BinAxis {
+                input: self.cfg.reach.context.len() + 3,
+                lo: 0.0,
+                hi: f64::from(cells),
+                parts: cells,
+                log: false,
+            });
+        }
+        Bins::with_capacity(axes, self.cfg.max_samples)
+    }
+
+    fn resume(&mut self, _net: Option<&NetParams>, memory: &[u8]) -> Result<(), String> {
+        if !memory.is_empty() {
+            self.memory = postcard::from_bytes(memory).map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    fn memory(&self) -> Vec<u8> {
+        postcard::to_stdvec(&self.memory).unwrap_or_default()
+    }
+
+    fn learn(&mut self, kept: &mut Kept, goal: u32, frames: &[Observation]) -> Retrain {
+        let usable = usable(frames);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x1ea7);
+        let fresh: Vec<(Vec<f64>, Sample)> = pairs(usable.len(), self.cfg.pairs_per_goal, &mut rng)
+            .iter()
+            .map(|&(j, k)| {
+                let ends = self.end_bins.as_ref();
+                sample_of(&self.cfg.reach, ends, goal, usable[j], usable[k])
+            })
+            .collect();
+        let surprise = self.surprise(kept.net.as_ref(), &fresh);
+        let change = self
+            .memory
+            .change
+            .observe(self.cfg.surprise, goal, surprise);
+        if let Some(from) = change {
+            tracing::info!(
+                goal,
+                surprise,
+                "learner: the world changed; forgetting the samples of goals before {from}"
+            );
+            kept.bins.retain_goals_from(from);
+        }
+        let pairs = fresh.len();
+        for (key, sample) in fresh {
+            // Inputs 3..6 hold the change of the observation features.
+            for (m, d) in self.memory.feature_span.iter_mut().zip(&sample.input[3..6]) {
+                *m = m.max(d.abs());
+            }
+            kept.bins.insert(&key, sample);
+        }
+        let (samples, cost, iterations) = self.retrain(kept, &mut rng);
+        kept.last_cost = cost;
+        Retrain {
+            goal,
+            surprise,
+            changed: change.is_some(),
+            frames: frames.len(),
+            pairs,
+            samples,
+            cost,
+            iterations,
+        }
+    }
+
+    /// The largest rotation per hand joint among the kept samples, grown and bounded; the
+    /// largest feature change, grown, at least the minimum.
+    fn limits(&self, kept: &Kept) -> Limits {
+        let n = self.cfg.reach.outputs();
+        let mut m = vec![0.0f64; n];
+        for s in kept.bins.samples() {
+            for (a, b) in m.iter_mut().zip(&s.output) {
+                *a = a.max(b.abs());
+            }
+        }
+        let l = self.cfg.step_limit;
+        let p = &self.cfg.setpoint_limit;
+        Limits {
+            step_limit_rad: m
+                .iter()
+                .map(|v| (v * l.growth).clamp(l.min_rad, l.max_rad))
+                .collect(),
+            setpoint_limit: self
+                .memory
+                .feature_span
+                .iter()
+                .zip(&p.min)
+                .map(|(s, m)| (s * p.growth).max(*m))
+                .collect(),
+        }
+    }
+}
