@@ -193,53 +193,8 @@ pub fn load_robot(
     let hand = find("hand_joints", &prof.hand_joints)?;
     let context = find("context_joints", &prof.context_joints)?;
     let wrist = find("wrist_joints", &prof.wrist_joints)?;
-    if hand.len() != 3 {
-        return Err(bad(format!(
-            "hand_joints: want 3 joints, got {}",
-            hand.len()
-        )));
-    }
-    if wrist.is_empty() || wrist.len() > 3 {
-        return Err(bad(format!(
-            "wrist_joints: want 1 to 3 joints, got {}",
-            wrist.len()
-        )));
-    }
-    if hand.iter().any(|h| wrist.contains(h)) {
-        return Err(bad("a joint is both a hand joint and a wrist joint".into()));
-    }
-    let s = &prof.start;
-    if s.hand_min_rad.len() != 3 || s.hand_max_rad.len() != 3 {
-        return Err(bad(
-            "start.hand_min_rad and start.hand_max_rad need 3 values each".into(),
-        ));
-    }
-    if s.hand_min_rad
-        .iter()
-        .zip(&s.hand_max_rad)
-        .any(|(a, b)| !(a <= b))
-    {
-        return Err(bad(
-            "start.hand_min_rad must not exceed start.hand_max_rad".into()
-        ));
-    }
-    if s.wrist_seed_rad.len() != wrist.len() {
-        return Err(bad(format!(
-            "start.wrist_seed_rad: want {} values (one per wrist joint), got {}",
-            wrist.len(),
-            s.wrist_seed_rad.len()
-        )));
-    }
-    if !(s.height_min_m > 0.0 && s.height_min_m < s.height_max_m) {
-        return Err(bad("start: need 0 < height_min_m < height_max_m".into()));
-    }
+    check_profile(&prof, &hand, &wrist).map_err(bad)?;
     let c = &prof.camera;
-    if c.width_px < 8 || c.height_px < 8 || !(c.focal_px > 0.0) || !(c.period_s > 0.0) {
-        return Err(bad(
-            "camera: width_px and height_px must be at least 8, focal_px and period_s positive"
-                .into(),
-        ));
-    }
     let [x, y, z] = c.mount_xyz_m;
     let [r, p, yw] = c.mount_rpy_rad;
     let tip_from_camera = Isometry3::from_parts(
@@ -256,4 +211,49 @@ pub fn load_robot(
         },
         prof,
     ))
+}
+
+/// What a profile must say of its joints, start box and camera, beyond its syntax.
+fn check_profile(prof: &Profile, hand: &[usize], wrist: &[usize]) -> Result<(), String> {
+    if hand.len() != 3 {
+        return Err(format!("hand_joints: want 3 joints, got {}", hand.len()));
+    }
+    if wrist.is_empty() || wrist.len() > 3 {
+        return Err(format!(
+            "wrist_joints: want 1 to 3 joints, got {}",
+            wrist.len()
+        ));
+    }
+    if hand.iter().any(|h| wrist.contains(h)) {
+        return Err("a joint is both a hand joint and a wrist joint".into());
+    }
+    let s = &prof.start;
+    if s.hand_min_rad.len() != 3 || s.hand_max_rad.len() != 3 {
+        return Err("start.hand_min_rad and start.hand_max_rad need 3 values each".into());
+    }
+    if s.hand_min_rad
+        .iter()
+        .zip(&s.hand_max_rad)
+        .any(|(a, b)| !(a <= b))
+    {
+        return Err("start.hand_min_rad must not exceed start.hand_max_rad".into());
+    }
+    if s.wrist_seed_rad.len() != wrist.len() {
+        return Err(format!(
+            "start.wrist_seed_rad: want {} values (one per wrist joint), got {}",
+            wrist.len(),
+            s.wrist_seed_rad.len()
+        ));
+    }
+    if !(s.height_min_m > 0.0 && s.height_min_m < s.height_max_m) {
+        return Err("start: need 0 < height_min_m < height_max_m".into());
+    }
+    let c = &prof.camera;
+    if c.width_px < 8 || c.height_px < 8 || !(c.focal_px > 0.0) || !(c.period_s > 0.0) {
+        return Err(
+            "camera: width_px and height_px must be at least 8, focal_px and period_s positive"
+                .into(),
+        );
+    }
+    Ok(())
 }

@@ -1,5 +1,5 @@
 //! A learner that is alive but sends none of the weights the controller waits for (one given
-//! other settings, say) does not hang the loop: after `--learner-stall` the controller goes on
+//! other settings, say) does not hang the loop: after `controller.learner_stall_s` the controller goes on
 //! with the newest weights it holds.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]

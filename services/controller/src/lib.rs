@@ -1,22 +1,31 @@
 //! gannet-controller: maps (ξ[i], ξd, θ[i]) to a joint command with the current network.
 //!
-//! The logic ([`policy`]) is pure: a [`Controller`] takes goals, weights and observations and
-//! returns commands. Before any weights exist it makes the paper's small random move; it swaps
-//! in new weights between steps and refuses weights of the wrong shape or with non-finite
-//! values, keeping the old. In lockstep, goal k runs on the weights trained through goal
+//! The logic is pure: a [`Controller`] ([`controller`], the shell) takes goals, weights and
+//! observations and returns commands, made by one [`Policy`] per setup ([`policy`]): Setup
+//! I's [`reach`] (before any weights exist, the paper's small random move) and [`oracle`],
+//! Setup II's [`landing`] over the [`Lander`] ([`lander`]). It swaps in new weights between
+//! steps and refuses weights of the wrong shape or with non-finite values, keeping the old. In lockstep, goal k runs on the weights trained through goal
 //! k − 2, so the run is deterministic while training overlaps the next goal. It never trains
 //! and never reads ground truth. The service ([`run`]) wires it to the bus and watches the
 //! learner's liveliness: with no learner alive for `learner_grace_s` (it never came, or it
 //! died) the loop goes on with the newest weights held instead of waiting; when a learner is
 //! back, goals wait for their lagged weights again. A learner that is alive but sends none of
-//! the weights an observation waits for in `learner_stall_s` (one given another
-//! `--land-learn-every`) is warned of and treated as gone until its liveliness changes.
+//! the weights an observation waits for in `learner_stall_s` (one given other settings) is
+//! warned of and treated as gone until its liveliness changes.
 
-pub mod land;
+pub mod controller;
+pub mod lander;
+pub mod landing;
+pub mod oracle;
 pub mod policy;
+pub mod reach;
 
-pub use land::{Lander, LanderConfig, Phase};
-pub use policy::{Controller, ControllerConfig, Policy, Rejected};
+pub use controller::{Controller, ControllerConfig, PolicyConfig, Rejected};
+pub use lander::{Lander, LanderConfig, Phase};
+pub use landing::LandPolicy;
+pub use oracle::OraclePolicy;
+pub use policy::Policy;
+pub use reach::ReachPolicy;
 
 use gannet_bus::{Bus, BusError, Shutdown};
 use gannet_schema::{Goal, JointCommand, Observation, Weights};
@@ -32,7 +41,6 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     let _alive = bus.alive().await?;
     let grace = patience(cfg.learner_grace_s);
     let stall = patience(cfg.learner_stall_s);
-    let every = cfg.within.every;
     let mut ctl = Controller::new(cfg);
     // The weights an observation waits for with a learner alive, and since when.
     let mut awaited: Option<((u32, Option<u32>), tokio::time::Instant)> = None;
@@ -89,8 +97,8 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
                     goal,
                     frame,
                     "the learner is alive but sent no weights trained through this goal (and \
-                     frame) in {stall:?}: is it given the same --land-learn-every ({every}) and \
-                     --land-learn-within as this controller? Going on with the newest weights held"
+                     frame) in {stall:?}: is it given the same run file (land.learn_every, \
+                     land.learn_within) as this controller? Going on with the newest weights held"
                 );
                 ctl.set_learner_present(false)
             }

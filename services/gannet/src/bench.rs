@@ -357,7 +357,13 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     common.extend(levers);
     let up = |label: &str, dir: &Path, no_bus: bool| -> Result<Pace> {
         eprintln!("bench: {label} ...");
-        let mut c = gannet(&["up", "--oracle-goals", "0", "--quiet", "--out"]);
+        let mut c = gannet(&[
+            "up",
+            "--set",
+            "reach.experiment.oracle_goals=0",
+            "--quiet",
+            "--out",
+        ]);
         c.arg(dir).args(&common);
         if no_bus {
             c.arg("--no-bus");

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 
-use gannet_controller::{ControllerConfig, Policy};
+use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit};
 use gannet_neural::land::Within;
@@ -99,8 +99,10 @@ impl Setup {
             },
             SetupArg::Land => Services {
                 controller: ControllerConfig {
-                    lander: Some(self.lander()),
-                    within: self.within(),
+                    policy: PolicyConfig::Land {
+                        lander: self.lander(),
+                        within: self.within(),
+                    },
                     ..self.controller(ControllerArg::Learned)
                 },
                 learner: LearnerConfig::Land(self.land_learner()),
@@ -110,22 +112,23 @@ impl Setup {
     }
 
     fn controller(&self, which: ControllerArg) -> ControllerConfig {
+        let policy = match which {
+            ControllerArg::Learned => PolicyConfig::Reach(ReachPolicy {
+                reach: self.reach.clone(),
+                explore_rad: self.run.reach.controller.explore_rad.get(),
+                seed: self.seed,
+            }),
+            ControllerArg::Oracle => PolicyConfig::Oracle(OraclePolicy {
+                reach: self.reach.clone(),
+                model: Box::new(self.model.clone()),
+                focal_px: self.profile.camera.focal_px,
+            }),
+        };
         ControllerConfig {
-            reach: self.reach.clone(),
-            policy: match which {
-                ControllerArg::Learned => Policy::Learned,
-                ControllerArg::Oracle => Policy::Oracle {
-                    model: Box::new(self.model.clone()),
-                    focal_px: self.profile.camera.focal_px,
-                },
-            },
-            explore_rad: self.run.reach.controller.explore_rad.get(),
-            seed: self.seed,
+            policy,
             weights_lag: 2,
             learner_grace_s: self.run.controller.learner_grace_s.get(),
             learner_stall_s: self.run.controller.learner_stall_s.get(),
-            lander: None,
-            within: Within { every: 0, goals: 0 },
         }
     }
 

@@ -34,7 +34,9 @@ pub use learner::{Learner, LearnerConfig, LearnerState, Mismatch};
 pub use reach::{BinKey, ReachLearner, ReachLearnerConfig, SetpointLimit, StepLimit};
 pub use retrain::{Kept, Limits, Retrain, Retrainer};
 
-use std::path::PathBuf;
+use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 use gannet_bus::{Bus, BusError, Shutdown};
 use gannet_schema::{Observation, Weights};
@@ -60,18 +62,7 @@ pub async fn run(
     mut shutdown: Shutdown,
 ) -> Result<(), LearnerError> {
     let keys = bus.keys().clone();
-    let resumed = match &state_dir {
-        Some(d) => store::load(d)?,
-        None => None,
-    };
-    let was_resumed = resumed.is_some();
-    let mut learner = Learner::new(cfg, resumed).map_err(|e| {
-        let dir = state_dir.as_deref().unwrap_or(std::path::Path::new("?"));
-        LearnerError::State(format!(
-            "{}: {e}; give this learner another --state-dir",
-            dir.display()
-        ))
-    })?;
+    let (mut learner, was_resumed) = resume(cfg, state_dir.as_deref())?;
     // History from vision's cache on start (what came while this learner was down), and
     // recovery of what a short disconnect loses.
     let mut obs = bus
@@ -94,21 +85,7 @@ pub async fn run(
         );
         publish(learner.weights()).await?;
     }
-    // What vision still holds of the past (all of it when this learner comes late or back
-    // after a crash), in order, before the live stream; overlaps are dropped as replays.
-    let mut backlog: std::collections::VecDeque<Observation> = {
-        let mut h = bus
-            .history::<Observation>(&keys.observation(), std::time::Duration::from_secs(10))
-            .await?;
-        h.sort_by_key(|o| (o.goal, o.frame));
-        h.into()
-    };
-    if !backlog.is_empty() {
-        tracing::info!(
-            cached = backlog.len(),
-            "learner: took vision's cached observations"
-        );
-    }
+    let mut backlog = backlog(&bus).await?;
     loop {
         let o = match backlog.pop_front() {
             Some(o) => o,
@@ -118,20 +95,8 @@ pub async fn run(
             },
         };
         if let Some((goal, frames)) = learner.on_observation(o) {
-            let dir = state_dir.clone();
-            let (back, w, r) = tokio::task::spawn_blocking(move || {
-                let (w, r) = learner.learn(goal, &frames);
-                let saved = dir.as_deref().map(|d| store::save(d, &learner.state));
-                (learner, w, (r, saved))
-            })
-            .await
-            .map_err(|e| LearnerError::Task(e.to_string()))?;
-            learner = back;
-            let (r, saved) = r;
-            if let Some(Err(e)) = saved {
-                tracing::error!("learner could not save its state: {e}");
-            }
-            tracing::debug!(?r, "retrained");
+            let w;
+            (learner, w) = retrain(learner, goal, frames, state_dir.clone()).await?;
             if goal % 100 == 0 {
                 tracing::info!(
                     goal,
@@ -147,21 +112,14 @@ pub async fn run(
         }
         // Learning within a landing goal: the controller waits for these weights.
         if learner.within_due().is_some() {
-            let (back, within) = tokio::task::spawn_blocking(move || {
-                let w = learner.learn_within();
-                (learner, w)
-            })
-            .await
-            .map_err(|e| LearnerError::Task(e.to_string()))?;
-            learner = back;
+            let within;
+            (learner, within) = blocking(learner, |l| l.learn_within()).await?;
             if let Some((w, _)) = within {
                 publish(w).await?;
             }
         }
         if let Some(w) = learner.close_missing() {
-            if let Some(Err(e)) = state_dir.as_deref().map(|d| store::save(d, &learner.state)) {
-                tracing::error!("learner could not save its state: {e}");
-            }
+            save(state_dir.as_deref(), &learner.state);
             publish(w).await?;
         }
     }
@@ -175,4 +133,74 @@ pub async fn run(
         "learner stops"
     );
     Ok(())
+}
+
+/// A learner of `cfg`, going on from the state in `dir` if there is one; and whether it did.
+fn resume(cfg: LearnerConfig, dir: Option<&Path>) -> Result<(Learner, bool), LearnerError> {
+    let resumed = match dir {
+        Some(d) => store::load(d)?,
+        None => None,
+    };
+    let was_resumed = resumed.is_some();
+    let learner = Learner::new(cfg, resumed).map_err(|e| {
+        let dir = dir.unwrap_or(Path::new("?"));
+        LearnerError::State(format!(
+            "{}: {e}; give this learner another --state-dir",
+            dir.display()
+        ))
+    })?;
+    Ok((learner, was_resumed))
+}
+
+/// What vision still holds of the past (all of it when this learner comes late or back after
+/// a crash), in order, to be taken before the live stream; overlaps are dropped as replays.
+async fn backlog(bus: &Bus) -> Result<VecDeque<Observation>, LearnerError> {
+    let mut h = bus
+        .history::<Observation>(&bus.keys().observation(), Duration::from_secs(10))
+        .await?;
+    h.sort_by_key(|o| (o.goal, o.frame));
+    if !h.is_empty() {
+        tracing::info!(
+            cached = h.len(),
+            "learner: took vision's cached observations"
+        );
+    }
+    Ok(h.into())
+}
+
+/// Runs `f` on the learner on a blocking thread (training takes its time) and hands both back.
+async fn blocking<T: Send + 'static>(
+    mut learner: Learner,
+    f: impl FnOnce(&mut Learner) -> T + Send + 'static,
+) -> Result<(Learner, T), LearnerError> {
+    tokio::task::spawn_blocking(move || {
+        let t = f(&mut learner);
+        (learner, t)
+    })
+    .await
+    .map_err(|e| LearnerError::Task(e.to_string()))
+}
+
+/// Learns a finished goal and saves the state; returns the learner and the new weights.
+async fn retrain(
+    learner: Learner,
+    goal: u32,
+    frames: Vec<Observation>,
+    dir: Option<PathBuf>,
+) -> Result<(Learner, Weights), LearnerError> {
+    let (learner, (w, r)) = blocking(learner, move |l| {
+        let learned = l.learn(goal, &frames);
+        save(dir.as_deref(), &l.state);
+        learned
+    })
+    .await?;
+    tracing::debug!(?r, "retrained");
+    Ok((learner, w))
+}
+
+/// Saves the state into `dir`, if any; a failure is logged loudly, and the old file stays.
+fn save(dir: Option<&Path>, state: &LearnerState) {
+    if let Some(Err(e)) = dir.map(|d| store::save(d, state)) {
+        tracing::error!("learner could not save its state: {e}");
+    }
 }
