@@ -60,9 +60,7 @@ impl Policy for LandPolicy {
         weights: Option<&Loaded>,
         present: bool,
     ) -> Option<JointCommand> {
-        if goal.landing.is_none() {
-            return None;
-        }
+        goal.landing.as_ref()?;
         let starts = self.lander.goal_index() != Some(o.goal);
         let within = self.within.applies(o.goal);
         let take = (starts && (!within || !present)) || (within && self.takes_weights(goal, o));
