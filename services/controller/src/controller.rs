@@ -9,9 +9,9 @@ use crate::lander::LanderConfig;
 use crate::landing::LandPolicy;
 use crate::oracle::OraclePolicy;
 use crate::policy::{Loaded, Policy, Shape, Through, WHOLE};
-use crate::reach::ReachPolicy;
-use gannet_neural::land::Within;
+use crate::reaching::ReachPolicy;
 use gannet_neural::Mlp;
+use gannet_neural::Within;
 use gannet_schema::{Goal, JointCommand, Observation, Weights};
 
 /// Which setup's policy commands, with its configuration.

@@ -18,9 +18,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use gannet_neural::land::{
-    extrapolate, extrapolate_to_origin, landing_view, scale_free, ORIGIN_TERMS,
-};
+use gannet_neural::features::{landing_view, scale_free};
+use gannet_neural::fits::{extrapolate, extrapolate_to_origin, ORIGIN_TERMS};
 use gannet_neural::{Land, Mlp};
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation, Xi};
 

@@ -6,7 +6,7 @@
 
 use crate::lander::{Lander, LanderConfig};
 use crate::policy::{Loaded, Policy, Shape, Through};
-use gannet_neural::land::Within;
+use gannet_neural::Within;
 use gannet_schema::{Goal, JointCommand, Observation};
 
 #[derive(Debug)]

@@ -2,7 +2,7 @@
 //!
 //! The logic is pure: a [`Controller`] ([`controller`], the shell) takes goals, weights and
 //! observations and returns commands, made by one [`Policy`] per setup ([`policy`]): Setup
-//! I's [`reach`] (before any weights exist, the paper's small random move) and [`oracle`],
+//! I's [`reaching`] (before any weights exist, the paper's small random move) and [`oracle`],
 //! Setup II's [`landing`] over the [`Lander`] ([`lander`]). It swaps in new weights between
 //! steps and refuses weights of the wrong shape or with non-finite values, keeping the old. In lockstep, goal k runs on the weights trained through goal
 //! k − 2, so the run is deterministic while training overlaps the next goal. It never trains
@@ -18,14 +18,14 @@ pub mod lander;
 pub mod landing;
 pub mod oracle;
 pub mod policy;
-pub mod reach;
+pub mod reaching;
 
 pub use controller::{Controller, ControllerConfig, PolicyConfig, Rejected};
 pub use lander::{Lander, LanderConfig, Phase};
 pub use landing::LandPolicy;
 pub use oracle::OraclePolicy;
 pub use policy::Policy;
-pub use reach::ReachPolicy;
+pub use reaching::ReachPolicy;
 
 use gannet_bus::{Bus, BusError, Shutdown};
 use gannet_schema::{Goal, JointCommand, Observation, Weights};

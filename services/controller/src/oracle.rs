@@ -2,7 +2,7 @@
 //! observation — the floor of what perception allows. It needs no weights.
 
 use crate::policy::{Loaded, Policy, Shape};
-use crate::reach::step_command;
+use crate::reaching::step_command;
 use gannet_neural::Reach;
 use gannet_schema::{Goal, JointCommand, Observation};
 use gannet_sim::oracle::Oracle;

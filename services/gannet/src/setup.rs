@@ -5,7 +5,7 @@ use anyhow::{Context, Result};
 use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit};
-use gannet_neural::land::Within;
+use gannet_neural::Within;
 use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
 use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;

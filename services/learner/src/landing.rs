@@ -12,7 +12,9 @@
 //! tick of the landing whose τd it met in depth ([`LandLearnerConfig::relabel`]).
 
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
-use gannet_neural::land::{depth_signal_to_noise, landing_view, Within};
+use gannet_neural::features::landing_view;
+use gannet_neural::land::depth_signal_to_noise;
+use gannet_neural::Within;
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
 use gannet_schema::{NetParams, Observation, Xi};
 

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::landing::{LandLearner, LandLearnerConfig};
-use crate::reach::{ReachLearner, ReachLearnerConfig};
+use crate::reaching::{ReachLearner, ReachLearnerConfig};
 use crate::retrain::{Kept, Retrain, Retrainer};
 use gannet_schema::{Header, Observation, Weights};
 
@@ -286,7 +286,7 @@ impl Learner {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reach::{BinKey, SetpointLimit, StepLimit};
+    use crate::reaching::{BinKey, SetpointLimit, StepLimit};
     use gannet_neural::{AreaFeature, BinAxis, Mlp, Reach, TrainConfig};
     use gannet_schema::Xi;
 
@@ -383,7 +383,7 @@ mod tests {
             smooth_clean: 0,
             clean_above: 2.0,
             relabel: 2.0,
-            within: gannet_neural::land::Within { every: 0, goals: 0 },
+            within: gannet_neural::Within { every: 0, goals: 0 },
             seed: 1,
         }
     }
@@ -408,7 +408,7 @@ mod tests {
     #[test]
     fn within_a_landing_goal_it_retrains_every_so_many_frames_and_keeps_the_samples_for_its_end() {
         let mut cfg = land_learner_cfg();
-        cfg.within = gannet_neural::land::Within { every: 2, goals: 2 };
+        cfg.within = gannet_neural::Within { every: 2, goals: 2 };
         let mut l = Learner::new(LearnerConfig::Land(cfg), None).unwrap();
         // The same learner, learning after each goal only.
         let mut whole = Learner::new(land_cfg(), None).unwrap();

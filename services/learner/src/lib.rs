@@ -17,7 +17,7 @@
 //! at once.
 //!
 //! - [`learner`]: the shell, pure — goals, replays, gaps, versions, the state — over a
-//!   [`Retrainer`] per setup ([`retrain`]): Setup I's [`reach`] (samples by
+//!   [`Retrainer`] per setup ([`retrain`]): Setup I's [`reaching`] (samples by
 //!   [`interpolation`], [`change`] detection) and Setup II's [`landing`].
 //! - [`store`]: the state directory; [`run`]: the service.
 
@@ -25,13 +25,13 @@ pub mod change;
 pub mod interpolation;
 pub mod landing;
 pub mod learner;
-pub mod reach;
+pub mod reaching;
 pub mod retrain;
 pub mod store;
 
 pub use landing::{LandLearner, LandLearnerConfig};
 pub use learner::{Learner, LearnerConfig, LearnerState, Mismatch};
-pub use reach::{BinKey, ReachLearner, ReachLearnerConfig, SetpointLimit, StepLimit};
+pub use reaching::{BinKey, ReachLearner, ReachLearnerConfig, SetpointLimit, StepLimit};
 pub use retrain::{Kept, Limits, Retrain, Retrainer};
 
 use std::collections::VecDeque;
