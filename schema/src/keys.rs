@@ -1,4 +1,6 @@
-//! Every key expression of gannet, built in one place.
+//! Every key expression of gannet, built in one place from one table of topics ([`TOPICS`]:
+//! key, message type, publisher, readers), which keys, `gannet echo`, the monitor and
+//! liveliness all use.
 //!
 //! Layout: `gannet/<robot>/<publisher>/<topic>`. A service publishes only under its own name,
 //! so access control is one rule per service.
@@ -7,6 +9,86 @@ use thiserror::Error;
 
 /// The services of the loop, in the order they appear in DESIGN.md.
 pub const SERVICES: [&str; 5] = ["plant", "vision", "controller", "learner", "experiment"];
+
+/// One topic of the loop: published by `publisher` under `gannet/<robot>/<publisher>/<name>`,
+/// carrying messages of type `ty` ([`crate::Message::TYPE`]), read by `readers`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Topic {
+    pub publisher: &'static str,
+    pub name: &'static str,
+    pub ty: &'static str,
+    pub readers: &'static [&'static str],
+}
+
+pub const GOAL: Topic = Topic {
+    publisher: "experiment",
+    name: "goal",
+    ty: "Goal",
+    readers: &["plant", "controller", "learner"],
+};
+pub const RESULT: Topic = Topic {
+    publisher: "experiment",
+    name: "result",
+    ty: "GoalResult",
+    readers: &["monitor"],
+};
+pub const STATE: Topic = Topic {
+    publisher: "plant",
+    name: "state",
+    ty: "JointState",
+    readers: &["monitor"],
+};
+pub const FRAME: Topic = Topic {
+    publisher: "plant",
+    name: "frame",
+    ty: "CameraFrame",
+    readers: &["vision"],
+};
+pub const TRUTH: Topic = Topic {
+    publisher: "plant",
+    name: "truth",
+    ty: "GroundTruth",
+    readers: &["experiment", "monitor"],
+};
+pub const OBSERVATION: Topic = Topic {
+    publisher: "vision",
+    name: "observation",
+    ty: "Observation",
+    readers: &["controller", "learner", "experiment"],
+};
+pub const COMMAND: Topic = Topic {
+    publisher: "controller",
+    name: "command",
+    ty: "JointCommand",
+    readers: &["plant"],
+};
+pub const WEIGHTS: Topic = Topic {
+    publisher: "learner",
+    name: "weights",
+    ty: "Weights",
+    readers: &["controller"],
+};
+
+/// Every data topic of the loop.
+pub const TOPICS: [Topic; 8] = [
+    GOAL,
+    RESULT,
+    STATE,
+    FRAME,
+    TRUTH,
+    OBSERVATION,
+    COMMAND,
+    WEIGHTS,
+];
+
+/// The topic a key names (`gannet/<robot>/<publisher>/<name>`), if any.
+pub fn topic_of(key: &str) -> Option<&'static Topic> {
+    let mut parts = key.rsplit('/');
+    let (name, publisher) = (parts.next()?, parts.next()?);
+    TOPICS
+        .iter()
+        .find(|t| t.name == name && t.publisher == publisher)
+}
 
 /// Why a robot name cannot be used in a key expression.
 #[derive(Debug, Error, PartialEq, Eq)]
@@ -51,37 +133,42 @@ impl Keys {
         format!("gannet/{}/{}/{}", self.robot, publisher, topic)
     }
 
+    /// The key of `topic` for this robot.
+    pub fn of(&self, topic: &Topic) -> String {
+        self.key(topic.publisher, topic.name)
+    }
+
     /// Goal: experiment → plant, controller, learner.
     pub fn goal(&self) -> String {
-        self.key("experiment", "goal")
+        self.of(&GOAL)
     }
     /// GoalResult: experiment → monitors.
     pub fn result(&self) -> String {
-        self.key("experiment", "result")
+        self.of(&RESULT)
     }
     /// JointState: plant → monitors.
     pub fn state(&self) -> String {
-        self.key("plant", "state")
+        self.of(&STATE)
     }
     /// CameraFrame: plant → vision.
     pub fn frame(&self) -> String {
-        self.key("plant", "frame")
+        self.of(&FRAME)
     }
     /// GroundTruth: plant → experiment (simulation only).
     pub fn truth(&self) -> String {
-        self.key("plant", "truth")
+        self.of(&TRUTH)
     }
     /// Observation: vision → controller, learner, experiment.
     pub fn observation(&self) -> String {
-        self.key("vision", "observation")
+        self.of(&OBSERVATION)
     }
     /// JointCommand: controller → plant.
     pub fn command(&self) -> String {
-        self.key("controller", "command")
+        self.of(&COMMAND)
     }
     /// Weights: learner → controller.
     pub fn weights(&self) -> String {
-        self.key("learner", "weights")
+        self.of(&WEIGHTS)
     }
     /// Liveliness token of one service.
     pub fn alive(&self, service: &str) -> String {
@@ -89,16 +176,7 @@ impl Keys {
     }
     /// Every data key of this robot, for tests and monitors.
     pub fn all_topics(&self) -> Vec<String> {
-        vec![
-            self.goal(),
-            self.result(),
-            self.state(),
-            self.frame(),
-            self.truth(),
-            self.observation(),
-            self.command(),
-            self.weights(),
-        ]
+        TOPICS.iter().map(|t| self.of(t)).collect()
     }
     /// Every key of one robot: `gannet/<robot>/**`.
     pub fn everything(&self) -> String {
@@ -130,6 +208,32 @@ mod tests {
         assert_eq!(k.observation(), "gannet/r1/vision/observation");
         assert_eq!(k.weights(), "gannet/r1/learner/weights");
         assert_eq!(k.alive("plant"), "gannet/r1/alive/plant");
+    }
+
+    #[test]
+    fn the_table_names_real_types_and_services() {
+        use crate::messages::*;
+        use crate::Message;
+        let types = [
+            Goal::TYPE,
+            GoalResult::TYPE,
+            JointState::TYPE,
+            CameraFrame::TYPE,
+            GroundTruth::TYPE,
+            Observation::TYPE,
+            JointCommand::TYPE,
+            Weights::TYPE,
+        ];
+        let k = Keys::new("r1").unwrap();
+        for t in TOPICS {
+            assert!(types.contains(&t.ty), "{t:?}");
+            assert!(SERVICES.contains(&t.publisher), "{t:?}");
+            for r in t.readers {
+                assert!(SERVICES.contains(r) || *r == "monitor", "{t:?}");
+            }
+            assert_eq!(topic_of(&k.of(&t)), Some(&t));
+        }
+        assert_eq!(topic_of("gannet/r1/alive/plant"), None);
     }
 
     #[test]

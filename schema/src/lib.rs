@@ -24,7 +24,7 @@ pub mod keys;
 pub mod messages;
 pub mod wire;
 
-pub use keys::{KeyError, Keys, SERVICES};
+pub use keys::{topic_of, KeyError, Keys, Topic, SERVICES, TOPICS};
 pub use messages::*;
 pub use wire::{decode, decode_header, encode, DecodeError, Message};
 
@@ -36,4 +36,9 @@ pub use wire::{decode, decode_header, encode, DecodeError, Message};
 ///   `landing`; [`EndReason::Time`]; [`Weights`] end with the learner's observation counts.
 /// - 3: [`Observation`] ends with `edge`, the disc seen whole from its edge when it is cut by
 ///   the image border.
-pub const SCHEMA_VERSION: u16 = 4;
+/// - 4: learning within a landing goal: [`CameraFrame`] and [`Observation`] end with
+///   `land_at_s` (the goal's τd, so the learner reads the constraint before the goal is over);
+///   [`Weights`] carry `trained_through_frame` after `trained_through_goal`.
+/// - 5: the schedule of learning within a landing goal travels with it: [`Landing`] ends with
+///   `learn_every`, and so do [`CameraFrame`] and [`Observation`].
+pub const SCHEMA_VERSION: u16 = 5;

@@ -96,6 +96,19 @@ pub struct Goal {
 pub struct Landing {
     /// τd − t[0]: the time from the goal's first frame to the moment of contact, seconds.
     pub duration_s: f64,
+    /// Learning within the goal: on every `learn_every`-th frame (after the first) the
+    /// learner retrains on the goal's frames so far, and the controller flies the rest of the
+    /// goal on those weights; 0: the goal is learned only when it is over. The plant stamps
+    /// it on the goal's frames, so the learner and the controller cannot disagree.
+    pub learn_every: u32,
+}
+
+impl Landing {
+    /// Whether frame `frame` of a goal learned within every `every` frames is one the
+    /// learner retrains on.
+    pub fn retrains_at(every: u32, frame: u32) -> bool {
+        every > 0 && frame > 0 && frame % every == 0
+    }
 }
 
 /// Why a goal ended.
@@ -114,7 +127,7 @@ pub enum EndReason {
 impl Goal {
     /// A landing goal (Setup II): arrive on the scene's object at rest `ticks` control periods
     /// (`duration_s`) after the first frame. It has no ξd and no tolerance; they stay zero.
-    pub fn landing(index: u32, ticks: u32, duration_s: f64, scene: Scene) -> Self {
+    pub fn landing(index: u32, ticks: u32, landing: Landing, scene: Scene) -> Self {
         Self {
             header: Header::now(0),
             index,
@@ -129,7 +142,7 @@ impl Goal {
             },
             max_steps: ticks,
             scene: Some(scene),
-            landing: Some(Landing { duration_s }),
+            landing: Some(landing),
         }
     }
 
@@ -197,6 +210,8 @@ pub struct CameraFrame {
     /// Setup II: the simulation time at which the goal asks to land, τd (its first frame's
     /// time plus its duration); `None` for a reaching goal.
     pub land_at_s: Option<f64>,
+    /// Setup II: the goal's [`Landing::learn_every`] (0 for a reaching goal).
+    pub learn_every: u32,
 }
 
 impl CameraFrame {
@@ -249,6 +264,8 @@ pub struct Observation {
     pub edge: Option<Xi>,
     /// Setup II: the time the goal asks to land, τd, as the plant stamped it on the frame.
     pub land_at_s: Option<f64>,
+    /// Setup II: the goal's [`Landing::learn_every`], as the plant stamped it on the frame.
+    pub learn_every: u32,
 }
 
 /// What a command's values mean.

@@ -283,7 +283,7 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = encode(&command());
         let want: Vec<u8> = [
-            vec![4, 0xac, 0x02, 5], // header: version 4, seq 300 (varint), stamp 5
+            vec![5, 0xac, 0x02, 5], // header: version 5, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
             vec![2],                // two values
             0.5f64.to_le_bytes().to_vec(),
@@ -330,6 +330,7 @@ mod tests {
                 area_px: 4.0,
             }),
             land_at_s: Some(2.5),
+            learn_every: 10,
         }
     }
 
@@ -362,7 +363,7 @@ mod tests {
     fn golden_bytes_of_an_observation() {
         let obs = observation();
         let want: Vec<u8> = [
-            vec![4, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![5, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),
@@ -377,6 +378,7 @@ mod tests {
             4.0f64.to_le_bytes().to_vec(),
             vec![1], // a landing time
             2.5f64.to_le_bytes().to_vec(),
+            vec![10], // learned within every 10 frames
         ]
         .concat();
         assert_eq!(encode(&obs), want);
@@ -410,6 +412,7 @@ mod tests {
             velocities_rad_s: vec![0.0; 6],
             accelerations_rad_s2: vec![-2.0; 6],
             land_at_s: Some(4.0),
+            learn_every: 10,
         };
         let back = decode::<CameraFrame>(&encode(&f)).unwrap();
         assert!(back.pixel(0, 0) && back.pixel(2, 2) && !back.pixel(1, 0));
@@ -474,6 +477,7 @@ mod tests {
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
             land_at_s: None,
+            learn_every: 0,
         };
         assert!(matches!(
             decode::<CameraFrame>(&encode(&f)),
@@ -482,6 +486,7 @@ mod tests {
         let f = CameraFrame {
             bits: vec![0; CameraFrame::packed_len(16, 16)],
             land_at_s: Some(f64::INFINITY),
+            learn_every: 0,
             ..f
         };
         assert!(matches!(
@@ -497,6 +502,7 @@ mod tests {
     fn a_landing_time_must_be_finite_and_a_frame_trained_through_belongs_to_a_goal() {
         let obs = Observation {
             land_at_s: Some(f64::NAN),
+            learn_every: 0,
             ..observation()
         };
         assert!(matches!(
@@ -579,6 +585,7 @@ mod tests {
             accelerations_rad_s2: vec![],
             edge: None,
             land_at_s: None,
+            learn_every: 0,
         };
         assert_eq!(goal.verdict(&obs), Some(EndReason::Reached));
         obs.xi.area_px = 1020.0;
@@ -589,7 +596,10 @@ mod tests {
         assert_eq!(goal.verdict(&obs), Some(EndReason::Lost));
         // A landing goal ends when its time is up, not on ξd; it round-trips.
         let mut land = goal.clone();
-        land.landing = Some(Landing { duration_s: 2.0 });
+        land.landing = Some(Landing {
+            duration_s: 2.0,
+            learn_every: 10,
+        });
         land.max_steps = 50;
         obs.visible = true;
         obs.xi = land.desired;
@@ -606,7 +616,10 @@ mod tests {
             land,
             "no ξd needed"
         );
-        land.landing = Some(Landing { duration_s: -1.0 });
+        land.landing = Some(Landing {
+            duration_s: -1.0,
+            learn_every: 0,
+        });
         assert!(matches!(
             decode::<Goal>(&encode(&land)),
             Err(DecodeError::OutOfRange {

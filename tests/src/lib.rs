@@ -65,6 +65,7 @@ pub fn first_observation(
         accelerations_rad_s2: vec![],
         edge: None,
         land_at_s: None,
+        learn_every: 0,
     }
 }
 

@@ -51,6 +51,7 @@ async fn a_service_survives_undecodable_payloads() {
         velocities_rad_s: vec![0.5; 6],
         accelerations_rad_s2: vec![-1.0; 6],
         land_at_s: Some(3.0),
+        learn_every: 0,
     };
     raw.put(encode(&frame)).await.unwrap();
     let o = tokio::time::timeout(Duration::from_secs(10), obs.recv())

@@ -11,7 +11,6 @@ use crate::oracle::OraclePolicy;
 use crate::policy::{Loaded, Policy, Shape, Through, WHOLE};
 use crate::reaching::ReachPolicy;
 use gannet_neural::Mlp;
-use gannet_neural::Within;
 use gannet_schema::{Goal, JointCommand, Observation, Weights};
 
 /// Which setup's policy commands, with its configuration.
@@ -21,12 +20,9 @@ pub enum PolicyConfig {
     Reach(ReachPolicy),
     /// Setup I, the true kinematics and camera: the floor.
     Oracle(OraclePolicy),
-    /// Setup II: landing goals flown by a [`crate::Lander`]; learning within goals as
-    /// `within` says (it must be the learner's).
-    Land {
-        lander: LanderConfig,
-        within: Within,
-    },
+    /// Setup II: landing goals flown by a [`crate::Lander`] (learning within goals as each
+    /// goal says).
+    Land(LanderConfig),
 }
 
 impl PolicyConfig {
@@ -35,7 +31,7 @@ impl PolicyConfig {
         match self {
             Self::Reach(p) => Box::new(p),
             Self::Oracle(p) => Box::new(p),
-            Self::Land { lander, within } => Box::new(LandPolicy::new(lander, within)),
+            Self::Land(lander) => Box::new(LandPolicy::new(lander)),
         }
     }
 }
@@ -335,6 +331,7 @@ mod tests {
             accelerations_rad_s2: vec![],
             edge: None,
             land_at_s: None,
+            learn_every: 0,
         }
     }
 
@@ -385,13 +382,17 @@ mod tests {
     fn landing() -> (Controller, Lander, impl Fn(u32) -> Goal) {
         let lander = crate::lander::test_config(0);
         let c = Controller::new(ControllerConfig {
-            policy: PolicyConfig::Land {
-                lander: lander.clone(),
-                within: Within { every: 4, goals: 3 },
-            },
+            policy: PolicyConfig::Land(lander.clone()),
             ..cfg()
         });
-        let goal = |i| crate::lander::test_goal(i, 12);
+        // Goals 0–2 are learned within, every 4 frames.
+        let goal = |i| {
+            let mut g = crate::lander::test_goal(i, 12);
+            if let Some(l) = g.landing.as_mut() {
+                l.learn_every = if i < 3 { 4 } else { 0 };
+            }
+            g
+        };
         (c, Lander::new(lander), goal)
     }
 

@@ -336,7 +336,11 @@ pub(crate) fn test_goal(index: u32, ticks: u32) -> Goal {
         noise_area_frac: 0.0,
         noise_seed: 0,
     };
-    Goal::landing(index, ticks, 0.04 * f64::from(ticks), scene)
+    let landing = gannet_schema::Landing {
+        duration_s: 0.04 * f64::from(ticks),
+        learn_every: 0,
+    };
+    Goal::landing(index, ticks, landing, scene)
 }
 
 #[cfg(test)]
@@ -371,6 +375,7 @@ mod tests {
             accelerations_rad_s2: vec![0.0],
             edge,
             land_at_s: None,
+            learn_every: 0,
         }
     }
 

@@ -1,33 +1,37 @@
 //! Setup II's policy: every frame of a landing goal is flown by the [`Lander`]. A goal's
-//! first frame starts the lander on it, with the weights trained through goal k − lag;
-//! learning within goals ([`Within`]), the lander keeps the network it has (without a
-//! learner, it takes the newest), and on frame f it waits for, and takes, the weights
-//! trained through frame f.
+//! first frame starts the lander on it, with the weights trained through goal k − lag; a
+//! goal learned within ([`Landing::learn_every`], which the goal brings), the lander keeps
+//! the network it has (without a learner, it takes the newest), and on each frame the
+//! learner retrains on it waits for, and takes, the weights trained through that frame.
 
 use crate::lander::{Lander, LanderConfig};
 use crate::policy::{Loaded, Policy, Shape, Through};
-use gannet_neural::Within;
-use gannet_schema::{Goal, JointCommand, Observation};
+use gannet_schema::{Goal, JointCommand, Landing, Observation};
 
 #[derive(Debug)]
 pub struct LandPolicy {
     lander: Lander,
-    within: Within,
 }
 
 impl LandPolicy {
-    pub fn new(lander: LanderConfig, within: Within) -> Self {
+    pub fn new(lander: LanderConfig) -> Self {
         Self {
             lander: Lander::new(lander),
-            within,
         }
     }
+}
 
-    /// Whether frame `o` of `goal` is one the learner retrains on (and the lander flies on
-    /// from).
-    fn takes_weights(&self, goal: &Goal, o: &Observation) -> bool {
-        goal.landing.is_some() && self.within.at(o.goal, o.frame) && goal.verdict(o).is_none()
-    }
+/// Whether `goal` is learned within.
+fn learned_within(goal: &Goal) -> bool {
+    goal.landing.is_some_and(|l| l.learn_every > 0)
+}
+
+/// Whether frame `o` of `goal` is one the learner retrains on (and the lander flies on from);
+/// not the goal's last, which gets no command.
+fn takes_weights(goal: &Goal, o: &Observation) -> bool {
+    goal.landing
+        .is_some_and(|l| Landing::retrains_at(l.learn_every, o.frame))
+        && goal.verdict(o).is_none()
 }
 
 impl Policy for LandPolicy {
@@ -45,10 +49,8 @@ impl Policy for LandPolicy {
     }
 
     fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Through> {
-        if goal.landing.is_some() && self.within.applies(o.goal) {
-            return self
-                .takes_weights(goal, o)
-                .then_some(Some((o.goal, o.frame)));
+        if learned_within(goal) {
+            return takes_weights(goal, o).then_some(Some((o.goal, o.frame)));
         }
         Some(Some((o.goal.checked_sub(lag)?, crate::policy::WHOLE)))
     }
@@ -62,8 +64,8 @@ impl Policy for LandPolicy {
     ) -> Option<JointCommand> {
         goal.landing.as_ref()?;
         let starts = self.lander.goal_index() != Some(o.goal);
-        let within = self.within.applies(o.goal);
-        let take = (starts && (!within || !present)) || (within && self.takes_weights(goal, o));
+        let within = learned_within(goal);
+        let take = (starts && (!within || !present)) || (within && takes_weights(goal, o));
         if starts {
             self.lander.on_goal(goal.clone());
         }

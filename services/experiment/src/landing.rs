@@ -7,7 +7,9 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use gannet_schema::{Disc, EndReason, Goal, GoalResult, GroundTruth, Header, Observation, Scene};
+use gannet_schema::{
+    Disc, EndReason, Goal, GoalResult, GroundTruth, Header, Landing, Observation, Scene,
+};
 
 use crate::task::{Indexed, Part, Score};
 use crate::TaskError;
@@ -28,6 +30,22 @@ pub struct LandSpec {
     pub view_fraction: f64,
     pub noise_centroid_px: f64,
     pub noise_area_frac: f64,
+    /// Learning within goals: every this many frames of each of the first `learn_within`
+    /// goals the learner retrains and the controller flies on from those weights (0: not).
+    /// It goes out with each goal ([`gannet_schema::Landing::learn_every`]).
+    pub learn_every: u32,
+    pub learn_within: u32,
+}
+
+impl LandSpec {
+    /// How goal `index` is learned within ([`gannet_schema::Landing::learn_every`]).
+    pub fn learn_every(&self, index: u32) -> u32 {
+        if index < self.learn_within {
+            self.learn_every
+        } else {
+            0
+        }
+    }
 }
 
 impl Default for LandSpec {
@@ -39,6 +57,8 @@ impl Default for LandSpec {
             view_fraction: 0.3,
             noise_centroid_px: 0.0,
             noise_area_frac: 0.0,
+            learn_every: 0,
+            learn_within: 0,
         }
     }
 }
@@ -87,10 +107,14 @@ impl LandMaker {
             }
             let radius_m = self.rng.random_range(s.radius_m.0..=s.radius_m.1);
             let duration_s = f64::from(s.ticks) * p.camera.period_s;
+            let landing = Landing {
+                duration_s,
+                learn_every: s.learn_every(index),
+            };
             return Ok(Goal::landing(
                 index,
                 s.ticks,
-                duration_s,
+                landing,
                 Scene {
                     start_joints_rad: q,
                     target: Disc {
@@ -239,7 +263,10 @@ mod tests {
         Goal::landing(
             3,
             2,
-            0.08,
+            Landing {
+                duration_s: 0.08,
+                learn_every: 0,
+            },
             Scene {
                 start_joints_rad: vec![],
                 target: Disc {
@@ -290,6 +317,7 @@ mod tests {
             accelerations_rad_s2: vec![],
             edge: None,
             land_at_s: None,
+            learn_every: 0,
         }
     }
 

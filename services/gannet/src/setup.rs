@@ -5,7 +5,6 @@ use anyhow::{Context, Result};
 use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit};
-use gannet_neural::Within;
 use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
 use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;
@@ -99,10 +98,7 @@ impl Setup {
             },
             SetupArg::Land => Services {
                 controller: ControllerConfig {
-                    policy: PolicyConfig::Land {
-                        lander: self.lander(),
-                        within: self.within(),
-                    },
+                    policy: PolicyConfig::Land(self.lander()),
                     ..self.controller(ControllerArg::Learned)
                 },
                 learner: LearnerConfig::Land(self.land_learner()),
@@ -232,14 +228,6 @@ impl Setup {
         }
     }
 
-    /// Which landing goals, and which of their frames, are learned within.
-    pub fn within(&self) -> Within {
-        Within {
-            every: self.run.land.learn_every,
-            goals: self.run.land.learn_within.unwrap_or(u32::MAX),
-        }
-    }
-
     pub fn land_learner(&self) -> gannet_learner::LandLearnerConfig {
         let t = &self.run.land.learner;
         let land = self.land();
@@ -299,7 +287,6 @@ impl Setup {
             smooth_clean: t.smooth_clean,
             clean_above: t.clean_above.get(),
             relabel: t.relabel.get(),
-            within: self.within(),
             seed: self.seed,
         }
     }
@@ -311,6 +298,8 @@ impl Setup {
             gannet_experiment::LandSpec {
                 noise_centroid_px: self.land_noise.0,
                 noise_area_frac: self.land_noise.1,
+                learn_every: self.run.land.learn_every,
+                learn_within: self.run.land.learn_within.unwrap_or(u32::MAX),
                 ..gannet_experiment::LandSpec::default()
             },
             self.seed,

@@ -31,16 +31,9 @@ pub fn decode_any(
         .and_then(|s| s.split('.').next())
     {
         Some(t) => t.to_string(),
-        None => match key.rsplit('/').next() {
-            Some("goal") => "Goal".into(),
-            Some("state") => "JointState".into(),
-            Some("frame") => "CameraFrame".into(),
-            Some("truth") => "GroundTruth".into(),
-            Some("observation") => "Observation".into(),
-            Some("command") => "JointCommand".into(),
-            Some("weights") => "Weights".into(),
-            Some("result") => "GoalResult".into(),
-            _ => return Err("no gannet encoding and no known topic".into()),
+        None => match gannet_schema::topic_of(key) {
+            Some(t) => t.ty.to_string(),
+            None => return Err("no gannet encoding and no known topic".into()),
         },
     };
     match ty.as_str() {
@@ -213,6 +206,98 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
+/// What `gannet monitor` has seen since its last report.
+#[derive(Debug, Default)]
+struct View {
+    alive: std::collections::BTreeSet<String>,
+    counts: BTreeMap<String, u64>,
+    latency_ms: BTreeMap<String, Vec<f64>>,
+    results: Vec<String>,
+    /// Version, arrival, and the learner's observation counts.
+    weights: Option<(u64, Instant, u64, u64, u64)>,
+}
+
+impl View {
+    /// One message on `key`.
+    fn take(&mut self, key: String, bytes: &[u8]) {
+        *self.counts.entry(key.clone()).or_default() += 1;
+        if let Ok(h) = gannet_schema::decode_header(bytes) {
+            let now = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_nanos() as u64)
+                .unwrap_or(0);
+            let ms = now.saturating_sub(h.stamp_ns) as f64 / 1e6;
+            self.latency_ms.entry(key.clone()).or_default().push(ms);
+        }
+        let topic = gannet_schema::topic_of(&key);
+        if topic == Some(&gannet_schema::keys::RESULT) {
+            if let Ok(r) = decode::<GoalResult>(bytes) {
+                let e: Vec<String> = r
+                    .errors_m
+                    .iter()
+                    .map(|e| format!("{:.2}", e * 1e3))
+                    .collect();
+                self.results.push(format!(
+                    "goal {} {:?} in {} steps, errors [{}] mm",
+                    r.index + 1,
+                    r.end,
+                    r.steps,
+                    e.join(", ")
+                ));
+                if self.results.len() > 3 {
+                    self.results.remove(0);
+                }
+            }
+        } else if topic == Some(&gannet_schema::keys::WEIGHTS) {
+            if let Ok(w) = decode::<Weights>(bytes) {
+                let counts = (w.observations, w.missed_frames, w.missed_goals);
+                self.weights = Some((w.version, Instant::now(), counts.0, counts.1, counts.2));
+            }
+        }
+    }
+
+    /// The report over the last `dt_s` seconds; the rates start again.
+    fn print(&mut self, root: &str, at_s: f64, dt_s: f64) {
+        println!("== gannet monitor {root} at {at_s:.1} s");
+        let names: Vec<&str> = self
+            .alive
+            .iter()
+            .map(|k| k.rsplit('/').next().unwrap_or(k))
+            .collect();
+        let names = if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        };
+        println!("alive: {names}");
+        for (k, n) in &self.counts {
+            let l = self
+                .latency_ms
+                .get_mut(k)
+                .map(|v| (percentile(v, 0.5), percentile(v, 0.99)))
+                .unwrap_or((f64::NAN, f64::NAN));
+            println!(
+                "  {k:<44} {:>8.1} msg/s  latency p50 {:>7.2} ms p99 {:>7.2} ms",
+                *n as f64 / dt_s,
+                l.0,
+                l.1
+            );
+        }
+        match self.weights {
+            Some((v, t, n, mf, mg)) => println!(
+                "weights: version {v}, {:.1} s old; learner took {n} observations, missed {mf} frames and {mg} goals",
+                t.elapsed().as_secs_f64()
+            ),
+            None => println!("weights: none seen"),
+        }
+        for r in &self.results {
+            println!("  {r}");
+        }
+        self.counts.values_mut().for_each(|v| *v = 0);
+        self.latency_ms.values_mut().for_each(Vec::clear);
+    }
+}
+
 /// `gannet monitor`: which services are alive, message rate per key, the latest goal
 /// results, the weights' version and age, and the latency from each message's header stamp
 /// to its arrival here (p50, p99).
@@ -229,12 +314,7 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
         .history(true)
         .await
         .map_err(|e| anyhow!("{e}"))?;
-    let mut alive = std::collections::BTreeSet::new();
-    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
-    let mut latency_ms: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let mut results: Vec<String> = Vec::new();
-    // Version, arrival, and the learner's observation counts.
-    let mut weights: Option<(u64, Instant, u64, u64, u64)> = None;
+    let mut view = View::default();
     let start = Instant::now();
     let mut last = Instant::now();
     let mut tick = a.every.interval();
@@ -243,60 +323,20 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
         tokio::select! {
             s = sub.recv_async() => {
                 let Ok(s) = s else { break };
-                let key = s.key_expr().as_str().to_string();
-                let bytes = s.payload().to_bytes();
-                *counts.entry(key.clone()).or_default() += 1;
-                if let Ok(h) = gannet_schema::decode_header(&bytes) {
-                    let now = std::time::SystemTime::now()
-                        .duration_since(std::time::UNIX_EPOCH)
-                        .map(|d| d.as_nanos() as u64)
-                        .unwrap_or(0);
-                    latency_ms.entry(key.clone()).or_default().push(now.saturating_sub(h.stamp_ns) as f64 / 1e6);
-                }
-                if key.ends_with("/experiment/result") {
-                    if let Ok(r) = decode::<GoalResult>(&bytes) {
-                        let e: Vec<String> = r.errors_m.iter().map(|e| format!("{:.2}", e * 1e3)).collect();
-                        results.push(format!("goal {} {:?} in {} steps, errors [{}] mm", r.index + 1, r.end, r.steps, e.join(", ")));
-                        if results.len() > 3 {
-                            results.remove(0);
-                        }
-                    }
-                } else if key.ends_with("/learner/weights") {
-                    if let Ok(w) = decode::<Weights>(&bytes) {
-                        weights = Some((w.version, Instant::now(), w.observations, w.missed_frames, w.missed_goals));
-                    }
-                }
+                view.take(s.key_expr().as_str().to_string(), &s.payload().to_bytes());
             }
             t = alive_sub.recv_async() => {
                 let Ok(t) = t else { break };
                 let k = t.key_expr().as_str().to_string();
                 match t.kind() {
-                    zenoh::sample::SampleKind::Put => { alive.insert(k); }
-                    zenoh::sample::SampleKind::Delete => { alive.remove(&k); }
+                    zenoh::sample::SampleKind::Put => { view.alive.insert(k); }
+                    zenoh::sample::SampleKind::Delete => { view.alive.remove(&k); }
                 }
             }
             _ = tick.tick() => {
                 let dt = last.elapsed().as_secs_f64();
                 last = Instant::now();
-                println!("== gannet monitor {root} at {:.1} s", start.elapsed().as_secs_f64());
-                let names: Vec<&str> = alive.iter().map(|k| k.rsplit('/').next().unwrap_or(k)).collect();
-                println!("alive: {}", if names.is_empty() { "none".to_string() } else { names.join(", ") });
-                for (k, n) in &counts {
-                    let l = latency_ms.get_mut(k).map(|v| (percentile(v, 0.5), percentile(v, 0.99))).unwrap_or((f64::NAN, f64::NAN));
-                    println!("  {k:<44} {:>8.1} msg/s  latency p50 {:>7.2} ms p99 {:>7.2} ms", *n as f64 / dt, l.0, l.1);
-                }
-                match weights {
-                    Some((v, t, n, mf, mg)) => println!(
-                        "weights: version {v}, {:.1} s old; learner took {n} observations, missed {mf} frames and {mg} goals",
-                        t.elapsed().as_secs_f64()
-                    ),
-                    None => println!("weights: none seen"),
-                }
-                for r in &results {
-                    println!("  {r}");
-                }
-                counts.values_mut().for_each(|v| *v = 0);
-                latency_ms.values_mut().for_each(Vec::clear);
+                view.print(&root, start.elapsed().as_secs_f64(), dt);
                 if a.every.over(start) {
                     break;
                 }

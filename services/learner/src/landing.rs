@@ -14,9 +14,8 @@
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::features::landing_view;
 use gannet_neural::land::depth_signal_to_noise;
-use gannet_neural::Within;
 use gannet_neural::{train, BinAxis, Bins, Land, Mlp, Sample, TrainConfig};
-use gannet_schema::{NetParams, Observation, Xi};
+use gannet_schema::{Landing, NetParams, Observation, Xi};
 
 /// How many of the latest goals decide whether the camera counts as clean: enough that one
 /// goal's odd motion does not swing it, few enough to follow a camera that changes.
@@ -56,10 +55,6 @@ pub struct LandLearnerConfig {
     /// approach becomes a sample where the controller asks the network, at r = 0, though
     /// few ticks meet the goal's own τd; the physics are the same whatever τd was asked.
     pub relabel: f64,
-    /// Learning within goals: which frames of which goals the learner also retrains on, with
-    /// the samples kept and that goal's frames so far, as the paper's loop learns on every
-    /// tick.
-    pub within: Within,
     pub seed: u64,
 }
 
@@ -323,9 +318,10 @@ impl Retrainer for LandLearner {
         }
     }
 
-    fn within_due(&self, goal: u32, frames: &[Observation]) -> Option<f64> {
+    /// The frames bring the goal's schedule ([`gannet_schema::Landing::learn_every`]).
+    fn within_due(&self, _goal: u32, frames: &[Observation]) -> Option<f64> {
         let last = frames.last()?;
-        if !self.cfg.within.at(goal, last.frame) {
+        if !Landing::retrains_at(last.learn_every, last.frame) {
             return None;
         }
         let tau_d = last.land_at_s?;
@@ -398,7 +394,6 @@ mod tests {
             smooth_clean: 1,
             clean_above: 2.0,
             relabel,
-            within: Within { every: 0, goals: 0 },
             seed: 1,
         })
     }
@@ -432,6 +427,7 @@ mod tests {
                     accelerations_rad_s2: vec![0.0],
                     edge: None,
                     land_at_s: None,
+                    learn_every: 0,
                 }
             })
             .collect()

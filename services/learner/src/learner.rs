@@ -348,6 +348,7 @@ mod tests {
             accelerations_rad_s2: vec![],
             edge: None,
             land_at_s: None,
+            learn_every: 0,
         }
     }
 
@@ -383,7 +384,6 @@ mod tests {
             smooth_clean: 0,
             clean_above: 2.0,
             relabel: 2.0,
-            within: gannet_neural::Within { every: 0, goals: 0 },
             seed: 1,
         }
     }
@@ -407,16 +407,16 @@ mod tests {
 
     #[test]
     fn within_a_landing_goal_it_retrains_every_so_many_frames_and_keeps_the_samples_for_its_end() {
-        let mut cfg = land_learner_cfg();
-        cfg.within = gannet_neural::Within { every: 2, goals: 2 };
-        let mut l = Learner::new(LearnerConfig::Land(cfg), None).unwrap();
+        let mut l = Learner::new(land_cfg(), None).unwrap();
         // The same learner, learning after each goal only.
         let mut whole = Learner::new(land_cfg(), None).unwrap();
-        // Goal 0 whole, then goals 1 and 2, frames 0–10, landing at frame 10 (t = 0.4 s).
+        // Goal 0 whole, then goals 1 and 2, frames 0–10, landing at frame 10 (t = 0.4 s);
+        // goal 1 learned within every 2 frames, goal 2 not.
         let mut frames = land_frames(0);
-        for g in [1, 2] {
+        for (g, every) in [(1, 2), (2, 0)] {
             frames.extend(land_frames(g).into_iter().take(11).map(|mut o| {
                 o.land_at_s = Some(0.4);
+                o.learn_every = every;
                 o
             }));
         }

@@ -7,8 +7,7 @@
 //! - [`bins`]: the hypercube of bins that decides which learning samples are kept.
 //! - [`reach`]: Setup I's inputs and outputs, shared by the learner and the controller.
 //! - [`land`]: Setup II's inputs and outputs, from the scale-free features ([`features`]),
-//!   local polynomial fits ([`fits`]) and the time-to-contact constraint ([`constraint`]);
-//!   [`within`]: which frames a landing goal is learned within.
+//!   local polynomial fits ([`fits`]) and the time-to-contact constraint ([`constraint`]).
 //! - [`noise`]: how clean the camera is, read from a goal's frames (a Kalman filter's
 //!   likeliest signal-to-noise ratio).
 //!
@@ -23,11 +22,9 @@ pub mod mlp;
 pub mod noise;
 pub mod reach;
 pub mod train;
-pub mod within;
 
 pub use bins::{BinAxis, Bins, Sample};
 pub use land::Land;
 pub use mlp::{Mlp, NetError};
 pub use reach::{AreaFeature, Reach};
 pub use train::{train, TrainConfig, TrainReport};
-pub use within::Within;

@@ -33,6 +33,8 @@ pub struct Plant {
     goal: Option<u32>,
     /// A landing goal's τd: its first frame's time plus its duration.
     land_at_s: Option<f64>,
+    /// A landing goal's schedule of learning within it.
+    learn_every: u32,
     step: u32,
     frame: u32,
 }
@@ -43,6 +45,7 @@ impl Plant {
             sim,
             goal: None,
             land_at_s: None,
+            learn_every: 0,
             step: 0,
             frame: 0,
         }
@@ -88,6 +91,7 @@ impl Plant {
             velocities_rad_s: f.velocities_rad_s,
             accelerations_rad_s2: f.accelerations_rad_s2,
             land_at_s: self.land_at_s,
+            learn_every: self.learn_every,
         }));
         self.frame += 1;
     }
@@ -104,6 +108,7 @@ impl Plant {
         let mut out = Vec::new();
         let f = self.sim.grab(true);
         self.land_at_s = g.landing.map(|l| f.time_s + l.duration_s);
+        self.learn_every = g.landing.map_or(0, |l| l.learn_every);
         self.publish(f, true, &mut out);
         Ok(out)
     }

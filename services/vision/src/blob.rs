@@ -188,6 +188,7 @@ pub fn observe(frame: &CameraFrame, header: Header) -> Observation {
         accelerations_rad_s2: frame.accelerations_rad_s2.clone(),
         edge: b.edge,
         land_at_s: frame.land_at_s,
+        learn_every: frame.learn_every,
     }
 }
 
@@ -215,6 +216,7 @@ mod tests {
             velocities_rad_s: vec![],
             accelerations_rad_s2: vec![],
             land_at_s: None,
+            learn_every: 0,
         }
     }
 
