@@ -68,6 +68,33 @@ impl Camera {
         ))
     }
 
+    /// The pixel box (u0, v0, u1, v1, exclusive ends) the disc of centre `c` and radius `r`
+    /// covers, from points around its rim, padded; `None` when part of the rim is behind the
+    /// camera or the box is empty.
+    fn rim_box(
+        &self,
+        cam_from_world: &Isometry3<f64>,
+        c: &Point3<f64>,
+        r: f64,
+    ) -> Option<(u32, u32, u32, u32)> {
+        let (mut u0, mut v0, mut u1, mut v1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for k in 0..32 {
+            let a = k as f64 / 32.0 * std::f64::consts::TAU;
+            let rim = c + Vector3::new(r * a.cos(), r * a.sin(), 0.0);
+            let (u, v) = self.project(&(cam_from_world * rim))?;
+            u0 = u0.min(u);
+            v0 = v0.min(v);
+            u1 = u1.max(u);
+            v1 = v1.max(v);
+        }
+        let pad = 2.0;
+        let iu0 = ((u0 - pad).floor().max(0.0)) as u32;
+        let iv0 = ((v0 - pad).floor().max(0.0)) as u32;
+        let iu1 = ((u1 + pad).ceil().min(self.width as f64)) as u32;
+        let iv1 = ((v1 + pad).ceil().min(self.height as f64)) as u32;
+        (iu0 < iu1 && iv0 < iv1).then_some((iu0, iv0, iu1, iv1))
+    }
+
     /// Renders `disc` (lying flat in the horizontal plane through its centre) seen from
     /// `world_from_camera` into row-major bits, least significant bit first.
     pub fn render(
@@ -94,29 +121,9 @@ impl Camera {
         let c = c + Vector3::new(shift.x, shift.y, 0.0);
         let r = disc.radius_m * noise.radius_scale;
         let plane_z = c.z;
-        // Bounding box from points around the rim.
-        let (mut u0, mut v0, mut u1, mut v1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
-        for k in 0..32 {
-            let a = k as f64 / 32.0 * std::f64::consts::TAU;
-            let rim = c + Vector3::new(r * a.cos(), r * a.sin(), 0.0);
-            match self.project(&(cam_from_world * rim)) {
-                Some((u, v)) => {
-                    u0 = u0.min(u);
-                    v0 = v0.min(v);
-                    u1 = u1.max(u);
-                    v1 = v1.max(v);
-                }
-                None => return bits,
-            }
-        }
-        let pad = 2.0;
-        let iu0 = ((u0 - pad).floor().max(0.0)) as u32;
-        let iv0 = ((v0 - pad).floor().max(0.0)) as u32;
-        let iu1 = ((u1 + pad).ceil().min(w as f64)) as u32;
-        let iv1 = ((v1 + pad).ceil().min(h as f64)) as u32;
-        if iu0 >= iu1 || iv0 >= iv1 {
+        let Some((iu0, iv0, iu1, iv1)) = self.rim_box(&cam_from_world, &c, r) else {
             return bits;
-        }
+        };
         let origin = Point3::from(world_from_camera.translation.vector);
         let rot = world_from_camera.rotation;
         // Where the ray through (u, v) meets the disc's plane, relative to the disc's centre.

@@ -230,45 +230,9 @@ impl Lander {
             });
         }
         let (values, phase) = if self.finishing {
-            let t_left = (tau_d - o.sim_time_s).max(1e-3);
-            let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
-            let end = self.end_point.clone().unwrap_or_else(|| q.clone());
-            let a = q
-                .iter()
-                .zip(&v)
-                .zip(&end)
-                .map(|((q, v), e)| finish_acceleration(e - q, *v, t_left))
-                .collect();
-            (a, Phase::Finish)
+            (self.blind_finish(o, tau_d), Phase::Finish)
         } else {
-            self.last_r = land.constraint(&self.frames, tau_d);
-            match (self.last_r, &self.net) {
-                (Some(r), Some(_)) if r[2] > 1.0 + self.cfg.brake_above => {
-                    let v = hand_of(&o.velocities_rad_s);
-                    (v.iter().map(|v| -v / tick).collect(), Phase::Track)
-                }
-                (Some(r), Some(net)) => {
-                    let next = r.map(|x| x * (1.0 - self.cfg.gain));
-                    (
-                        net.eval(&land.input(&r, &next, tau_d - o.sim_time_s, o)),
-                        Phase::Track,
-                    )
-                }
-                _ => {
-                    let mut rng = ChaCha8Rng::seed_from_u64(
-                        self.cfg.seed ^ (u64::from(o.goal) << 20) ^ u64::from(o.step) ^ 0x1a4d,
-                    );
-                    let e = self.cfg.explore_rad_s2;
-                    let hold = self.cfg.explore_hold_ticks * tick;
-                    let v = hand_of(&o.velocities_rad_s);
-                    (
-                        v.iter()
-                            .map(|v| rng.random_range(-e..=e) - v / hold)
-                            .collect(),
-                        Phase::Explore,
-                    )
-                }
-            }
+            self.track(o, tau_d, tick)
         };
         let m = self.cfg.max_rad_s2;
         tracing::trace!(
@@ -290,6 +254,69 @@ impl Lander {
             },
             phase,
         ))
+    }
+}
+
+impl Lander {
+    /// The hand joints of `v` (all joints).
+    fn hand_of(&self, v: &[f64]) -> Vec<f64> {
+        self.cfg
+            .land
+            .hand
+            .iter()
+            .map(|&i| v.get(i).copied().unwrap_or(0.0))
+            .collect()
+    }
+
+    /// The blind finish: the move, planned anew each tick, that reaches the end point at
+    /// rest exactly at `tau_d` ([`finish_acceleration`]); its acceleration now.
+    fn blind_finish(&self, o: &Observation, tau_d: f64) -> Vec<f64> {
+        let t_left = (tau_d - o.sim_time_s).max(1e-3);
+        let (q, v) = (
+            self.hand_of(&o.joints_rad),
+            self.hand_of(&o.velocities_rad_s),
+        );
+        let end = self.end_point.clone().unwrap_or_else(|| q.clone());
+        q.iter()
+            .zip(&v)
+            .zip(&end)
+            .map(|((q, v), e)| finish_acceleration(e - q, *v, t_left))
+            .collect()
+    }
+
+    /// Tracking the time-to-contact constraint: the network's acceleration toward closing
+    /// it by `gain` this tick; a brake while the arm moves away from the object; random
+    /// accelerations, damped toward rest, before a network or a fit exists.
+    fn track(&mut self, o: &Observation, tau_d: f64, tick: f64) -> (Vec<f64>, Phase) {
+        let land = &self.cfg.land;
+        self.last_r = land.constraint(&self.frames, tau_d);
+        match (self.last_r, &self.net) {
+            (Some(r), Some(_)) if r[2] > 1.0 + self.cfg.brake_above => {
+                let v = self.hand_of(&o.velocities_rad_s);
+                (v.iter().map(|v| -v / tick).collect(), Phase::Track)
+            }
+            (Some(r), Some(net)) => {
+                let next = r.map(|x| x * (1.0 - self.cfg.gain));
+                (
+                    net.eval(&land.input(&r, &next, tau_d - o.sim_time_s, o)),
+                    Phase::Track,
+                )
+            }
+            _ => {
+                let mut rng = ChaCha8Rng::seed_from_u64(
+                    self.cfg.seed ^ (u64::from(o.goal) << 20) ^ u64::from(o.step) ^ 0x1a4d,
+                );
+                let e = self.cfg.explore_rad_s2;
+                let hold = self.cfg.explore_hold_ticks * tick;
+                let v = self.hand_of(&o.velocities_rad_s);
+                (
+                    v.iter()
+                        .map(|v| rng.random_range(-e..=e) - v / hold)
+                        .collect(),
+                    Phase::Explore,
+                )
+            }
+        }
     }
 }
 

@@ -300,9 +300,9 @@ async fn ping_pong(
     Ok(out)
 }
 
-/// `gannet bench loop`.
-pub async fn bench_loop(a: LoopArgs) -> Result<()> {
-    let exe = std::env::current_exe().context("finding the gannet binary")?;
+/// The benchmark's folder (default runs/bench-<UTC date-time>/), created; one that holds a
+/// bench-loop.json already is refused.
+fn bench_folder(a: &LoopArgs) -> Result<PathBuf> {
     let out = a.out.clone().unwrap_or_else(|| {
         let mut p = crate::play::default_run_folder();
         let name = format!(
@@ -319,8 +319,32 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
         );
     }
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let goals = a.goals.to_string();
-    let seed = a.seed.to_string();
+    Ok(out)
+}
+
+/// Payload sizes of the critical path: a command, a camera frame, an observation.
+fn payload_sizes(seed: u64) -> Result<[usize; 3]> {
+    let run = RunArgs {
+        seed: Some(seed),
+        ..RunArgs::default()
+    };
+    let setup = crate::setup::Setup::load(&run.run_file()?)?;
+    let frame = setup.sample_frame()?;
+    let cmd = JointCommand {
+        header: Header::now(0),
+        goal: 0,
+        step: 1,
+        kind: gannet_schema::CommandKind::DeltaPosition,
+        values: vec![0.0; setup.reach.outputs()],
+    };
+    let obs = gannet_vision::observe(&frame, Header::now(0));
+    Ok([encode(&cmd).len(), encode(&frame).len(), encode(&obs).len()])
+}
+
+/// `gannet bench loop`.
+pub async fn bench_loop(a: LoopArgs) -> Result<()> {
+    let exe = std::env::current_exe().context("finding the gannet binary")?;
+    let out = bench_folder(&a)?;
     let ctl = controller_name(a.controller);
     // The oracle's loop keeps every process (weights still flow) but does not train, so
     // that what is left is the loop's own compute and its transport.
@@ -336,41 +360,10 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     let mut paces = Vec::new();
     let mut skipped = Vec::new();
 
-    // Payload sizes of the critical path: a command, a camera frame, an observation.
-    let run = RunArgs {
-        seed: Some(a.seed),
-        ..RunArgs::default()
-    };
-    let setup = crate::setup::Setup::load(&run.run_file()?)?;
-    let frame = setup.sample_frame()?;
-    let cmd = JointCommand {
-        header: Header::now(0),
-        goal: 0,
-        step: 1,
-        kind: gannet_schema::CommandKind::DeltaPosition,
-        values: vec![0.0; setup.reach.outputs()],
-    };
-    let obs = gannet_vision::observe(&frame, Header::now(0));
-    let sizes = [encode(&cmd).len(), encode(&frame).len(), encode(&obs).len()];
+    let sizes = payload_sizes(a.seed)?;
 
-    let mut common = vec!["--goals", &goals, "--seed", &seed, "--controller", ctl];
-    common.extend(levers);
-    let up = |label: &str, dir: &Path, no_bus: bool| -> Result<Pace> {
-        eprintln!("bench: {label} ...");
-        let mut c = gannet(&[
-            "up",
-            "--set",
-            "reach.experiment.oracle_goals=0",
-            "--quiet",
-            "--out",
-        ]);
-        c.arg(dir).args(&common);
-        if no_bus {
-            c.arg("--no-bus");
-        }
-        run_to_end(quiet(c), &format!("gannet up ({label})"))?;
-        pace(label, dir)
-    };
+    let up =
+        |label: &str, dir: &Path, no_bus: bool| one_process(&exe, &a, levers, label, dir, no_bus);
     paces.push(up("lockstep, no bus", &out.join("lockstep"), true)?);
     // A step films its move: this many frames go to vision before the settled one.
     let burst = (paces[0].frames as f64 / paces[0].steps.max(1) as f64).round() as usize;
@@ -396,43 +389,15 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
 
     paces.push(up("one process", &out.join("one-process"), false)?);
 
-    eprintln!("bench: five processes ...");
-    let dir = out.join("five-processes");
-    let launch = five_process_launch(&out, a.controller, levers)?;
-    let mut c = gannet(&["launch"]);
-    c.arg(&launch)
-        .args(["--goals", &goals, "--seed", &seed, "--out"])
-        .arg(&dir);
-    run_to_end(quiet(c), "gannet launch")?;
-    paces.push(pace("five processes", &dir)?);
+    paces.push(five_processes(&exe, &a, levers, &out)?);
 
     match (a.no_netns, TwoHosts::unavailable()) {
         (true, _) => skipped.push("two namespaces: --no-netns".to_string()),
         (false, Some(why)) => skipped.push(format!("two namespaces: {why}")),
         (false, None) => {
-            eprintln!("bench: two namespaces ...");
-            let hosts = TwoHosts::create(std::process::id())?;
-            pings.extend(netns_ping_pong(&exe, &hosts, a.pings, &sizes)?);
-            let ep = format!("tcp/{}:7447", hosts.addr_a);
-            let dir = out.join("two-namespaces");
-            let mut each = vec!["--seed", seed.as_str()];
-            each.extend(levers);
-            let _kids = Kids(two_host_loop(
-                &exe,
-                &hosts,
-                &ep,
-                &each,
-                &["--controller", ctl],
-                &[],
-            )?);
-            let mut exp = TwoHosts::command(&hosts.a, &exe);
-            exp.args(["experiment", "--quiet", "--goals", &goals])
-                .args(&each)
-                .args(client_args(&ep))
-                .arg("--out")
-                .arg(&dir);
-            run_to_end(quiet(exp), "the experiment in host A")?;
-            paces.push(pace("two namespaces", &dir)?);
+            let (p, pace) = two_namespaces(&exe, &a, levers, &sizes, &out.join("two-namespaces"))?;
+            pings.extend(p);
+            paces.push(pace);
         }
     }
 
@@ -452,15 +417,97 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     Ok(())
 }
 
+/// The loop in one process (`gannet up`), or in lockstep without a bus.
+fn one_process(
+    exe: &Path,
+    a: &LoopArgs,
+    levers: &[&str],
+    label: &str,
+    dir: &Path,
+    no_bus: bool,
+) -> Result<Pace> {
+    eprintln!("bench: {label} ...");
+    let (goals, seed) = (a.goals.to_string(), a.seed.to_string());
+    let mut c = Command::new(exe);
+    c.args([
+        "up",
+        "--set",
+        "reach.experiment.oracle_goals=0",
+        "--quiet",
+        "--out",
+    ])
+    .arg(dir)
+    .args(["--goals", &goals, "--seed", &seed])
+    .args(["--controller", controller_name(a.controller)])
+    .args(levers);
+    if no_bus {
+        c.arg("--no-bus");
+    }
+    run_to_end(quiet(c), &format!("gannet up ({label})"))?;
+    pace(label, dir)
+}
+
+/// The loop as five processes and a router (`gannet launch`).
+fn five_processes(exe: &Path, a: &LoopArgs, levers: &[&str], out: &Path) -> Result<Pace> {
+    eprintln!("bench: five processes ...");
+    let dir = out.join("five-processes");
+    let launch = five_process_launch(out, a.controller, levers)?;
+    let mut c = Command::new(exe);
+    c.arg("launch")
+        .arg(&launch)
+        .args([
+            "--goals",
+            &a.goals.to_string(),
+            "--seed",
+            &a.seed.to_string(),
+            "--out",
+        ])
+        .arg(&dir);
+    run_to_end(quiet(c), "gannet launch")?;
+    pace("five processes", &dir)
+}
+
+/// The loop with the learner in another network namespace, and a ping-pong across the link.
+fn two_namespaces(
+    exe: &Path,
+    a: &LoopArgs,
+    levers: &[&str],
+    sizes: &[(usize, usize)],
+    dir: &Path,
+) -> Result<(Vec<PingPong>, Pace)> {
+    eprintln!("bench: two namespaces ...");
+    let (goals, seed) = (a.goals.to_string(), a.seed.to_string());
+    let hosts = TwoHosts::create(std::process::id())?;
+    let pings = netns_ping_pong(exe, &hosts, a.pings, sizes)?;
+    let ep = format!("tcp/{}:7447", hosts.addr_a);
+    let mut each = vec!["--seed", seed.as_str()];
+    each.extend(levers);
+    let ctl = controller_name(a.controller);
+    let _kids = Kids(two_host_loop(
+        exe,
+        &hosts,
+        &ep,
+        &each,
+        &["--controller", ctl],
+        &[],
+    )?);
+    let mut exp = TwoHosts::command(&hosts.a, exe);
+    exp.args(["experiment", "--quiet", "--goals", &goals])
+        .args(&each)
+        .args(client_args(&ep))
+        .arg("--out")
+        .arg(dir);
+    run_to_end(quiet(exp), "the experiment in host A")?;
+    Ok((pings, pace("two namespaces", dir)?))
+}
+
 /// deploy/local.toml on a free port, the controller as asked, `levers` for every service,
 /// written into `dir`.
 fn five_process_launch(dir: &Path, controller: ControllerArg, levers: &[&str]) -> Result<PathBuf> {
-    let shipped = Path::new("deploy/local.toml");
-    let text = std::fs::read_to_string(shipped)
-        .with_context(|| format!("reading {} (run from the checkout)", shipped.display()))?;
+    let text = include_str!("../../../deploy/local.toml");
     let port = free_port()?.to_string();
     let mut f: LaunchFile = toml::from_str(&text.replace("7447", &port))
-        .with_context(|| format!("parsing {}", shipped.display()))?;
+        .context("parsing the shipped deploy/local.toml")?;
     f.common.extend(levers.iter().map(|s| s.to_string()));
     for p in &mut f.process {
         if p.args.first().map(String::as_str) == Some("controller") {
