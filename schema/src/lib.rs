@@ -26,7 +26,7 @@ pub mod wire;
 
 pub use keys::{topic_of, KeyError, Keys, Topic, SERVICES, TOPICS};
 pub use messages::*;
-pub use wire::{decode, decode_header, encode, DecodeError, Message};
+pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message};
 
 /// The version written in every [`Header`]; decoders reject any other.
 ///

@@ -45,8 +45,20 @@ pub trait Message: Serialize + DeserializeOwned {
 }
 
 /// Encodes a message. Encoding a plain struct into a Vec cannot fail.
-pub fn encode<M: Message>(msg: &M) -> Vec<u8> {
-    postcard::to_stdvec(msg).unwrap_or_default()
+pub fn encode<M: Message>(msg: &M) -> Result<Vec<u8>, EncodeError> {
+    postcard::to_stdvec(msg).map_err(|e| EncodeError {
+        ty: M::TYPE,
+        detail: e.to_string(),
+    })
+}
+
+/// Why a message could not be encoded (it is not sent: an empty payload would be refused by
+/// every receiver, and taken for a lost message).
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("encoding a {ty}: {detail}")]
+pub struct EncodeError {
+    pub ty: &'static str,
+    pub detail: String,
 }
 
 fn map_err(ty: &'static str, len: usize, e: postcard::Error) -> DecodeError {
@@ -261,6 +273,11 @@ message!(GoalResult, |m| {
 mod tests {
     use super::*;
 
+    /// The bytes of `m`, which every test message has.
+    fn enc<M: Message>(m: &M) -> Vec<u8> {
+        encode(m).unwrap()
+    }
+
     fn header() -> Header {
         Header {
             version: SCHEMA_VERSION,
@@ -281,7 +298,7 @@ mod tests {
 
     #[test]
     fn golden_bytes_of_a_command() {
-        let bytes = encode(&command());
+        let bytes = enc(&command());
         let want: Vec<u8> = [
             vec![5, 0xac, 0x02, 5], // header: version 5, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
@@ -297,7 +314,7 @@ mod tests {
     fn golden_bytes_of_an_acceleration_command() {
         let mut c = command();
         c.kind = CommandKind::Acceleration;
-        let bytes = encode(&c);
+        let bytes = enc(&c);
         assert_eq!(
             bytes[4..7],
             [2, 1, 1],
@@ -381,13 +398,13 @@ mod tests {
             vec![10], // learned within every 10 frames
         ]
         .concat();
-        assert_eq!(encode(&obs), want);
+        assert_eq!(enc(&obs), want);
         assert_eq!(decode::<Observation>(&want).unwrap(), obs);
     }
 
     #[test]
     fn any_header_reads_alone() {
-        let h = decode_header(&encode(&command())).unwrap();
+        let h = decode_header(&enc(&command())).unwrap();
         assert_eq!(h, header());
         assert!(decode_header(&[1]).is_err());
     }
@@ -395,9 +412,9 @@ mod tests {
     #[test]
     fn round_trips() {
         let c = command();
-        assert_eq!(decode::<JointCommand>(&encode(&c)).unwrap(), c);
+        assert_eq!(decode::<JointCommand>(&enc(&c)).unwrap(), c);
         let w = weights();
-        assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);
+        assert_eq!(decode::<Weights>(&enc(&w)).unwrap(), w);
         let f = CameraFrame {
             header: header(),
             goal: 0,
@@ -414,13 +431,13 @@ mod tests {
             land_at_s: Some(4.0),
             learn_every: 10,
         };
-        let back = decode::<CameraFrame>(&encode(&f)).unwrap();
+        let back = decode::<CameraFrame>(&enc(&f)).unwrap();
         assert!(back.pixel(0, 0) && back.pixel(2, 2) && !back.pixel(1, 0));
     }
 
     #[test]
     fn truncated_and_trailing_bytes_are_rejected() {
-        let bytes = encode(&command());
+        let bytes = enc(&command());
         for cut in 0..bytes.len() {
             assert!(
                 matches!(
@@ -443,7 +460,7 @@ mod tests {
 
     #[test]
     fn unknown_version_is_rejected_before_the_body() {
-        let mut bytes = encode(&command());
+        let mut bytes = enc(&command());
         bytes[0] = 9;
         bytes.truncate(4); // the header alone: the body is not even there
         assert!(matches!(
@@ -457,7 +474,7 @@ mod tests {
         let mut c = command();
         c.values[1] = f64::NAN;
         assert!(matches!(
-            decode::<JointCommand>(&encode(&c)),
+            decode::<JointCommand>(&enc(&c)),
             Err(DecodeError::OutOfRange {
                 field: "values",
                 ..
@@ -480,7 +497,7 @@ mod tests {
             learn_every: 0,
         };
         assert!(matches!(
-            decode::<CameraFrame>(&encode(&f)),
+            decode::<CameraFrame>(&enc(&f)),
             Err(DecodeError::OutOfRange { field: "bits", .. })
         ));
         let f = CameraFrame {
@@ -490,7 +507,7 @@ mod tests {
             ..f
         };
         assert!(matches!(
-            decode::<CameraFrame>(&encode(&f)),
+            decode::<CameraFrame>(&enc(&f)),
             Err(DecodeError::OutOfRange {
                 field: "land_at_s",
                 ..
@@ -506,7 +523,7 @@ mod tests {
             ..observation()
         };
         assert!(matches!(
-            decode::<Observation>(&encode(&obs)),
+            decode::<Observation>(&enc(&obs)),
             Err(DecodeError::OutOfRange {
                 field: "land_at_s",
                 ..
@@ -517,7 +534,7 @@ mod tests {
             ..weights()
         };
         assert!(matches!(
-            decode::<Weights>(&encode(&w)),
+            decode::<Weights>(&enc(&w)),
             Err(DecodeError::OutOfRange {
                 field: "trained_through_frame",
                 ..
@@ -527,7 +544,7 @@ mod tests {
             trained_through_goal: Some(3),
             ..w
         };
-        assert_eq!(decode::<Weights>(&encode(&w)).unwrap(), w);
+        assert_eq!(decode::<Weights>(&enc(&w)).unwrap(), w);
     }
 
     #[test]
@@ -609,19 +626,15 @@ mod tests {
         assert_eq!(land.verdict(&obs), None, "flown blind to the end");
         obs.step = 50;
         assert_eq!(land.verdict(&obs), Some(EndReason::Time));
-        assert_eq!(decode::<Goal>(&encode(&land)).unwrap(), land);
+        assert_eq!(decode::<Goal>(&enc(&land)).unwrap(), land);
         land.desired.area_px = 0.0;
-        assert_eq!(
-            decode::<Goal>(&encode(&land)).unwrap(),
-            land,
-            "no ξd needed"
-        );
+        assert_eq!(decode::<Goal>(&enc(&land)).unwrap(), land, "no ξd needed");
         land.landing = Some(Landing {
             duration_s: -1.0,
             learn_every: 0,
         });
         assert!(matches!(
-            decode::<Goal>(&encode(&land)),
+            decode::<Goal>(&enc(&land)),
             Err(DecodeError::OutOfRange {
                 field: "landing.duration_s",
                 ..

@@ -53,7 +53,7 @@ async fn a_service_survives_undecodable_payloads() {
         land_at_s: Some(3.0),
         learn_every: 0,
     };
-    raw.put(encode(&frame)).await.unwrap();
+    raw.put(encode(&frame).unwrap()).await.unwrap();
     let o = tokio::time::timeout(Duration::from_secs(10), obs.recv())
         .await
         .unwrap()

@@ -38,6 +38,8 @@ pub enum BusError {
     Config(String),
     #[error(transparent)]
     Key(#[from] KeyError),
+    #[error(transparent)]
+    Encode(#[from] gannet_schema::EncodeError),
 }
 
 fn zerr(e: impl std::fmt::Display) -> BusError {
@@ -469,8 +471,8 @@ impl<M> std::fmt::Debug for Publisher<M> {
 impl<M: Message> Publisher<M> {
     pub async fn put(&self, msg: &M) -> Result<(), BusError> {
         match &self.inner {
-            Inner::Plain(p) => p.put(encode(msg)).await.map_err(zerr),
-            Inner::Cached(p) => p.put(encode(msg)).await.map_err(zerr),
+            Inner::Plain(p) => p.put(encode(msg)?).await.map_err(zerr),
+            Inner::Cached(p) => p.put(encode(msg)?).await.map_err(zerr),
         }
     }
 }
@@ -484,10 +486,13 @@ pub struct Latest<M> {
 }
 
 impl<M: Message> Latest<M> {
-    pub fn set(&self, msg: &M) {
+    /// Serves `msg` from now on; one that cannot be encoded is refused (the last one stays).
+    pub fn set(&self, msg: &M) -> Result<(), BusError> {
+        let bytes = encode(msg)?;
         if let Ok(mut g) = self.slot.lock() {
-            *g = Some(encode(msg));
+            *g = Some(bytes);
         }
+        Ok(())
     }
 }
 

@@ -338,7 +338,11 @@ fn payload_sizes(seed: u64) -> Result<[usize; 3]> {
         values: vec![0.0; setup.reach.outputs()],
     };
     let obs = gannet_vision::observe(&frame, Header::now(0));
-    Ok([encode(&cmd).len(), encode(&frame).len(), encode(&obs).len()])
+    Ok([
+        encode(&cmd)?.len(),
+        encode(&frame)?.len(),
+        encode(&obs)?.len(),
+    ])
 }
 
 /// `gannet bench loop`.

@@ -73,9 +73,12 @@ pub async fn run(
     let _alive = bus.alive().await?;
     let publish = |mut w: Weights| {
         w.header = bus.header();
-        latest.set(&w);
+        let served = latest.set(&w);
         let out = &out;
-        async move { out.put(&w).await }
+        async move {
+            served?;
+            out.put(&w).await
+        }
     };
     if was_resumed {
         tracing::info!(
