@@ -3,7 +3,7 @@
 //! The logic is pure: a [`Controller`] ([`controller`], the shell) takes goals, weights and
 //! observations and returns commands, made by one [`Policy`] per setup ([`policy`]): Setup
 //! I's [`reaching`] (before any weights exist, the paper's small random move) and [`oracle`],
-//! Setup II's [`landing`] over the [`Lander`] ([`lander`]). It swaps in new weights between
+//! Setup II's [`landing`] over the [`Lander`] ([`lander`], and its [`blind_finish`]). It swaps in new weights between
 //! steps and refuses weights of the wrong shape or with non-finite values, keeping the old. In lockstep, goal k runs on the weights trained through goal
 //! k − 2, so the run is deterministic while training overlaps the next goal. It never trains
 //! and never reads ground truth. The service ([`run`]) wires it to the bus and watches the
@@ -13,6 +13,7 @@
 //! the weights an observation waits for in `learner_stall_s` (one given other settings) is
 //! warned of and treated as gone until its liveliness changes.
 
+pub mod blind_finish;
 pub mod controller;
 pub mod lander;
 pub mod landing;
