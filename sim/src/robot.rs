@@ -71,17 +71,7 @@ impl Chain {
                 names.join(", ")
             ));
         }
-        // Walk from the tip up to the root through each link's parent joint.
-        let mut path = Vec::new();
-        let mut link = tip_link.to_string();
-        while let Some(j) = robot.joints.iter().find(|j| j.child.link == link) {
-            if path.len() > robot.joints.len() {
-                return Err("the joints form a loop".into());
-            }
-            path.push(j.clone());
-            link = j.parent.link.clone();
-        }
-        path.reverse();
+        let path = path_to(&robot, tip_link)?;
         let mut joints = Vec::new();
         let mut pending = Isometry3::identity();
         for j in &path {
@@ -334,6 +324,22 @@ impl RobotModel {
         }
         (q, err.norm())
     }
+}
+
+/// The joints from the root to `tip_link`, root first: each link's parent joint, walked up
+/// from the tip.
+fn path_to(robot: &urdf_rs::Robot, tip_link: &str) -> Result<Vec<urdf_rs::Joint>, String> {
+    let mut path = Vec::new();
+    let mut link = tip_link.to_string();
+    while let Some(j) = robot.joints.iter().find(|j| j.child.link == link) {
+        if path.len() > robot.joints.len() {
+            return Err("the joints form a loop".into());
+        }
+        path.push(j.clone());
+        link = j.parent.link.clone();
+    }
+    path.reverse();
+    Ok(path)
 }
 
 #[cfg(test)]

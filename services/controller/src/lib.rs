@@ -47,16 +47,7 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     let mut awaited: Option<((u32, Option<u32>), tokio::time::Instant)> = None;
     // No learner seen yet: wait for one this long.
     let mut give_up = Some(tokio::time::Instant::now() + grace);
-    // A controller that starts late asks for the learner's latest weights at once.
-    for w in bus
-        .query::<Weights>(&keys.weights(), std::time::Duration::from_secs(2))
-        .await?
-    {
-        let v = w.version;
-        if let Err(e) = ctl.on_weights(w) {
-            tracing::warn!(version = v, "controller refused the queried weights: {e:?}");
-        }
-    }
+    take_latest(&bus, &mut ctl).await?;
     loop {
         let cmds = tokio::select! {
             _ = shutdown.wait() => break,
@@ -111,6 +102,20 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
         for mut c in cmds {
             c.header = bus.header();
             out.put(&c).await?;
+        }
+    }
+    Ok(())
+}
+
+/// A controller that starts late asks for the learner's latest weights at once.
+async fn take_latest(bus: &Bus, ctl: &mut Controller) -> Result<(), BusError> {
+    let latest = bus
+        .query::<Weights>(&bus.keys().weights(), std::time::Duration::from_secs(2))
+        .await?;
+    for w in latest {
+        let v = w.version;
+        if let Err(e) = ctl.on_weights(w) {
+            tracing::warn!(version = v, "controller refused the queried weights: {e:?}");
         }
     }
     Ok(())

@@ -101,15 +101,7 @@ pub async fn run(
             let w;
             (learner, w) = retrain(learner, goal, frames, state_dir.clone()).await?;
             if goal % 100 == 0 {
-                tracing::info!(
-                    goal,
-                    version = learner.state.version,
-                    observations = learner.state.observations,
-                    missed_frames = learner.state.missed_frames,
-                    missed_goals = learner.state.missed_goals,
-                    lost_in_transport = obs.missed(),
-                    "learner"
-                );
+                log_counts(&learner.state, obs.missed(), "learner");
             }
             publish(w).await?;
         }
@@ -126,16 +118,21 @@ pub async fn run(
             publish(w).await?;
         }
     }
-    tracing::info!(
-        version = learner.state.version,
-        trained_through_goal = ?learner.state.trained_through_goal,
-        observations = learner.state.observations,
-        missed_frames = learner.state.missed_frames,
-        missed_goals = learner.state.missed_goals,
-        lost_in_transport = obs.missed(),
-        "learner stops"
-    );
+    log_counts(&learner.state, obs.missed(), "learner stops");
     Ok(())
+}
+
+/// The learner's counts in the log: what it learned, missed, and lost in transport.
+fn log_counts(s: &LearnerState, lost_in_transport: u64, what: &str) {
+    tracing::info!(
+        version = s.version,
+        trained_through_goal = ?s.trained_through_goal,
+        observations = s.observations,
+        missed_frames = s.missed_frames,
+        missed_goals = s.missed_goals,
+        lost_in_transport,
+        "{what}"
+    );
 }
 
 /// A learner of `cfg`, going on from the state in `dir` if there is one; and whether it did.
