@@ -75,6 +75,7 @@ impl Chain {
         let mut joints = Vec::new();
         let mut pending = Isometry3::identity();
         for j in &path {
+            check_finite(j)?;
             let origin = pending * pose(&j.origin);
             let axis = Vector3::from(*j.axis.xyz);
             match j.joint_type {
@@ -324,6 +325,36 @@ impl RobotModel {
         }
         (q, err.norm())
     }
+}
+
+/// Refuses a joint whose origin, axis or limits hold a value that is not a finite number
+/// (`nan`, `inf`), naming the joint and the attribute.
+fn check_finite(j: &urdf_rs::Joint) -> Result<(), String> {
+    let named: [(&str, &[f64]); 4] = [
+        ("origin xyz", &j.origin.xyz[..]),
+        ("origin rpy", &j.origin.rpy[..]),
+        ("axis xyz", &j.axis.xyz[..]),
+        (
+            "limit effort and velocity",
+            &[j.limit.effort, j.limit.velocity],
+        ),
+    ];
+    for (what, v) in named {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(format!(
+                "joint {:?}: {what} {v:?} holds a value that is not a finite number",
+                j.name
+            ));
+        }
+    }
+    let continuous = matches!(j.joint_type, urdf_rs::JointType::Continuous);
+    if !continuous && (j.limit.lower.is_nan() || j.limit.upper.is_nan()) {
+        return Err(format!(
+            "joint {:?}: limit lower or upper is not a number",
+            j.name
+        ));
+    }
+    Ok(())
 }
 
 /// The joints from the root to `tip_link`, root first: each link's parent joint, walked up

@@ -113,6 +113,32 @@ fn the_builtin_arm_loads_from_anywhere() {
 }
 
 #[test]
+fn non_finite_values_in_a_urdf_are_refused_by_joint() {
+    let dir = std::env::temp_dir().join(format!("gannet-sim-nan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = std::fs::read_to_string(root().join("deploy/robots/oscar6.urdf")).unwrap();
+    for (from, to, what) in [
+        ("xyz=\"0 0 0.20\"", "xyz=\"nan 0 0.20\"", "origin xyz"),
+        (
+            "rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"",
+            "rpy=\"0 inf 0\"/><axis xyz=\"0 1 0\"",
+            "origin rpy",
+        ),
+    ] {
+        assert!(good.contains(from), "{from}");
+        std::fs::write(dir.join("arm.urdf"), good.replacen(from, to, 1)).unwrap();
+        let e = load_robot(&dir.join("arm.urdf"), None, &root().join("deploy/robots"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("arm.urdf") && e.contains(what) && e.contains("finite"),
+            "{what}: {e}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
 fn missing_and_malformed_inputs_name_the_file() {
     let dir = std::env::temp_dir().join(format!("gannet-sim-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -69,6 +69,14 @@ checked!(
     /// A whole number of at least one.
     Size(usize, "usize"), |v| v >= 1, "at least 1"
 );
+checked!(
+    /// Hidden units of a network: enough for any arm, few enough to allocate.
+    Hidden(usize, "usize"), |v| (1..=10_000).contains(&v), "1 to 10000"
+);
+checked!(
+    /// How many samples or messages a store keeps: at least one, at most ten million.
+    Capacity(usize, "usize"), |v| (1..=10_000_000).contains(&v), "1 to 10000000"
+);
 
 #[cfg(test)]
 mod tests {

@@ -13,7 +13,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-use crate::checked::{Count, Fraction, NonNegative, Number, Patience, Positive, Size};
+use crate::checked::{
+    Capacity, Count, Fraction, Hidden, NonNegative, Number, Patience, Positive, Size,
+};
 
 /// The commented run file with every default (what `gannet config print` prints).
 pub const TEMPLATE: &str = include_str!("run.toml");
@@ -69,7 +71,7 @@ pub struct RunFile {
     pub seed: u64,
     /// Goals to play; by default 1200 reaching, 200 landing.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub goals: Option<u32>,
+    pub goals: Option<Count>,
     pub robot: RobotSection,
     pub controller: ControllerSection,
     pub learner: LearnerSection,
@@ -135,7 +137,7 @@ impl Default for ControllerSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LearnerSection {
-    pub hidden: Size,
+    pub hidden: Hidden,
     pub weight_decay: NonNegative,
     pub decay_samples: NonNegative,
     pub train_iters: u64,
@@ -144,7 +146,7 @@ pub struct LearnerSection {
 impl Default for LearnerSection {
     fn default() -> Self {
         Self {
-            hidden: size(40),
+            hidden: Hidden::new(40).unwrap_or_else(|_| unreachable!()),
             weight_decay: nn(1e-4),
             decay_samples: nn(1000.0),
             train_iters: 25,
@@ -155,13 +157,13 @@ impl Default for LearnerSection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct VisionSection {
-    pub observation_cache: Size,
+    pub observation_cache: Capacity,
 }
 
 impl Default for VisionSection {
     fn default() -> Self {
         Self {
-            observation_cache: size(50_000),
+            observation_cache: capacity(50_000),
         }
     }
 }
@@ -202,9 +204,9 @@ pub struct ReachLearner {
     pub bins_area: Count,
     pub bins_joint: Count,
     pub bins_end: u32,
-    pub max_samples: Size,
-    pub pairs_per_goal: usize,
-    pub train_samples: Size,
+    pub max_samples: Capacity,
+    pub pairs_per_goal: Capacity,
+    pub train_samples: Capacity,
     pub surprise: NonNegative,
 }
 
@@ -220,9 +222,9 @@ impl Default for ReachLearner {
             bins_area: count(8),
             bins_joint: count(8),
             bins_end: 8,
-            max_samples: size(30_000),
-            pairs_per_goal: 600,
-            train_samples: size(2500),
+            max_samples: capacity(30_000),
+            pairs_per_goal: capacity(600),
+            train_samples: capacity(2500),
             surprise: nn(30.0),
         }
     }
@@ -354,11 +356,14 @@ fn count(v: u32) -> Count {
 fn size(v: usize) -> Size {
     Size::new(v).unwrap_or_else(|_| unreachable!())
 }
+fn capacity(v: usize) -> Capacity {
+    Capacity::new(v).unwrap_or_else(|_| unreachable!())
+}
 
 impl RunFile {
     /// Goals to play: as set, else the setup's default.
     pub fn goals(&self) -> u32 {
-        self.goals.unwrap_or(match self.setup {
+        self.goals.map(Count::get).unwrap_or(match self.setup {
             SetupArg::Reach => 1200,
             SetupArg::Land => 200,
         })

@@ -172,7 +172,7 @@ impl Setup {
                 BinKey::StartAndEnd { parts: t.bins_end }
             },
             max_samples: t.max_samples.get(),
-            pairs_per_goal: t.pairs_per_goal,
+            pairs_per_goal: t.pairs_per_goal.get(),
             train_samples: t.train_samples.get(),
             surprise: t.surprise.get(),
             train: self.train(),

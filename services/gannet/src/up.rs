@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 
-use crate::checked::NonNegative;
+use crate::checked::{Count, NonNegative};
 use crate::config::{ControllerArg, RunArgs, RunFile, SetupArg};
 use crate::play::{default_run_folder, prepare_run_folder, How};
 use crate::setup::Setup;
@@ -52,7 +52,7 @@ impl UpArgs {
     pub fn run_file(&self) -> Result<RunFile> {
         let mut run = self.run.run_file()?;
         if let Some(g) = self.goals {
-            run.goals = Some(g);
+            run.goals = Some(Count::new(g).map_err(|e| anyhow::anyhow!("--goals {e}"))?);
         }
         if let Some(c) = self.controller {
             run.controller.policy = c;

@@ -61,6 +61,11 @@ fn a_malformed_profile_is_named() {
 fn impossible_settings_are_refused_by_name() {
     let (ok, text) = gannet(&["up", "--goals", "many"]);
     assert!(!ok && text.contains("--goals"), "{text}");
+    let (ok, text) = gannet(&["up", "--goals", "0"]);
+    assert!(
+        !ok && text.contains("--goals") && text.contains("at least 1"),
+        "{text}"
+    );
     for (setup, set, name) in [
         (
             "reach",
@@ -69,6 +74,9 @@ fn impossible_settings_are_refused_by_name() {
         ),
         ("reach", "reach.experiment.max_steps=0", "max_steps"),
         ("reach", "learner.hiden=3", "hiden"),
+        ("reach", "learner.hidden=100000000", "hidden"),
+        ("reach", "vision.observation_cache=0", "observation_cache"),
+        ("reach", "goals=0", "goals"),
         ("land", "land.learner.relabel=-1", "relabel"),
         ("land", "land.learner.clean_above=nan", "clean_above"),
         ("land", "land.controller.end_memory=0", "end_memory"),
