@@ -569,7 +569,7 @@ mod tests {
             "{:#}",
             RunFile::load(None, &["learner.hidden=0".into()]).unwrap_err()
         );
-        assert!(e.contains("hidden") && e.contains("at least 1"), "{e}");
+        assert!(e.contains("hidden") && e.contains("want 1 to 10000"), "{e}");
         let e = format!(
             "{:#}",
             RunFile::load(None, &["learner.hiden=3".into()]).unwrap_err()
