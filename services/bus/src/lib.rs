@@ -5,7 +5,8 @@
 //! - [`Bus`]: one service's Zenoh session with its robot's [`Keys`]: typed publishers that
 //!   stamp a header and an encoding on every put, typed subscribers that decode, count and log
 //!   bad payloads and go on, and the service's liveliness token.
-//! - [`Shutdown`]: the signal every service's `run` loop selects on.
+//! - [`Shutdown`]: the signal every service's `run` loop selects on; [`throttle`]: warnings
+//!   that repeat print once a period, with a count of those held back.
 //!
 //! A stream that must not lose data across a restart or a short disconnect (observations, on
 //! their way to the learner) uses Zenoh's advanced publisher and subscriber (zenoh-ext): the
@@ -13,6 +14,8 @@
 //! heartbeat; the subscriber asks the cache for history when it starts, recovers gaps it
 //! sees, and counts what it could not recover ([`Bus::cached_publisher`],
 //! [`Bus::subscribe_recovering`]).
+
+pub mod throttle;
 
 use std::marker::PhantomData;
 use std::path::PathBuf;
@@ -231,7 +234,7 @@ impl Bus {
         key: &str,
     ) -> Result<Subscriber<M>, BusError> {
         let (tx, rx) = mpsc::unbounded_channel();
-        let bad = Arc::new(AtomicU64::new(0));
+        let bad = Arc::new(Bad::default());
         let bad2 = bad.clone();
         let service = self.service;
         let sub = self
@@ -257,7 +260,7 @@ impl Bus {
         key: &str,
     ) -> Result<Subscriber<M>, BusError> {
         let (tx, rx) = mpsc::unbounded_channel();
-        let bad = Arc::new(AtomicU64::new(0));
+        let bad = Arc::new(Bad::default());
         let missed = Arc::new(AtomicU64::new(0));
         let (bad2, missed2) = (bad.clone(), missed.clone());
         let service = self.service;
@@ -426,10 +429,17 @@ async fn decode_replies<M: Message>(
     out
 }
 
+/// Payloads a subscriber could not decode: counted, and logged at most once a period.
+#[derive(Debug, Default)]
+struct Bad {
+    count: AtomicU64,
+    log: throttle::Throttle,
+}
+
 /// Decodes one sample for a subscriber; counts and logs what does not decode.
 fn deliver<M: Message>(
     tx: &mpsc::UnboundedSender<M>,
-    bad: &AtomicU64,
+    bad: &Bad,
     service: &str,
     sample: &zenoh::sample::Sample,
 ) {
@@ -438,8 +448,16 @@ fn deliver<M: Message>(
             let _ = tx.send(m);
         }
         Err(e) => {
-            let n = bad.fetch_add(1, Ordering::Relaxed) + 1;
-            tracing::warn!(service, key = %sample.key_expr(), bad = n, "dropped a payload: {e}");
+            let n = bad.count.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(held) = bad.log.check(std::time::Instant::now()) {
+                tracing::warn!(
+                    service,
+                    key = %sample.key_expr(),
+                    bad = n,
+                    held_back = held,
+                    "dropped a payload: {e}"
+                );
+            }
         }
     }
 }
@@ -499,7 +517,7 @@ impl<M: Message> Latest<M> {
 /// Receives decoded messages of one type.
 pub struct Subscriber<M> {
     rx: mpsc::UnboundedReceiver<M>,
-    bad: Arc<AtomicU64>,
+    bad: Arc<Bad>,
     missed: Arc<AtomicU64>,
     _sub: Sub,
 }
@@ -536,7 +554,7 @@ impl<M> Subscriber<M> {
     }
     /// Payloads on this key that did not decode.
     pub fn undecodable(&self) -> u64 {
-        self.bad.load(Ordering::Relaxed)
+        self.bad.count.load(Ordering::Relaxed)
     }
     /// Messages a recovering subscriber knows it lost for good (0 for a plain one).
     pub fn missed(&self) -> u64 {
