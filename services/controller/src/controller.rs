@@ -74,6 +74,9 @@ pub struct Controller {
     newest_version: Option<u64>,
     /// Wait for the weights of goal k − lag (a learner is there to make them).
     wait_for_learner: bool,
+    /// Observations refused because their goal lies beyond the next one (no loop runs that
+    /// far ahead of its goals): counted, never queued.
+    pub refused_ahead: u64,
 }
 
 impl Controller {
@@ -84,6 +87,7 @@ impl Controller {
             pending: VecDeque::new(),
             newest_version: None,
             wait_for_learner: true,
+            refused_ahead: 0,
             weights_lag: cfg.weights_lag,
             policy: cfg.policy.policy(),
         }
@@ -183,6 +187,13 @@ impl Controller {
     /// commands that became possible.
     pub fn on_observation(&mut self, o: Observation) -> Vec<JointCommand> {
         if !self.policy.acts_on(&o) {
+            return Vec::new();
+        }
+        // The next goal's first frames may come before the goal does (other keys); a goal
+        // beyond that is no goal this loop can be at.
+        let newest = self.goals.keys().next_back().copied();
+        if newest.is_some_and(|g| o.goal > g.saturating_add(1)) {
+            self.refused_ahead += 1;
             return Vec::new();
         }
         self.pending.push_back(o);
@@ -481,6 +492,21 @@ mod tests {
             cmds[0].values,
             lander.on_observation(&landing_obs(1, 4)).unwrap().0.values
         );
+    }
+
+    #[test]
+    fn an_observation_far_ahead_of_the_goals_is_refused_and_blocks_nothing() {
+        let mut c = Controller::new(cfg());
+        c.on_goal(goal(0));
+        assert!(c.on_observation(obs(4_000_000_000, 0)).is_empty());
+        assert!(c.on_observation(obs(2, 0)).is_empty());
+        assert_eq!(c.refused_ahead, 2);
+        // The next goal's frame waits for its goal; the current goal's is served at once.
+        assert!(c.on_observation(obs(1, 0)).is_empty());
+        assert_eq!(c.refused_ahead, 2);
+        let cmds = c.on_goal(goal(1));
+        assert_eq!(cmds.len(), 1, "goal 1's frame, once its goal came");
+        assert_eq!(c.on_observation(obs(1, 1)).len(), 1);
     }
 
     #[test]

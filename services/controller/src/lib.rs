@@ -28,6 +28,7 @@ pub use oracle::OraclePolicy;
 pub use policy::Policy;
 pub use reaching::ReachPolicy;
 
+use gannet_bus::throttle::Throttle;
 use gannet_bus::{Bus, BusError, Shutdown};
 use gannet_schema::{Goal, JointCommand, Observation, Weights};
 
@@ -48,6 +49,7 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     // No learner seen yet: wait for one this long.
     let mut give_up = Some(tokio::time::Instant::now() + grace);
     take_latest(&bus, &mut ctl).await?;
+    let refusals = Throttle::default();
     loop {
         let cmds = tokio::select! {
             _ = shutdown.wait() => break,
@@ -62,7 +64,7 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
                 }
                 None => break,
             },
-            o = obs.recv() => match o { Some(o) => ctl.on_observation(o), None => break },
+            o = obs.recv() => match o { Some(o) => observe(&mut ctl, o, &refusals), None => break },
             p = learner.recv() => match p {
                 Some(true) => {
                     give_up = None;
@@ -105,6 +107,23 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
         }
     }
     Ok(())
+}
+
+/// The controller takes `o`; a refusal is logged, at most once a period.
+fn observe(ctl: &mut Controller, o: Observation, refusals: &Throttle) -> Vec<JointCommand> {
+    let (goal, before) = (o.goal, ctl.refused_ahead);
+    let cmds = ctl.on_observation(o);
+    if ctl.refused_ahead > before {
+        if let Some(held) = refusals.check(std::time::Instant::now()) {
+            tracing::warn!(
+                goal,
+                refused = ctl.refused_ahead,
+                held_back = held,
+                "controller refused an observation for a goal beyond the next"
+            );
+        }
+    }
+    cmds
 }
 
 /// A controller that starts late asks for the learner's latest weights at once.

@@ -59,6 +59,14 @@ pub enum Mismatch {
     Memory(String),
 }
 
+/// Goals an observation may lie ahead of the last one taken in: a learner that comes back
+/// after a long absence skips many goals, but no loop runs this far ahead of it.
+pub const MAX_GOALS_AHEAD: u32 = 100_000;
+
+/// Frames an observation may lie ahead of the last one of its goal taken in (a goal has tens
+/// of frames).
+pub const MAX_FRAMES_AHEAD: u32 = 10_000;
+
 /// The goal whose observations are coming in.
 #[derive(Debug)]
 struct Current {
@@ -80,6 +88,10 @@ pub struct Learner {
     last: Option<(u32, u32)>,
     /// (goal, frame) of the last retrain within a goal, so a frame is not learned twice.
     within: Option<(u32, u32)>,
+    /// Observations refused as further ahead than [`MAX_GOALS_AHEAD`] or
+    /// [`MAX_FRAMES_AHEAD`]: counted, and nothing of them reaches the state.
+    pub refused: u64,
+    refusals: gannet_bus::throttle::Throttle,
 }
 
 impl Learner {
@@ -124,6 +136,8 @@ impl Learner {
             current: None,
             last,
             within: None,
+            refused: 0,
+            refusals: Default::default(),
         })
     }
 
@@ -141,6 +155,19 @@ impl Learner {
             Some((g, f)) if g == o.goal => (0, o.frame - f - 1),
             Some((g, _)) => (o.goal - g - 1, o.frame),
         };
+        if missed_goals > MAX_GOALS_AHEAD || missed_frames > MAX_FRAMES_AHEAD {
+            self.refused += 1;
+            if let Some(held) = self.refusals.check(std::time::Instant::now()) {
+                tracing::warn!(
+                    goal = o.goal,
+                    frame = o.frame,
+                    refused = self.refused,
+                    held_back = held,
+                    "learner refused an observation too far ahead of the last one"
+                );
+            }
+            return None;
+        }
         if missed_goals > 0 || missed_frames > 0 {
             tracing::warn!(
                 goal = o.goal,
@@ -592,6 +619,24 @@ mod tests {
             ),
             (8, 3, 1)
         );
+    }
+
+    #[test]
+    fn an_observation_far_ahead_is_refused_and_leaves_the_state_alone() {
+        let mut l = Learner::new(cfg(), None).unwrap();
+        for f in 0..5 {
+            assert!(l.on_observation(obs(0, f)).is_none());
+        }
+        // (Debug, as the fresh state's cost is NaN, which equals nothing.)
+        let before = format!("{:?}", l.state);
+        assert!(l.on_observation(obs(4_000_000_000, 0)).is_none());
+        assert!(l.on_observation(obs(0, 4_000_000_000)).is_none());
+        assert_eq!(l.refused, 2);
+        assert_eq!(format!("{:?}", l.state), before);
+        // The stream goes on: the next goal ends goal 0 as if nothing had come.
+        let (g, frames) = l.on_observation(obs(1, 0)).unwrap();
+        assert_eq!((g, frames.len()), (0, 5));
+        assert_eq!((l.state.missed_goals, l.state.missed_frames), (0, 0));
     }
 
     #[test]
