@@ -122,7 +122,7 @@ async fn a_killed_learner_leaves_the_loop_running_and_resumes_without_losing_a_s
     drop(learner);
     drop(kids);
 
-    let s = gannet_learner::store::load(&state).unwrap().unwrap();
+    let (_, s) = gannet_learner::store::load(&state).unwrap().unwrap();
     let through = s.trained_through_goal.unwrap();
     assert!(
         through + 2 >= GOALS - 1,

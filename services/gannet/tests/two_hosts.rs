@@ -103,7 +103,7 @@ fn the_learner_on_another_host_teaches_the_controller() {
         early[1] * 1e3,
         late[1] * 1e3
     );
-    let s = gannet_learner::store::load(&state).unwrap().unwrap();
+    let (_, s) = gannet_learner::store::load(&state).unwrap().unwrap();
     assert_eq!((s.missed_frames, s.missed_goals), (0, 0));
     assert!(s.trained_through_goal >= Some(GOALS - 3));
     std::fs::remove_dir_all(&dir).ok();

@@ -19,6 +19,20 @@ pub enum LearnerConfig {
 }
 
 impl LearnerConfig {
+    /// Whose state a learner of this configuration keeps, on `robot`.
+    pub fn identity(&self, robot: &str) -> crate::store::Identity {
+        let (setup, seed) = match self {
+            Self::Reach(c) => ("reach", c.seed),
+            Self::Land(c) => ("land", c.seed),
+        };
+        crate::store::Identity {
+            robot: robot.to_string(),
+            setup: setup.into(),
+            seed,
+            settings: crc32fast::hash(format!("{self:?}").as_bytes()),
+        }
+    }
+
     /// The retrainer this configuration describes.
     pub fn retrainer(self) -> Box<dyn Retrainer> {
         match self {
@@ -492,8 +506,9 @@ mod tests {
         assert_eq!(w.trained_through_goal, Some(0));
         assert_eq!(l.state.kept.bins.len(), r.samples);
         let dir = std::env::temp_dir().join(format!("gannet-land-state-{}", std::process::id()));
-        crate::store::save(&dir, &l.state).unwrap();
-        let back = crate::store::load(&dir).unwrap().unwrap();
+        let id = land_cfg().identity("r1");
+        crate::store::save(&dir, &id, &l.state).unwrap();
+        let back = crate::store::load_for(&dir, &id).unwrap().unwrap();
         std::fs::remove_dir_all(&dir).ok();
         let mut resumed = Learner::new(land_cfg(), Some(back)).unwrap();
         assert_eq!(resumed.state.kept.bins.len(), r.samples);

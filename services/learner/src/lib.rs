@@ -62,7 +62,8 @@ pub async fn run(
     mut shutdown: Shutdown,
 ) -> Result<(), LearnerError> {
     let keys = bus.keys().clone();
-    let (mut learner, was_resumed) = resume(cfg, state_dir.as_deref())?;
+    let id = cfg.identity(keys.robot());
+    let (mut learner, was_resumed) = resume(cfg, &id, state_dir.as_deref())?;
     // History from vision's cache on start (what came while this learner was down), and
     // recovery of what a short disconnect loses.
     let mut obs = bus
@@ -99,7 +100,7 @@ pub async fn run(
         };
         if let Some((goal, frames)) = learner.on_observation(o) {
             let w;
-            (learner, w) = retrain(learner, goal, frames, state_dir.clone()).await?;
+            (learner, w) = retrain(learner, goal, frames, state_dir.clone(), id.clone()).await?;
             if goal % 100 == 0 {
                 log_counts(&learner.state, obs.missed(), "learner");
             }
@@ -114,7 +115,7 @@ pub async fn run(
             }
         }
         if let Some(w) = learner.close_missing() {
-            save(state_dir.as_deref(), &learner.state);
+            save(state_dir.as_deref(), &id, &learner.state);
             publish(w).await?;
         }
     }
@@ -136,9 +137,13 @@ fn log_counts(s: &LearnerState, lost_in_transport: u64, what: &str) {
 }
 
 /// A learner of `cfg`, going on from the state in `dir` if there is one; and whether it did.
-fn resume(cfg: LearnerConfig, dir: Option<&Path>) -> Result<(Learner, bool), LearnerError> {
+fn resume(
+    cfg: LearnerConfig,
+    id: &store::Identity,
+    dir: Option<&Path>,
+) -> Result<(Learner, bool), LearnerError> {
     let resumed = match dir {
-        Some(d) => store::load(d)?,
+        Some(d) => store::load_for(d, id)?,
         None => None,
     };
     let was_resumed = resumed.is_some();
@@ -187,10 +192,11 @@ async fn retrain(
     goal: u32,
     frames: Vec<Observation>,
     dir: Option<PathBuf>,
+    id: store::Identity,
 ) -> Result<(Learner, Weights), LearnerError> {
     let (learner, (w, r)) = blocking(learner, move |l| {
         let learned = l.learn(goal, &frames);
-        save(dir.as_deref(), &l.state);
+        save(dir.as_deref(), &id, &l.state);
         learned
     })
     .await?;
@@ -199,8 +205,8 @@ async fn retrain(
 }
 
 /// Saves the state into `dir`, if any; a failure is logged loudly, and the old file stays.
-fn save(dir: Option<&Path>, state: &LearnerState) {
-    if let Some(Err(e)) = dir.map(|d| store::save(d, state)) {
+fn save(dir: Option<&Path>, id: &store::Identity, state: &LearnerState) {
+    if let Some(Err(e)) = dir.map(|d| store::save(d, id, state)) {
         tracing::error!("learner could not save its state: {e}");
     }
 }
