@@ -77,6 +77,8 @@ pub struct Controller {
     /// Observations refused because their goal lies beyond the next one (no loop runs that
     /// far ahead of its goals): counted, never queued.
     pub refused_ahead: u64,
+    /// Commands that were not finite and were sent as holding still instead.
+    pub held_still: u64,
 }
 
 impl Controller {
@@ -88,6 +90,7 @@ impl Controller {
             newest_version: None,
             wait_for_learner: true,
             refused_ahead: 0,
+            held_still: 0,
             weights_lag: cfg.weights_lag,
             policy: cfg.policy.policy(),
         }
@@ -264,7 +267,16 @@ impl Controller {
         } else {
             self.weights.values().next_back()
         };
-        self.policy.command(goal, o, weights, self.wait_for_learner)
+        let mut c = self
+            .policy
+            .command(goal, o, weights, self.wait_for_learner)?;
+        // A network whose outputs overflow must not send the arm a NaN (the plant refuses it
+        // and the loop waits for ever): the arm holds still instead.
+        if c.values.iter().any(|v| !v.is_finite()) {
+            self.held_still += 1;
+            c.values.iter_mut().for_each(|v| *v = 0.0);
+        }
+        Some(c)
     }
 }
 
@@ -295,6 +307,7 @@ mod tests {
             policy: PolicyConfig::Reach(ReachPolicy {
                 reach: reach(),
                 explore_rad: 0.05,
+                max_step_rad: 0.2,
                 seed: 1,
             }),
             weights_lag: 2,
@@ -492,6 +505,34 @@ mod tests {
             cmds[0].values,
             lander.on_observation(&landing_obs(1, 4)).unwrap().0.values
         );
+    }
+
+    #[test]
+    fn a_foreign_step_limit_is_capped_and_an_overflowing_network_holds_still() {
+        let mut c = Controller::new(cfg());
+        let mut net = Mlp::new(&[8, 4, 3], 0).unwrap();
+        // Outputs far beyond any step: the weights' own limit of 100 rad is not taken.
+        net.params.iter_mut().for_each(|p| *p = 50.0);
+        let mut w = weights(1, Some(0), Some(&net));
+        w.step_limit_rad = vec![100.0; 3];
+        c.on_weights(w).unwrap();
+        c.on_goal(goal(2));
+        let cmds = c.on_observation(obs(2, 0));
+        assert_eq!(cmds.len(), 1);
+        let big = cmds[0].values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert!(big <= 0.2 + 1e-12, "{:?}", cmds[0].values);
+        // Finite weights whose outputs overflow: the arm holds still, and it is counted.
+        net.params.iter_mut().for_each(|p| *p = 1e308);
+        c.on_weights(weights(2, Some(1), Some(&net))).unwrap();
+        c.on_goal(goal(3));
+        let cmds = c.on_observation(obs(3, 0));
+        assert_eq!(cmds.len(), 1);
+        assert!(
+            cmds[0].values.iter().all(|v| *v == 0.0),
+            "{:?}",
+            cmds[0].values
+        );
+        assert_eq!(c.held_still, 1);
     }
 
     #[test]

@@ -111,15 +111,17 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
 
 /// The controller takes `o`; a refusal is logged, at most once a period.
 fn observe(ctl: &mut Controller, o: Observation, refusals: &Throttle) -> Vec<JointCommand> {
-    let (goal, before) = (o.goal, ctl.refused_ahead);
+    let (goal, before) = (o.goal, (ctl.refused_ahead, ctl.held_still));
     let cmds = ctl.on_observation(o);
-    if ctl.refused_ahead > before {
+    if (ctl.refused_ahead, ctl.held_still) != before {
         if let Some(held) = refusals.check(std::time::Instant::now()) {
             tracing::warn!(
                 goal,
-                refused = ctl.refused_ahead,
+                refused_ahead = ctl.refused_ahead,
+                held_still = ctl.held_still,
                 held_back = held,
-                "controller refused an observation for a goal beyond the next"
+                "controller refused an observation for a goal beyond the next, or held the \
+                 arm still for a command that was not finite"
             );
         }
     }

@@ -14,6 +14,9 @@ pub struct ReachPolicy {
     pub reach: Reach,
     /// Size of the random moves made before any weights exist (radians per joint).
     pub explore_rad: f64,
+    /// The largest step per joint this controller takes, whatever step limit the weights
+    /// carry (a foreign network's own limit cannot drive the arm from limit to limit).
+    pub max_step_rad: f64,
     pub seed: u64,
 }
 
@@ -73,7 +76,9 @@ impl Policy for ReachPolicy {
                 let setpoint = self.reach.toward(&o.xi, &goal.desired, setpoint_limit);
                 let input = self.reach.input(&o.xi, &setpoint, &o.joints_rad);
                 let mut d = net.eval(&input);
-                limit(&mut d, step_limit);
+                let cap = self.max_step_rad;
+                let step_limit: Vec<f64> = step_limit.iter().map(|l| l.min(cap)).collect();
+                limit(&mut d, &step_limit);
                 d
             }
             _ => self.explore(o),

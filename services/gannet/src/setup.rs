@@ -112,6 +112,7 @@ impl Setup {
             ControllerArg::Learned => PolicyConfig::Reach(ReachPolicy {
                 reach: self.reach.clone(),
                 explore_rad: self.run.reach.controller.explore_rad.get(),
+                max_step_rad: self.run.reach.learner.step_max_rad.get(),
                 seed: self.seed,
             }),
             ControllerArg::Oracle => PolicyConfig::Oracle(OraclePolicy {
