@@ -60,8 +60,21 @@ fn through(w: &Weights) -> Through {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Rejected {
     Shape(String),
-    Older { have: u64, got: u64 },
+    Older {
+        have: u64,
+        got: u64,
+    },
+    /// Further ahead of the newest version taken than any learner gets between two weights it
+    /// sends (a replayed or forged version would freeze learning for the rest of the run).
+    FarAhead {
+        have: u64,
+        got: u64,
+    },
 }
+
+/// Versions a learner may move on between two weights a controller takes: a version a
+/// retrain, a few retrains a goal, and a controller that missed a while of them.
+pub const MAX_VERSION_JUMP: u64 = 100_000;
 
 #[derive(Debug)]
 pub struct Controller {
@@ -137,6 +150,12 @@ impl Controller {
             }
             if w.version < have {
                 return Err(Rejected::Older {
+                    have,
+                    got: w.version,
+                });
+            }
+            if w.version - have > MAX_VERSION_JUMP {
+                return Err(Rejected::FarAhead {
                     have,
                     got: w.version,
                 });
@@ -533,6 +552,24 @@ mod tests {
             cmds[0].values
         );
         assert_eq!(c.held_still, 1);
+    }
+
+    #[test]
+    fn a_version_far_ahead_is_refused_and_learning_goes_on() {
+        let mut c = Controller::new(cfg());
+        let net = Mlp::new(&[8, 4, 3], 0).unwrap();
+        c.on_weights(weights(5, Some(0), Some(&net))).unwrap();
+        assert!(matches!(
+            c.on_weights(weights(u64::MAX, Some(1), Some(&net))),
+            Err(Rejected::FarAhead { have: 5, .. })
+        ));
+        assert_eq!(c.weights_version(), Some(5));
+        c.on_weights(weights(6, Some(1), Some(&net))).unwrap();
+        assert_eq!(
+            c.weights_version(),
+            Some(6),
+            "the real learner's next weights are taken"
+        );
     }
 
     #[test]

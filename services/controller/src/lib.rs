@@ -49,7 +49,7 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     // No learner seen yet: wait for one this long.
     let mut give_up = Some(tokio::time::Instant::now() + grace);
     take_latest(&bus, &mut ctl).await?;
-    let refusals = Throttle::default();
+    let (refusals, weight_refusals) = (Throttle::default(), Throttle::default());
     loop {
         let cmds = tokio::select! {
             _ = shutdown.wait() => break,
@@ -58,7 +58,9 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
                 Some(w) => {
                     let v = w.version;
                     ctl.on_weights(w).unwrap_or_else(|e| {
-                        tracing::warn!(version = v, "controller refused weights: {e:?}; keeping the old ones");
+                        if let Some(held) = weight_refusals.check(std::time::Instant::now()) {
+                            tracing::warn!(version = v, held_back = held, "controller refused weights: {e:?}; keeping the old ones");
+                        }
                         Vec::new()
                     })
                 }
