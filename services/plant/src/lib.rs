@@ -35,8 +35,12 @@ pub struct Plant {
     land_at_s: Option<f64>,
     /// A landing goal's schedule of learning within it.
     learn_every: u32,
+    /// The command kind the current goal's mode takes.
+    mode: CommandKind,
     step: u32,
     frame: u32,
+    /// Commands refused, by [`Refusal`].
+    pub refused: [u64; 3],
 }
 
 impl Plant {
@@ -46,6 +50,8 @@ impl Plant {
             goal: None,
             land_at_s: None,
             learn_every: 0,
+            mode: CommandKind::DeltaPosition,
+            refused: [0; 3],
             step: 0,
             frame: 0,
         }
@@ -109,15 +115,32 @@ impl Plant {
         let f = self.sim.grab(true);
         self.land_at_s = g.landing.map(|l| f.time_s + l.duration_s);
         self.learn_every = g.landing.map_or(0, |l| l.learn_every);
+        self.mode = match g.landing {
+            Some(_) => CommandKind::Acceleration,
+            None => CommandKind::DeltaPosition,
+        };
         self.publish(f, true, &mut out);
         Ok(out)
     }
 
     /// Executes a command for the current goal's next step; anything else is stale and
     /// ignored (`None`).
-    pub fn on_command(&mut self, c: &JointCommand) -> Option<Vec<Out>> {
-        if Some(c.goal) != self.goal || c.step != self.step + 1 {
-            return None;
+    /// Executes `c` if it is the next command of the current goal, of the kind the goal's
+    /// mode takes (a move in step mode, an acceleration in stream mode), one value per hand
+    /// joint; refuses anything else, by reason, and counts it.
+    pub fn on_command(&mut self, c: &JointCommand) -> Result<Vec<Out>, Refusal> {
+        let refusal = if Some(c.goal) != self.goal || c.step != self.step + 1 {
+            Some(Refusal::NotNext)
+        } else if c.kind != self.mode {
+            Some(Refusal::WrongKind)
+        } else if c.values.len() != self.sim.model.hand.len() {
+            Some(Refusal::WrongLength)
+        } else {
+            None
+        };
+        if let Some(r) = refusal {
+            self.refused[r as usize] += 1;
+            return Err(r);
         }
         self.step = c.step;
         let mut out = Vec::new();
@@ -135,7 +158,28 @@ impl Plant {
                 self.publish(f, true, &mut out);
             }
         }
-        Some(out)
+        Ok(out)
+    }
+}
+
+/// Why the plant refused a command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Refusal {
+    /// Not the next step of the current goal (stale, repeated, or ahead).
+    NotNext = 0,
+    /// Not the kind the goal's mode takes.
+    WrongKind = 1,
+    /// Not one value per hand joint.
+    WrongLength = 2,
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::NotNext => "not the next step of the current goal",
+            Self::WrongKind => "not the command kind of the goal's mode",
+            Self::WrongLength => "not one value per hand joint",
+        })
     }
 }
 
@@ -148,6 +192,7 @@ pub async fn run(bus: Bus, mut plant: Plant, mut shutdown: Shutdown) -> Result<(
     let states = bus.publisher::<JointState>(&keys.state()).await?;
     let truths = bus.publisher::<GroundTruth>(&keys.truth()).await?;
     let _alive = bus.alive().await?;
+    let refusals = gannet_bus::throttle::Throttle::default();
     loop {
         let out = tokio::select! {
             _ = shutdown.wait() => break,
@@ -163,9 +208,11 @@ pub async fn run(bus: Bus, mut plant: Plant, mut shutdown: Shutdown) -> Result<(
             },
             c = cmds.recv() => match c {
                 Some(c) => match plant.on_command(&c) {
-                    Some(o) => o,
-                    None => {
-                        tracing::warn!(goal = c.goal, step = c.step, "plant ignored a stale command");
+                    Ok(o) => o,
+                    Err(why) => {
+                        if let Some(held) = refusals.check(std::time::Instant::now()) {
+                            tracing::warn!(goal = c.goal, step = c.step, refused = ?plant.refused, held_back = held, "plant refused a command: {why}");
+                        }
                         continue;
                     }
                 },
@@ -244,7 +291,11 @@ mod tests {
 
     #[test]
     fn stream_commands_give_one_frame_a_period_with_state_and_truth() {
-        let (mut plant, goal) = plant_and_goal();
+        let (mut plant, mut goal) = plant_and_goal();
+        goal.landing = Some(gannet_schema::Landing {
+            duration_s: 2.0,
+            learn_every: 0,
+        });
         plant.on_goal(&goal).unwrap();
         let period = plant.sim.period_s;
         let mut last_time = 0.0;
@@ -280,8 +331,16 @@ mod tests {
             kind: CommandKind::Acceleration,
             values: vec![0.0; 3],
         };
-        assert!(plant.on_command(&c).is_none());
+        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::NotNext);
+        // A move in stream mode, and a command for too few joints, are refused by name.
         c.step = 4;
-        assert!(plant.on_command(&c).is_some());
+        c.kind = CommandKind::DeltaPosition;
+        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::WrongKind);
+        c.kind = CommandKind::Acceleration;
+        c.values = vec![0.0; 2];
+        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::WrongLength);
+        assert_eq!(plant.refused, [1, 1, 1]);
+        c.values = vec![0.0; 3];
+        assert!(plant.on_command(&c).is_ok());
     }
 }
