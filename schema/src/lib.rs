@@ -41,4 +41,5 @@ pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message}
 ///   [`Weights`] carry `trained_through_frame` after `trained_through_goal`.
 /// - 5: the schedule of learning within a landing goal travels with it: [`Landing`] ends with
 ///   `learn_every`, and so do [`CameraFrame`] and [`Observation`].
-pub const SCHEMA_VERSION: u16 = 5;
+/// - 6: [`Weights`] end with `epoch`, the learner incarnation that made them.
+pub const SCHEMA_VERSION: u16 = 6;

@@ -333,6 +333,10 @@ pub struct Weights {
     /// frame numbers: frames, and whole goals).
     pub missed_frames: u64,
     pub missed_goals: u64,
+    /// The learner incarnation that made these weights: chosen when a learner starts
+    /// afresh, kept when it resumes its state. Versions count within an epoch; a controller
+    /// follows a new epoch only when a learner has (re)appeared.
+    pub epoch: u64,
 }
 
 /// experiment → monitors: how a goal went.

@@ -70,6 +70,12 @@ pub enum Rejected {
         have: u64,
         got: u64,
     },
+    /// Of another learner incarnation than the one followed, while no learner has
+    /// (re)appeared since.
+    OtherEpoch {
+        have: u64,
+        got: u64,
+    },
 }
 
 /// Versions a learner may move on between two weights a controller takes: a version a
@@ -92,6 +98,10 @@ pub struct Controller {
     pub refused_ahead: u64,
     /// Commands that were not finite and were sent as holding still instead.
     pub held_still: u64,
+    /// The learner incarnation followed ([`Weights::epoch`]), once weights came.
+    epoch: Option<u64>,
+    /// A learner (re)appeared: the next weights of another epoch are its, and followed.
+    learner_appeared: bool,
 }
 
 impl Controller {
@@ -104,6 +114,8 @@ impl Controller {
             wait_for_learner: true,
             refused_ahead: 0,
             held_still: 0,
+            epoch: None,
+            learner_appeared: false,
             weights_lag: cfg.weights_lag,
             policy: cfg.policy.policy(),
         }
@@ -115,6 +127,12 @@ impl Controller {
     pub fn set_learner_present(&mut self, present: bool) -> Vec<JointCommand> {
         self.wait_for_learner = present;
         self.drain()
+    }
+
+    /// A learner's liveliness token appeared (at the start, or after a restart): weights of a
+    /// new epoch that come next are that learner's, and the controller follows them.
+    pub fn learner_appeared(&mut self) {
+        self.learner_appeared = true;
     }
 
     /// The weights the oldest waiting observation waits for, if it waits for weights (not
@@ -144,6 +162,22 @@ impl Controller {
     /// Takes new weights unless they are of the wrong shape, hold non-finite values or are
     /// older than ones already held; the old weights stay in use then.
     pub fn on_weights(&mut self, w: Weights) -> Result<Vec<JointCommand>, Rejected> {
+        match self.epoch {
+            Some(e) if e == w.epoch => self.learner_appeared = false,
+            Some(e) if !self.learner_appeared => {
+                return Err(Rejected::OtherEpoch {
+                    have: e,
+                    got: w.epoch,
+                })
+            }
+            // A new learner (or the first): follow it from its own versions and weights.
+            Some(_) => {
+                self.newest_version = None;
+                self.weights.clear();
+                self.learner_appeared = false;
+            }
+            None => {}
+        }
         if let Some(have) = self.newest_version {
             if w.version == have {
                 return Ok(Vec::new()); // the same weights again (a query and a put crossed)
@@ -187,6 +221,7 @@ impl Controller {
             )));
         }
         self.newest_version = Some(w.version);
+        self.epoch = Some(w.epoch);
         self.weights.insert(
             through(&w),
             Loaded {
@@ -396,6 +431,7 @@ mod tests {
             observations: 0,
             missed_frames: 0,
             missed_goals: 0,
+            epoch: 1,
         }
     }
 
@@ -552,6 +588,37 @@ mod tests {
             cmds[0].values
         );
         assert_eq!(c.held_still, 1);
+    }
+
+    #[test]
+    fn a_new_learner_incarnation_is_followed_only_after_a_learner_appears() {
+        let mut c = Controller::new(cfg());
+        let net = Mlp::new(&[8, 4, 3], 0).unwrap();
+        c.on_weights(weights(40, Some(10), Some(&net))).unwrap();
+        // Another incarnation's weights, while the learner followed is still there: refused.
+        let other = |v, g| Weights {
+            epoch: 2,
+            ..weights(v, Some(g), Some(&net))
+        };
+        assert!(matches!(
+            c.on_weights(other(0, 0)),
+            Err(Rejected::OtherEpoch { have: 1, got: 2 })
+        ));
+        // The learner restarted afresh (its token appeared again): its versions from 0 are
+        // taken, and only its weights fly.
+        c.learner_appeared();
+        c.on_weights(other(0, 0)).unwrap();
+        assert_eq!(c.weights_version(), Some(0));
+        c.on_goal(goal(2));
+        assert_eq!(
+            c.on_observation(obs(2, 0)).len(),
+            1,
+            "on the new learner's goal-0 weights"
+        );
+        assert!(matches!(
+            c.on_weights(weights(41, Some(11), Some(&net))),
+            Err(Rejected::OtherEpoch { have: 2, got: 1 })
+        ));
     }
 
     #[test]

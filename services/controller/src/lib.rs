@@ -70,6 +70,7 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
             p = learner.recv() => match p {
                 Some(true) => {
                     give_up = None;
+                    ctl.learner_appeared();
                     ctl.set_learner_present(true)
                 }
                 Some(false) => {

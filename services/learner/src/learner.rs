@@ -60,6 +60,9 @@ pub struct LearnerState {
     pub missed_goals: u64,
     /// What the retrainer keeps beside the samples ([`Retrainer::memory`]).
     pub memory: Vec<u8>,
+    /// This learner's incarnation ([`Weights::epoch`]): 0 until the service chooses one for
+    /// a learner that starts afresh.
+    pub epoch: u64,
 }
 
 /// Why a saved state cannot be resumed by this learner.
@@ -141,6 +144,7 @@ impl Learner {
                 missed_frames: 0,
                 missed_goals: 0,
                 memory: retrainer.memory(),
+                epoch: 0,
             },
         };
         let last = state.trained_through_goal.map(|g| (g, u32::MAX));
@@ -320,6 +324,7 @@ impl Learner {
             observations: s.observations,
             missed_frames: s.missed_frames,
             missed_goals: s.missed_goals,
+            epoch: s.epoch,
         }
     }
 }

@@ -64,6 +64,9 @@ pub async fn run(
     let keys = bus.keys().clone();
     let id = cfg.identity(keys.robot());
     let (mut learner, was_resumed) = resume(cfg, &id, state_dir.as_deref())?;
+    if !was_resumed {
+        learner.state.epoch = fresh_epoch();
+    }
     // History from vision's cache on start (what came while this learner was down), and
     // recovery of what a short disconnect loses.
     let mut obs = bus
@@ -134,6 +137,16 @@ fn log_counts(s: &LearnerState, lost_in_transport: u64, what: &str) {
         lost_in_transport,
         "{what}"
     );
+}
+
+/// A new learner incarnation's epoch: the wall clock's nanoseconds and the process id, so two
+/// learners started afresh never share one.
+fn fresh_epoch() -> u64 {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos() as u64)
+        .unwrap_or(0);
+    nanos ^ (u64::from(std::process::id()) << 48)
 }
 
 /// A learner of `cfg`, going on from the state in `dir` if there is one; and whether it did.

@@ -12,7 +12,7 @@ use crate::learner::LearnerState;
 
 const FILE: &str = "learner-state.postcard";
 /// Bumped when the file's or [`LearnerState`]'s layout changes.
-const FORMAT: u16 = 5;
+const FORMAT: u16 = 6;
 
 /// Whose state a file holds.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -156,6 +156,7 @@ mod tests {
             missed_frames: 1,
             missed_goals: 0,
             memory: vec![1, 2, 3],
+            epoch: 9,
         }
     }
 
