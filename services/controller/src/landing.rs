@@ -52,7 +52,7 @@ impl Policy for LandPolicy {
         if learned_within(goal) {
             return takes_weights(goal, o).then_some(Some((o.goal, o.frame)));
         }
-        Some(Some((o.goal.checked_sub(lag)?, crate::policy::WHOLE)))
+        crate::policy::lagged(o, lag)
     }
 
     fn command(

@@ -1,7 +1,7 @@
 //! The oracle's policy (Setup I): the true kinematics and camera model on the measured
 //! observation — the floor of what perception allows. It needs no weights.
 
-use crate::policy::{Loaded, Policy, Shape};
+use crate::policy::{reach_shape, Loaded, Policy, Shape};
 use crate::reaching::step_command;
 use gannet_neural::Reach;
 use gannet_schema::{Goal, JointCommand, Observation};
@@ -22,11 +22,7 @@ impl Policy for OraclePolicy {
     }
 
     fn shape(&self) -> Shape {
-        Shape {
-            inputs: self.reach.inputs(),
-            outputs: self.reach.outputs(),
-            step_limits: self.reach.outputs(),
-        }
+        reach_shape(&self.reach)
     }
 
     fn waits(&self) -> bool {

@@ -44,7 +44,7 @@ pub trait Policy: Send + std::fmt::Debug {
     /// `None` when it waits for none.
     fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Through> {
         let _ = goal;
-        Some(Some((o.goal.checked_sub(lag)?, WHOLE)))
+        lagged(o, lag)
     }
     /// The command for `o` of `goal`, with `weights` the newest it may fly on (`None` before
     /// any); `present`: whether a learner is there to wait for.
@@ -55,6 +55,21 @@ pub trait Policy: Send + std::fmt::Debug {
         weights: Option<&Loaded>,
         present: bool,
     ) -> Option<JointCommand>;
+}
+
+/// The lag rule: goal k flies on the weights trained through the whole of goal k − `lag`
+/// (none before goal `lag`).
+pub fn lagged(o: &Observation, lag: u32) -> Option<Through> {
+    Some(Some((o.goal.checked_sub(lag)?, WHOLE)))
+}
+
+/// The shape of a Setup I policy's weights.
+pub fn reach_shape(reach: &gannet_neural::Reach) -> Shape {
+    Shape {
+        inputs: reach.inputs(),
+        outputs: reach.outputs(),
+        step_limits: reach.outputs(),
+    }
 }
 
 /// Scales `d` down as a whole so that no component exceeds its limit in `lim`.

@@ -5,7 +5,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::policy::{limit, Loaded, Policy, Shape};
+use crate::policy::{limit, reach_shape, Loaded, Policy, Shape};
 use gannet_neural::Reach;
 use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation};
 
@@ -50,11 +50,7 @@ impl Policy for ReachPolicy {
     }
 
     fn shape(&self) -> Shape {
-        Shape {
-            inputs: self.reach.inputs(),
-            outputs: self.reach.outputs(),
-            step_limits: self.reach.outputs(),
-        }
+        reach_shape(&self.reach)
     }
 
     fn command(
