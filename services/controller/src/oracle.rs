@@ -2,7 +2,7 @@
 //! observation — the floor of what perception allows. It needs no weights.
 
 use crate::policy::{reach_shape, Loaded, Policy, Shape};
-use crate::reaching::step_command;
+use crate::reaching::{reaching_on, step_command};
 use gannet_neural::Reach;
 use gannet_schema::{Goal, JointCommand, Observation};
 use gannet_sim::oracle::Oracle;
@@ -36,7 +36,7 @@ impl Policy for OraclePolicy {
         _weights: Option<&Loaded>,
         _present: bool,
     ) -> Option<JointCommand> {
-        if goal.landing.is_some() || goal.verdict(o).is_some() {
+        if !reaching_on(goal, o) {
             return None;
         }
         let scene = goal.scene.as_ref()?;

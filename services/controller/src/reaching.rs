@@ -33,6 +33,12 @@ impl ReachPolicy {
     }
 }
 
+/// Whether `o` is a frame of a reaching goal still under way (a Setup I policy commands
+/// only then).
+pub fn reaching_on(goal: &Goal, o: &Observation) -> bool {
+    goal.landing.is_none() && goal.verdict(o).is_none()
+}
+
 /// A step command for the frame after `o`.
 pub fn step_command(o: &Observation, values: Vec<f64>) -> JointCommand {
     JointCommand {
@@ -60,7 +66,7 @@ impl Policy for ReachPolicy {
         weights: Option<&Loaded>,
         _present: bool,
     ) -> Option<JointCommand> {
-        if goal.landing.is_some() || goal.verdict(o).is_some() {
+        if !reaching_on(goal, o) {
             return None;
         }
         let values = match weights {
