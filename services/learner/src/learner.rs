@@ -25,12 +25,7 @@ impl LearnerConfig {
             Self::Reach(c) => ("reach", c.seed),
             Self::Land(c) => ("land", c.seed),
         };
-        crate::store::Identity {
-            robot: robot.to_string(),
-            setup: setup.into(),
-            seed,
-            settings: crc32fast::hash(format!("{self:?}").as_bytes()),
-        }
+        crate::store::Identity::new(robot, setup, seed, &format!("{self:?}"))
     }
 
     /// The retrainer this configuration describes.
