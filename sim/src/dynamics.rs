@@ -35,7 +35,7 @@ impl Default for JointGains {
 }
 
 /// Position, velocity and integrator of one joint.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, Deserialize)]
 pub struct JointState {
     pub q: f64,
     pub qd: f64,

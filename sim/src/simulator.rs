@@ -58,6 +58,30 @@ struct Active {
     rng: ChaCha8Rng,
 }
 
+/// Everything of a [`Simulator`] that changes as it runs: the arm, its references, the
+/// clock and the scene with its noise generator's place. Restored into a simulator of the same
+/// arm and profile, it goes on exactly as the one it was taken from would have.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SimState {
+    joints: Vec<JointState>,
+    setpoint: Vec<f64>,
+    reference: Vec<(f64, f64)>,
+    lock: Vec<f64>,
+    time_s: f64,
+    scene: Option<SceneState>,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct SceneState {
+    target: Disc,
+    rotation_rad: f64,
+    noise_centroid_px: f64,
+    noise_area_frac: f64,
+    rng_seed: [u8; 32],
+    rng_stream: u64,
+    rng_word_pos: u128,
+}
+
 #[derive(Debug)]
 pub struct Simulator {
     pub model: RobotModel,
@@ -107,6 +131,61 @@ impl Simulator {
             time_s: 0.0,
             scene: None,
         }
+    }
+
+    /// What changes as the simulator runs, to be restored with [`Simulator::restore`].
+    pub fn snapshot(&self) -> SimState {
+        SimState {
+            joints: self.joints.clone(),
+            setpoint: self.setpoint.clone(),
+            reference: self.reference.clone(),
+            lock: self.lock.clone(),
+            time_s: self.time_s,
+            scene: self.scene.as_ref().map(|s| SceneState {
+                target: s.target,
+                rotation_rad: s.rotation_rad,
+                noise_centroid_px: s.noise_centroid_px,
+                noise_area_frac: s.noise_area_frac,
+                rng_seed: s.rng.get_seed(),
+                rng_stream: s.rng.get_stream(),
+                rng_word_pos: s.rng.get_word_pos(),
+            }),
+        }
+    }
+
+    /// Puts the simulator where `s` was taken; refused when `s` is of an arm with another
+    /// number of joints.
+    pub fn restore(&mut self, s: &SimState) -> Result<(), SimError> {
+        let n = self.model.chain.dof();
+        let lens = [
+            s.joints.len(),
+            s.setpoint.len(),
+            s.reference.len(),
+            s.lock.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(SimError::Scene(format!(
+                "a saved state of {lens:?} joint values, the arm has {n} joints"
+            )));
+        }
+        self.joints = s.joints.clone();
+        self.setpoint = s.setpoint.clone();
+        self.reference = s.reference.clone();
+        self.lock = s.lock.clone();
+        self.time_s = s.time_s;
+        self.scene = s.scene.as_ref().map(|a| {
+            let mut rng = ChaCha8Rng::from_seed(a.rng_seed);
+            rng.set_stream(a.rng_stream);
+            rng.set_word_pos(a.rng_word_pos);
+            Active {
+                target: a.target,
+                rotation_rad: a.rotation_rad,
+                noise_centroid_px: a.noise_centroid_px,
+                noise_area_frac: a.noise_area_frac,
+                rng,
+            }
+        });
+        Ok(())
     }
 
     pub fn time_s(&self) -> f64 {

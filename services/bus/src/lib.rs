@@ -373,18 +373,24 @@ impl Bus {
         Ok(Presence { rx, _sub: sub })
     }
 
-    /// What the [`Bus::cached_publisher`]s of `key` hold now, every message of their caches,
-    /// decoded (bad ones are logged and skipped), in no particular order. A service that
-    /// needs the past (a restarted learner) asks for it after subscribing, so that history and
-    /// live messages overlap rather than leave a gap, and drops what it has already seen.
+    /// What the [`Bus::cached_publisher`]s of `key` hold now, every message of their caches
+    /// (or each cache's `newest` ones), decoded (bad ones are logged and skipped), in no
+    /// particular order. A service that needs the past (a restarted one, or one that waited
+    /// too long, see [`Reask`]) asks for it after subscribing, so that history and live
+    /// messages overlap rather than leave a gap, and drops what it has already seen.
     pub async fn history<M: Message>(
         &self,
         key: &str,
+        newest: Option<u32>,
         timeout: std::time::Duration,
     ) -> Result<Vec<M>, BusError> {
+        let selector = match newest {
+            Some(n) => format!("{key}/@adv/pub/**?_max={n}"),
+            None => format!("{key}/@adv/pub/**"),
+        };
         let replies = self
             .session
-            .get(format!("{key}/@adv/pub/**"))
+            .get(selector)
             .consolidation(zenoh::query::ConsolidationMode::None)
             .accept_replies(zenoh::query::ReplyKeyExpr::Any)
             .timeout(timeout)
@@ -404,6 +410,43 @@ impl Bus {
 
     pub async fn close(self) -> Result<(), BusError> {
         self.session.close().await.map_err(zerr)
+    }
+}
+
+/// When a service that waits on its inputs asks their caches again ([`Bus::history`]): at
+/// its start, and whenever nothing came for [`Reask::EVERY`]. Whatever was lost on the way (a
+/// restarted publisher or subscriber, a short disconnect, a router restart) comes back so; the
+/// service drops what it has already taken.
+#[derive(Debug)]
+pub struct Reask {
+    next: tokio::time::Instant,
+}
+
+impl Reask {
+    /// Quiet this long (wall time, no input taken), a waiting service asks again. The loop
+    /// answers within milliseconds when all is well; a retrain it waits for takes well under
+    /// this.
+    pub const EVERY: std::time::Duration = std::time::Duration::from_millis(1000);
+    /// How long one re-ask waits for replies.
+    pub const TIMEOUT: std::time::Duration = std::time::Duration::from_millis(1000);
+
+    /// Due at once (a service asks when it starts).
+    pub fn now() -> Self {
+        Self {
+            next: tokio::time::Instant::now(),
+        }
+    }
+    /// Resolves when it is time to ask.
+    pub async fn due(&self) {
+        tokio::time::sleep_until(self.next).await;
+    }
+    /// Asked: the next ask after another quiet [`Reask::EVERY`].
+    pub fn asked(&mut self) {
+        self.next = tokio::time::Instant::now() + Self::EVERY;
+    }
+    /// An input was taken: the quiet starts again.
+    pub fn progressed(&mut self) {
+        self.asked();
     }
 }
 

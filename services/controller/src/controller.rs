@@ -93,11 +93,16 @@ pub struct Controller {
     newest_version: Option<u64>,
     /// Wait for the weights of goal k − lag (a learner is there to make them).
     wait_for_learner: bool,
-    /// Observations refused because their goal lies beyond the next one (no loop runs that
-    /// far ahead of its goals): counted, never queued.
+    /// Goals beyond the next, and observations whose goal lies beyond the next one (no loop
+    /// runs that far ahead of its goals): counted, never queued.
     pub refused_ahead: u64,
     /// Commands that were not finite and were sent as holding still instead.
     pub held_still: u64,
+    /// The last observation taken (goal, frame): each is taken once, in order.
+    last_taken: Option<(u32, u32)>,
+    /// Goals and observations dropped as already taken (replays after a restart or a
+    /// re-ask): expected, counted, not warned of.
+    pub stale: u64,
     /// The learner incarnation followed ([`Weights::epoch`]), once weights came.
     epoch: Option<u64>,
     /// A learner (re)appeared: the next weights of another epoch are its, and followed.
@@ -114,6 +119,8 @@ impl Controller {
             wait_for_learner: true,
             refused_ahead: 0,
             held_still: 0,
+            last_taken: None,
+            stale: 0,
             epoch: None,
             learner_appeared: false,
             weights_lag: cfg.weights_lag,
@@ -151,9 +158,26 @@ impl Controller {
         self.newest_version
     }
 
+    /// The newest goal known.
+    pub fn newest_goal(&self) -> Option<u32> {
+        self.goals.keys().next_back().copied()
+    }
+
     pub fn on_goal(&mut self, g: Goal) -> Vec<JointCommand> {
-        // Goals before this one are over.
         let idx = g.index;
+        match self.newest_goal() {
+            Some(n) if idx <= n => {
+                self.stale += 1;
+                return Vec::new();
+            }
+            // Goals come one after another; one further ahead is no experiment's.
+            Some(n) if idx - n > 1 => {
+                self.refused_ahead += 1;
+                return Vec::new();
+            }
+            _ => {}
+        }
+        // Goals before this one are over.
         self.goals.retain(|&k, _| k >= idx);
         self.goals.insert(idx, g);
         self.drain()
@@ -248,11 +272,16 @@ impl Controller {
         }
         // The next goal's first frames may come before the goal does (other keys); a goal
         // beyond that is no goal this loop can be at.
-        let newest = self.goals.keys().next_back().copied();
+        if self.last_taken.is_some_and(|l| (o.goal, o.frame) <= l) {
+            self.stale += 1;
+            return Vec::new();
+        }
+        let newest = self.newest_goal();
         if newest.is_some_and(|g| o.goal > g.saturating_add(1)) {
             self.refused_ahead += 1;
             return Vec::new();
         }
+        self.last_taken = Some((o.goal, o.frame));
         self.pending.push_back(o);
         self.drain()
     }
@@ -394,7 +423,7 @@ mod tests {
             header: Header::now(0),
             goal,
             step,
-            frame: 0,
+            frame: step * 10,
             settled: true,
             sim_time_s: 0.0,
             joints_rad: vec![0.0, 0.5, 1.0, 0.0, 0.0, 0.0],
@@ -444,6 +473,7 @@ mod tests {
         assert!(cmds[0].values.iter().all(|v| v.abs() <= 0.05));
         assert_eq!(cmds[0].step, 1);
         // Goal 2 needs weights trained through goal 0.
+        c.on_goal(goal(1));
         c.on_goal(goal(2));
         assert!(c.on_observation(obs(2, 0)).is_empty());
         let net = Mlp::new(&[8, 4, 3], 0).unwrap();
@@ -652,6 +682,15 @@ mod tests {
         let cmds = c.on_goal(goal(1));
         assert_eq!(cmds.len(), 1, "goal 1's frame, once its goal came");
         assert_eq!(c.on_observation(obs(1, 1)).len(), 1);
+        // Replays (after a restart or a re-ask) are taken once; a goal beyond the next is
+        // refused and blocks nothing.
+        assert!(c.on_observation(obs(1, 1)).is_empty());
+        assert!(c.on_observation(obs(1, 0)).is_empty());
+        assert!(c.on_goal(goal(1)).is_empty() && c.on_goal(goal(0)).is_empty());
+        assert_eq!(c.stale, 4);
+        assert!(c.on_goal(goal(1_000_000_000)).is_empty());
+        assert_eq!((c.refused_ahead, c.newest_goal()), (3, Some(1)));
+        assert_eq!(c.on_observation(obs(1, 2)).len(), 1);
     }
 
     #[test]

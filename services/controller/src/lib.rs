@@ -29,16 +29,28 @@ pub use policy::Policy;
 pub use reaching::ReachPolicy;
 
 use gannet_bus::throttle::Throttle;
-use gannet_bus::{Bus, BusError, Shutdown};
+use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{Goal, JointCommand, Observation, Weights};
 
-/// Runs the controller service until `shutdown` fires.
+/// Commands a restarted plant can get again.
+pub const COMMAND_CACHE: usize = 16;
+/// Observations a restarted controller asks for: more than a goal's in either setup, so it
+/// can take its goal from the start again.
+const RESUME_OBSERVATIONS: u32 = 4096;
+/// Observations a waiting controller asks for again.
+const REASK_OBSERVATIONS: u32 = 256;
+
+/// Runs the controller service until `shutdown` fires. It asks the caches of goals, weights
+/// and observations for what it missed when it starts (so a restarted controller takes its
+/// goal from the start again, on the same weights) and whenever nothing came for a while.
 pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Result<(), BusError> {
     let keys = bus.keys().clone();
     let mut goals = bus.subscribe::<Goal>(&keys.goal()).await?;
     let mut weights = bus.subscribe::<Weights>(&keys.weights()).await?;
     let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
-    let out = bus.publisher::<JointCommand>(&keys.command()).await?;
+    let out = bus
+        .cached_publisher::<JointCommand>(&keys.command(), COMMAND_CACHE)
+        .await?;
     let mut learner = bus.presence(&keys.alive("learner")).await?;
     let _alive = bus.alive().await?;
     let grace = patience(cfg.learner_grace_s);
@@ -48,22 +60,21 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     let mut awaited: Option<((u32, Option<u32>), tokio::time::Instant)> = None;
     // No learner seen yet: wait for one this long.
     let mut give_up = Some(tokio::time::Instant::now() + grace);
-    take_latest(&bus, &mut ctl).await?;
     let (refusals, weight_refusals) = (Throttle::default(), Throttle::default());
+    let mut reask = Reask::now();
+    let mut recent = RESUME_OBSERVATIONS;
     loop {
         let cmds = tokio::select! {
             _ = shutdown.wait() => break,
+            _ = reask.due() => {
+                reask.asked();
+                let cmds = recover(&bus, &mut ctl, recent, (&refusals, &weight_refusals)).await?;
+                recent = REASK_OBSERVATIONS;
+                cmds
+            }
             g = goals.recv() => match g { Some(g) => ctl.on_goal(g), None => break },
             w = weights.recv() => match w {
-                Some(w) => {
-                    let v = w.version;
-                    ctl.on_weights(w).unwrap_or_else(|e| {
-                        if let Some(held) = weight_refusals.check(std::time::Instant::now()) {
-                            tracing::warn!(version = v, held_back = held, "controller refused weights: {e:?}; keeping the old ones");
-                        }
-                        Vec::new()
-                    })
-                }
+                Some(w) => take_weights(&mut ctl, w, &weight_refusals),
                 None => break,
             },
             o = obs.recv() => match o { Some(o) => observe(&mut ctl, o, &refusals), None => break },
@@ -100,6 +111,7 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
                 ctl.set_learner_present(false)
             }
         };
+        reask.progressed();
         awaited = match (ctl.awaited(), awaited) {
             (Some(a), Some((b, since))) if a == b => Some((b, since)),
             (a, _) => a.map(|a| (a, tokio::time::Instant::now())),
@@ -131,18 +143,57 @@ fn observe(ctl: &mut Controller, o: Observation, refusals: &Throttle) -> Vec<Joi
     cmds
 }
 
-/// A controller that starts late asks for the learner's latest weights at once.
-async fn take_latest(bus: &Bus, ctl: &mut Controller) -> Result<(), BusError> {
-    let latest = bus
-        .query::<Weights>(&bus.keys().weights(), std::time::Duration::from_secs(2))
+/// What the caches hold that this controller has not taken: goals, weights (in version
+/// order, those newer than its newest) and the `recent` newest observations, in order.
+async fn recover(
+    bus: &Bus,
+    ctl: &mut Controller,
+    recent: u32,
+    (refusals, weight_refusals): (&Throttle, &Throttle),
+) -> Result<Vec<JointCommand>, BusError> {
+    let keys = bus.keys();
+    let mut cmds = Vec::new();
+    let mut goals = bus
+        .history::<Goal>(&keys.goal(), Some(4), Reask::TIMEOUT)
         .await?;
-    for w in latest {
-        let v = w.version;
-        if let Err(e) = ctl.on_weights(w) {
-            tracing::warn!(version = v, "controller refused the queried weights: {e:?}");
+    goals.sort_by_key(|g| g.index);
+    for g in goals {
+        if ctl.newest_goal().is_none_or(|n| g.index > n) {
+            cmds.extend(ctl.on_goal(g));
         }
     }
-    Ok(())
+    let mut ws = bus
+        .history::<Weights>(&keys.weights(), None, Reask::TIMEOUT)
+        .await?;
+    ws.sort_by_key(|w| w.version);
+    for w in ws {
+        if ctl.weights_version().is_none_or(|v| w.version > v) {
+            cmds.extend(take_weights(ctl, w, weight_refusals));
+        }
+    }
+    let mut os = bus
+        .history::<Observation>(&keys.observation(), Some(recent), Reask::TIMEOUT)
+        .await?;
+    os.sort_by_key(|o| (o.goal, o.frame));
+    for o in os {
+        cmds.extend(observe(ctl, o, refusals));
+    }
+    Ok(cmds)
+}
+
+/// The controller takes `w`; a refusal is logged, at most once a period.
+fn take_weights(ctl: &mut Controller, w: Weights, refusals: &Throttle) -> Vec<JointCommand> {
+    let v = w.version;
+    ctl.on_weights(w).unwrap_or_else(|e| {
+        if let Some(held) = refusals.check(std::time::Instant::now()) {
+            tracing::warn!(
+                version = v,
+                held_back = held,
+                "controller refused weights: {e:?}; keeping the old ones"
+            );
+        }
+        Vec::new()
+    })
 }
 
 /// A patience in seconds as a duration: none for NaN or less, about ten years for infinity.

@@ -31,8 +31,10 @@ pub use task::{Experiment, Part, Progress, Task};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use gannet_bus::{Bus, BusError, Shutdown};
+use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{Goal, GoalResult, GroundTruth, Observation, SERVICES};
+pub use gannet_store::Keep;
+use gannet_store::{StateFile, StoreError};
 
 /// Why a task could not go on.
 #[derive(Debug, thiserror::Error)]
@@ -80,6 +82,8 @@ pub enum ExperimentError {
     Bus(#[from] BusError),
     #[error("experiment: {0}")]
     Task(#[from] TaskError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
     #[error("experiment stopped before the run finished ({done} of {total} goals)")]
     Stopped { done: usize, total: u32 },
 }
@@ -119,18 +123,40 @@ pub async fn wait_for_services(bus: &Bus, timeout: Duration) -> Result<(), BusEr
     }
 }
 
+/// The experiment's state file: the records of the goals played so far. It needs only to
+/// survive the experiment's process, so saves do not wait for the disk.
+pub const STATE: StateFile = StateFile {
+    file: "experiment-state.postcard",
+    what: "experiment",
+    format: 1,
+    sync: false,
+};
+
+/// Goals a restarted plant or controller can get again.
+pub const GOAL_CACHE: usize = 4;
+/// Observations and truths a restarted experiment asks for: more than a goal's.
+const RESUME_HISTORY: u32 = 4096;
+/// Observations and truths a waiting experiment asks for again.
+const REASK_HISTORY: u32 = 256;
+
 /// Runs the experiment service: waits for the other services, plays every goal and returns
-/// the records. `progress` sees each record as its goal ends.
+/// the records. `progress` sees each record as its goal ends (and those a resumed run had).
+/// With `keep`, it saves the records at the end of every goal and, restarted on them, goes on
+/// from the goal under way. It asks the caches of observations and truth for what it missed
+/// when it starts and whenever nothing came for a while.
 pub async fn run<T: Task>(
     bus: Bus,
     mut exp: T,
+    keep: Option<Keep>,
     mut progress: impl FnMut(&T::Record),
     mut shutdown: Shutdown,
 ) -> Result<Vec<T::Record>, ExperimentError> {
     let keys = bus.keys().clone();
     let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
     let mut truth = bus.subscribe::<GroundTruth>(&keys.truth()).await?;
-    let goals = bus.publisher::<Goal>(&keys.goal()).await?;
+    let goals = bus
+        .cached_publisher::<Goal>(&keys.goal(), GOAL_CACHE)
+        .await?;
     let results = bus.publisher::<GoalResult>(&keys.result()).await?;
     let _alive = bus.alive().await?;
     wait_for_services(&bus, Duration::from_secs(30)).await?;
@@ -138,23 +164,50 @@ pub async fn run<T: Task>(
     if total == 0 {
         return Ok(Vec::new());
     }
-    let mut g = exp.start()?;
+    let saved = match &keep {
+        Some(k) => STATE.load_for::<Vec<T::Record>>(&k.dir, &k.id)?,
+        None => None,
+    };
+    let first = match saved {
+        Some(records) => {
+            records.iter().for_each(&mut progress);
+            tracing::info!(goals = records.len(), "experiment resumed from its state");
+            exp.resume(records)?
+        }
+        None => Some(exp.start()?),
+    };
+    let Some(mut g) = first else {
+        return Ok(exp.records().to_vec());
+    };
     g.header = bus.header();
     goals.put(&g).await?;
+    let mut reask = Reask::now();
+    let mut recent = RESUME_HISTORY;
     loop {
-        let p = tokio::select! {
+        let inputs = tokio::select! {
             _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records().len(), total }),
-            o = obs.recv() => match o {
-                Some(o) => exp.on_observation(o),
-                None => break,
-            },
-            t = truth.recv() => match t {
-                Some(t) => exp.on_truth(t),
-                None => break,
-            },
-        }?;
-        if let Progress::Ended(rec, next) = p {
+            o = obs.recv() => match o { Some(o) => vec![Seen::Observation(o)], None => break },
+            t = truth.recv() => match t { Some(t) => vec![Seen::Truth(t)], None => break },
+            _ = reask.due() => {
+                reask.asked();
+                let h = history(&bus, recent).await?;
+                recent = REASK_HISTORY;
+                h
+            }
+        };
+        for input in inputs {
+            let p = match input {
+                Seen::Observation(o) => exp.on_observation(o),
+                Seen::Truth(t) => exp.on_truth(t),
+            }?;
+            let Progress::Ended(rec, next) = p else {
+                continue;
+            };
+            reask.progressed();
             progress(&rec);
+            if let Some(k) = &keep {
+                STATE.save(&k.dir, &k.id, &exp.records())?;
+            }
             let mut result = exp.result(&rec);
             result.header = bus.header();
             results.put(&result).await?;
@@ -171,4 +224,28 @@ pub async fn run<T: Task>(
         done: exp.records().len(),
         total,
     })
+}
+
+/// What the experiment reads.
+enum Seen {
+    Observation(Observation),
+    Truth(GroundTruth),
+}
+
+/// The `recent` newest observations and truths of the caches, each stream in order.
+async fn history(bus: &Bus, recent: u32) -> Result<Vec<Seen>, BusError> {
+    let keys = bus.keys();
+    let mut os = bus
+        .history::<Observation>(&keys.observation(), Some(recent), Reask::TIMEOUT)
+        .await?;
+    os.sort_by_key(|o| (o.goal, o.frame));
+    let mut ts = bus
+        .history::<GroundTruth>(&keys.truth(), Some(recent), Reask::TIMEOUT)
+        .await?;
+    ts.sort_by_key(|t| (t.goal, t.step));
+    Ok(os
+        .into_iter()
+        .map(Seen::Observation)
+        .chain(ts.into_iter().map(Seen::Truth))
+        .collect())
 }

@@ -4,6 +4,7 @@
 //! and scores them ([`crate::reaching::ReachTask`], [`crate::landing::LandTask`]).
 
 use gannet_schema::{Goal, GoalResult, GroundTruth, Observation};
+use serde::{de::DeserializeOwned, Serialize};
 
 use crate::TaskError;
 
@@ -17,11 +18,14 @@ pub enum Progress<R> {
 
 /// A run of goals as the experiment service and the lockstep driver play it.
 pub trait Task {
-    type Record: Clone;
+    type Record: Clone + Serialize + DeserializeOwned;
     /// Goals in the run.
     fn total(&self) -> u32;
     /// The first goal.
     fn start(&mut self) -> Result<Goal, TaskError>;
+    /// Puts a new task where `records` (of this task's first goals, as it saved them) leave
+    /// it, and returns the goal then under way; none when the run is over.
+    fn resume(&mut self, records: Vec<Self::Record>) -> Result<Option<Goal>, TaskError>;
     fn on_observation(&mut self, o: Observation) -> Result<Progress<Self::Record>, TaskError>;
     fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<Self::Record>, TaskError>;
     /// What monitors see of a record, on the result key (header filled in by the caller).
@@ -42,7 +46,7 @@ pub trait Indexed {
 
 /// One setup's part of the experiment: its goals, and how one is scored.
 pub trait Part {
-    type Record: Clone + Indexed;
+    type Record: Clone + Indexed + Serialize + DeserializeOwned;
     type Scoring: Score<Self::Record>;
     /// Goal `index` and its scoring.
     fn goal(&mut self, index: u32) -> Result<(Goal, Self::Scoring), TaskError>;
@@ -96,6 +100,15 @@ impl<P: Part> Task for Experiment<P> {
     }
     fn start(&mut self) -> Result<Goal, TaskError> {
         self.goal(0)
+    }
+    fn resume(&mut self, records: Vec<P::Record>) -> Result<Option<Goal>, TaskError> {
+        // The goals before are made again, so that the part's makers are where they were.
+        let next = records.len() as u32;
+        for i in 0..next.min(self.goals) {
+            self.part.goal(i)?;
+        }
+        self.records = records;
+        (next < self.goals).then(|| self.goal(next)).transpose()
     }
     fn on_observation(&mut self, o: Observation) -> Result<Progress<P::Record>, TaskError> {
         let rec = self.scoring.as_mut().and_then(|s| s.on_observation(o));

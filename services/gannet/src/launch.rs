@@ -4,10 +4,12 @@
 //!
 //! A launch file (TOML) has `common`, arguments appended to every process whose `common` is
 //! not false, and `[[process]]` tables with `name` and `args` (a gannet command line). The
-//! process whose first argument is `experiment` ends the launch when it exits.
+//! process whose first argument is `experiment` ends the launch when it exits (not when it
+//! is killed: then it is restarted as the others are). Every process that keeps state is
+//! given a state directory in the run folder, so a restarted one resumes.
 
 use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -78,8 +80,24 @@ impl LaunchFile {
         Ok(f)
     }
 
-    /// The command line of every process, with the overrides applied.
-    pub fn command_lines(&self, a: &LaunchArgs) -> Vec<(String, Vec<String>, bool)> {
+    /// The run folder: `--out`, else the experiment's own `--out`, else a new one under
+    /// runs/.
+    pub fn run_folder(&self, a: &LaunchArgs) -> PathBuf {
+        let given = self.process.iter().find_map(|p| {
+            let i = p.args.iter().position(|x| x == "--out")?;
+            p.args.get(i + 1).map(PathBuf::from)
+        });
+        a.out
+            .clone()
+            .or(given)
+            .unwrap_or_else(crate::play::default_run_folder)
+    }
+
+    /// The command line of every process, with the overrides applied. The experiment writes
+    /// into `out`; the services that keep state (plant, learner, experiment) keep it in
+    /// `out/state/<process name>` unless their args name a `--state-dir`, so a process the
+    /// launch restarts resumes where it was.
+    pub fn command_lines(&self, a: &LaunchArgs, out: &Path) -> Vec<(String, Vec<String>, bool)> {
         self.process
             .iter()
             .map(|p| {
@@ -95,9 +113,12 @@ impl LaunchFile {
                     if let Some(g) = a.goals {
                         set_flag(&mut args, "--goals", g.to_string());
                     }
-                    if let Some(o) = &a.out {
-                        set_flag(&mut args, "--out", o.display().to_string());
-                    }
+                    set_flag(&mut args, "--out", out.display().to_string());
+                }
+                let keeps = ["plant", "learner", "experiment"].contains(&args[0].as_str());
+                if keeps && !args.iter().any(|x| x == "--state-dir") {
+                    let dir = out.join("state").join(&p.name);
+                    set_flag(&mut args, "--state-dir", dir.display().to_string());
                 }
                 (p.name.clone(), args, experiment)
             })
@@ -171,8 +192,15 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
             }
         });
     }
+    let out = file.run_folder(&a);
+    if out.join("state").exists() {
+        bail!(
+            "{} holds the state of an earlier launch; give another --out or move it away",
+            out.join("state").display()
+        );
+    }
     let mut procs = Vec::new();
-    for (i, (name, args, experiment)) in file.command_lines(&a).into_iter().enumerate() {
+    for (i, (name, args, experiment)) in file.command_lines(&a, &out).into_iter().enumerate() {
         if i == 1 {
             // Give the first process (the router, as a rule) a moment to listen.
             std::thread::sleep(Duration::from_millis(300));
@@ -198,7 +226,9 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
                 continue;
             }
             if let Some(status) = p.child.try_wait()? {
-                if p.experiment {
+                // The experiment's own exit ends the launch; killed by a signal, it is
+                // restarted like any other (and resumes from its state).
+                if p.experiment && status.code().is_some() {
                     result = Some(status);
                     break;
                 }
@@ -268,7 +298,7 @@ mod tests {
             goals: Some(7),
             out: Some("/tmp/x".into()),
         };
-        let lines = f.command_lines(&a);
+        let lines = f.command_lines(&a, &f.run_folder(&a));
         assert_eq!(lines.len(), 6);
         let (_, router, _) = &lines[0];
         assert!(!router.contains(&"--seed".to_string()));
@@ -280,5 +310,15 @@ mod tests {
             "{s}"
         );
         assert!(!s.contains("--goals 1200"));
+        assert!(s.contains("--state-dir /tmp/x/state/experiment"), "{s}");
+        for (name, args, _) in &lines[1..5] {
+            let keeps = ["plant", "learner"].contains(&name.as_str());
+            assert_eq!(
+                args.join(" ")
+                    .contains(&format!("--state-dir /tmp/x/state/{name}")),
+                keeps,
+                "{name}: {args:?}"
+            );
+        }
     }
 }

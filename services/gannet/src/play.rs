@@ -99,21 +99,32 @@ pub async fn over_zenoh<T: Task>(
         open("learner").await?,
         open("experiment").await?,
     );
-    let plant = tokio::spawn(gannet_plant::run(plant_bus, setup.plant(), stopped.clone()));
+    let (plant, stopped2) = (setup.plant(), stopped.clone());
+    let plant = tokio::spawn(async move {
+        gannet_plant::run(plant_bus, plant, None, stopped2)
+            .await
+            .map_err(anyhow::Error::from)
+    });
     let cache = setup.run.vision.observation_cache.get();
-    let vision = tokio::spawn(gannet_vision::run(vision_bus, cache, stopped.clone()));
-    let ctl = tokio::spawn(gannet_controller::run(
-        ctl_bus,
-        services.controller,
-        stopped.clone(),
-    ));
+    let stopped2 = stopped.clone();
+    let vision = tokio::spawn(async move {
+        gannet_vision::run(vision_bus, cache, stopped2)
+            .await
+            .map_err(anyhow::Error::from)
+    });
+    let (cfg, stopped2) = (services.controller, stopped.clone());
+    let ctl = tokio::spawn(async move {
+        gannet_controller::run(ctl_bus, cfg, stopped2)
+            .await
+            .map_err(anyhow::Error::from)
+    });
     let learner = tokio::spawn(gannet_learner::run(
         learner_bus,
         services.learner,
         services.state_dir,
         stopped.clone(),
     ));
-    let result = gannet_experiment::run(exp_bus, task, &mut progress, stopped.clone()).await;
+    let result = gannet_experiment::run(exp_bus, task, None, &mut progress, stopped.clone()).await;
     stop.fire();
     for (name, h) in [("plant", plant), ("vision", vision), ("controller", ctl)] {
         match tokio::time::timeout(Duration::from_secs(10), h).await {

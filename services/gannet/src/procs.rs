@@ -62,7 +62,15 @@ pub struct ServiceArgs {
 #[derive(Debug, Clone, clap::Subcommand)]
 pub enum ServiceCommand {
     /// Run the plant (the simulated arm and camera) in this process, until Ctrl-C.
-    Plant(ServiceArgs),
+    Plant {
+        #[command(flatten)]
+        args: ServiceArgs,
+        /// Where the plant keeps the arm's state and its place in the run (saved before
+        /// each goal and command it acts on), and resumes from: the simulated arm outlives
+        /// its driver, as a real one would.
+        #[arg(long, value_name = "DIR")]
+        state_dir: Option<PathBuf>,
+    },
     /// Run vision (frames to observations) in this process, until Ctrl-C.
     Vision(ServiceArgs),
     /// Run the controller (observations to commands) in this process, until Ctrl-C.
@@ -98,6 +106,10 @@ pub enum ServiceCommand {
         /// Run folder (default runs/<UTC date-time>/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Where the experiment keeps the records of the goals played (saved at the end of
+        /// each goal), and resumes from: restarted, it goes on from the goal under way.
+        #[arg(long, value_name = "DIR")]
+        state_dir: Option<PathBuf>,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -107,7 +119,7 @@ pub enum ServiceCommand {
 impl ServiceCommand {
     fn parts(&self) -> (&ServiceArgs, &'static str) {
         match self {
-            Self::Plant(a) => (a, "plant"),
+            Self::Plant { args, .. } => (args, "plant"),
             Self::Vision(a) => (a, "vision"),
             Self::Controller { args, .. } => (args, "controller"),
             Self::Learner { args, .. } => (args, "learner"),
@@ -176,7 +188,10 @@ pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
         .with_context(|| format!("opening the {name}'s Zenoh session"))?;
     let stop = ctrl_c();
     match cmd {
-        ServiceCommand::Plant(_) => gannet_plant::run(bus, setup.plant(), stop).await?,
+        ServiceCommand::Plant { state_dir, .. } => {
+            let keep = state_dir.map(|dir| setup.keep_plant(dir));
+            gannet_plant::run(bus, setup.plant(), keep, stop).await?
+        }
         ServiceCommand::Vision(_) => {
             gannet_vision::run(bus, run.vision.observation_cache.get(), stop).await?
         }
@@ -188,17 +203,33 @@ pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
             let cfg = setup.services(ControllerArg::Learned).learner;
             gannet_learner::run(bus, cfg, state_dir, stop).await?
         }
-        ServiceCommand::Experiment { out, quiet, .. } => {
+        ServiceCommand::Experiment {
+            out,
+            quiet,
+            state_dir,
+            ..
+        } => {
             let out = out.unwrap_or_else(default_run_folder);
             prepare_run_folder(&out)?;
-            experiment(bus, setup, &out, quiet, stop).await?
+            let keep = state_dir.map(|dir| gannet_experiment::Keep {
+                id: setup.identity(&format!("{:?}", setup.run)),
+                dir,
+            });
+            experiment(bus, setup, keep, &out, quiet, stop).await?
         }
     }
     Ok(())
 }
 
 /// The experiment service of either setup, and its report.
-async fn experiment(bus: Bus, setup: Setup, out: &Path, quiet: bool, stop: Shutdown) -> Result<()> {
+async fn experiment(
+    bus: Bus,
+    setup: Setup,
+    keep: Option<gannet_experiment::Keep>,
+    out: &Path,
+    quiet: bool,
+    stop: Shutdown,
+) -> Result<()> {
     let goals = setup.run.goals();
     let pb = bar(goals, quiet, "goals");
     let t0 = Instant::now();
@@ -209,14 +240,14 @@ async fn experiment(bus: Bus, setup: Setup, out: &Path, quiet: bool, stop: Shutd
             let mut s = setup.clone();
             s.land_noise = (level * unit.0, level * unit.1);
             let records =
-                gannet_experiment::run(bus, s.landing(goals), |_| pb.inc(1), stop).await?;
+                gannet_experiment::run(bus, s.landing(goals), keep, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();
             landing::finish(out, &s, level, records, t0.elapsed().as_secs_f64())
         }
         SetupArg::Reach => {
             let e = &setup.run.reach.experiment;
             let exp = setup.experiment(goals, e.rotate_camera_at, e.rotate_camera_deg);
-            let records = gannet_experiment::run(bus, exp, |_| pb.inc(1), stop).await?;
+            let records = gannet_experiment::run(bus, exp, keep, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();
             let wall_s = t0.elapsed().as_secs_f64();
             reaching::finish(out, &setup, "learned", records, None, wall_s)

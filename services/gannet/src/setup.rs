@@ -1,5 +1,7 @@
 //! From the run file and the robot description to the configuration of every service.
 
+use std::path::PathBuf;
+
 use anyhow::{Context, Result};
 
 use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
@@ -82,6 +84,20 @@ impl Setup {
                 _ => None,
             })
             .context("the plant grabbed no frame at the start of a goal")
+    }
+
+    /// The identity of a state this run's `service` keeps, shaped by `settings`.
+    pub fn identity(&self, settings: &str) -> gannet_store::Identity {
+        let setup = format!("{:?}", self.run.setup).to_lowercase();
+        gannet_store::Identity::new(&self.robot, &setup, self.seed, settings)
+    }
+
+    /// Where this run's plant keeps its state: the arm's, shaped by the robot and profile.
+    pub fn keep_plant(&self, dir: PathBuf) -> gannet_plant::Keep {
+        gannet_plant::Keep {
+            dir,
+            id: self.identity(&format!("{:?} {:?}", self.model.chain, self.profile)),
+        }
     }
 
     pub fn plant(&self) -> Plant {

@@ -53,6 +53,10 @@ pub enum LearnerError {
     State(String),
 }
 
+/// Weights a restarted controller can get again: enough for the lagged goals' and a landing
+/// goal's retrains within it.
+pub const WEIGHTS_CACHE: usize = 256;
+
 /// Runs the learner service until `shutdown` fires. With a state directory, resumes from it
 /// and saves to it after every retrain.
 pub async fn run(
@@ -72,7 +76,9 @@ pub async fn run(
     let mut obs = bus
         .subscribe_recovering::<Observation>(&keys.observation())
         .await?;
-    let out = bus.publisher::<Weights>(&keys.weights()).await?;
+    let out = bus
+        .cached_publisher::<Weights>(&keys.weights(), WEIGHTS_CACHE)
+        .await?;
     let latest = bus.latest::<Weights>(&keys.weights()).await?;
     let _alive = bus.alive().await?;
     let publish = |mut w: Weights| {
@@ -174,7 +180,7 @@ fn resume(
 /// a crash), in order, to be taken before the live stream; overlaps are dropped as replays.
 async fn backlog(bus: &Bus) -> Result<VecDeque<Observation>, LearnerError> {
     let mut h = bus
-        .history::<Observation>(&bus.keys().observation(), Duration::from_secs(10))
+        .history::<Observation>(&bus.keys().observation(), None, Duration::from_secs(10))
         .await?;
     h.sort_by_key(|o| (o.goal, o.frame));
     if !h.is_empty() {

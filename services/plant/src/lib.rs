@@ -8,339 +8,194 @@
 //! ground truth. Simulated time advances only when a command arrives, so a run is
 //! deterministic and as fast as the machine allows.
 //!
-//! Stream mode (Setup II): an [`CommandKind::Acceleration`] command is held over one control
-//! period (the camera's; the "tick" of the paper's figures), and the frame grabbed at its end
-//! is published with the joint state and the truth: every frame is one the controller acts
-//! on, while the arm moves. [`Plant`] is the logic, [`run`] the service.
+//! Stream mode (Setup II): an [`gannet_schema::CommandKind::Acceleration`] command is held
+//! over one control period (the camera's; the "tick" of the paper's figures), and the frame
+//! grabbed at its end is published with the joint state and the truth: every frame is one
+//! the controller acts on, while the arm moves.
+//!
+//! [`plant`] is the logic; [`run`] the service. Frames and truth go out through cached
+//! publishers, so a vision or experiment that restarts gets them again; with a state
+//! directory the plant saves where it is before it acts on each input and, restarted on it,
+//! acts on that input again (see [`plant`]).
 
-use gannet_bus::{Bus, BusError, Shutdown};
-use gannet_schema::{
-    CameraFrame, CommandKind, Goal, GroundTruth, Header, JointCommand, JointState,
+pub mod plant;
+
+pub use plant::{Input, Out, Plant, PlantError, PlantState, Refusal, REFUSALS};
+
+use gannet_bus::throttle::Throttle;
+use gannet_bus::{Bus, BusError, Publisher, Reask, Shutdown};
+use gannet_schema::{CameraFrame, Goal, GroundTruth, JointCommand, JointState};
+pub use gannet_store::Keep;
+use gannet_store::{StateFile, StoreError};
+
+/// The plant's state file; it needs only to survive the plant's process, so saves do not
+/// wait for the disk.
+pub const STATE: StateFile = StateFile {
+    file: "plant-state.postcard",
+    what: "plant",
+    format: 1,
+    sync: false,
 };
-use gannet_sim::{Frame, SimError, Simulator};
 
-/// What the plant publishes.
-#[derive(Debug, Clone)]
-pub enum Out {
-    Frame(CameraFrame),
-    State(JointState),
-    Truth(GroundTruth),
+/// Frames a restarted vision can get again: more than a move's (a move is cut off after
+/// `max_move_s`, 150 frames at the shipped profiles).
+pub const FRAME_CACHE: usize = 512;
+/// Truths a restarted experiment can get again: a whole goal's, in either setup.
+pub const TRUTH_CACHE: usize = 4096;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error("resuming the plant: {0}")]
+    Resume(#[from] gannet_sim::SimError),
 }
 
-#[derive(Debug)]
-pub struct Plant {
-    pub sim: Simulator,
-    goal: Option<u32>,
-    /// A landing goal's τd: its first frame's time plus its duration.
-    land_at_s: Option<f64>,
-    /// A landing goal's schedule of learning within it.
-    learn_every: u32,
-    /// The command kind the current goal's mode takes.
-    mode: CommandKind,
-    step: u32,
-    frame: u32,
-    /// Commands refused, by [`Refusal`].
-    pub refused: [u64; 3],
+struct Outs {
+    frames: Publisher<CameraFrame>,
+    states: Publisher<JointState>,
+    truths: Publisher<GroundTruth>,
 }
 
-impl Plant {
-    pub fn new(sim: Simulator) -> Self {
-        Self {
-            sim,
-            goal: None,
-            land_at_s: None,
-            learn_every: 0,
-            mode: CommandKind::DeltaPosition,
-            refused: [0; 3],
-            step: 0,
-            frame: 0,
-        }
-    }
-
-    /// Adds the frame to `out`, after the joint state and truth when `with_state` (the frames
-    /// the controller acts on).
-    fn publish(&mut self, f: Frame, with_state: bool, out: &mut Vec<Out>) {
-        let goal = self.goal.unwrap_or(0);
-        let h = Header::now(0);
-        if with_state {
-            out.push(Out::State(JointState {
-                header: h,
-                goal,
-                step: self.step,
-                sim_time_s: f.time_s,
-                position_rad: f.joints_rad.clone(),
-                velocity_rad_s: f.velocities_rad_s.clone(),
-            }));
-            if let Some(target) = self.sim.target() {
-                out.push(Out::Truth(GroundTruth {
-                    header: h,
-                    goal,
-                    step: self.step,
-                    sim_time_s: f.time_s,
-                    hand_in_world_m: f.hand_in_world_m,
-                    target,
-                    camera_tilt_rad: f.tilt_rad,
-                }));
-            }
-        }
-        out.push(Out::Frame(CameraFrame {
-            header: h,
-            goal,
-            step: self.step,
-            frame: self.frame,
-            settled: f.settled,
-            sim_time_s: f.time_s,
-            joints_rad: f.joints_rad,
-            width: self.sim.camera.width,
-            height: self.sim.camera.height,
-            bits: f.bits,
-            velocities_rad_s: f.velocities_rad_s,
-            accelerations_rad_s2: f.accelerations_rad_s2,
-            land_at_s: self.land_at_s,
-            learn_every: self.learn_every,
-        }));
-        self.frame += 1;
-    }
-
-    /// Sets up a goal's scene and grabs its first, settled frame. A goal without a scene (a
-    /// real robot's) starts where the arm is.
-    pub fn on_goal(&mut self, g: &Goal) -> Result<Vec<Out>, SimError> {
-        if let Some(s) = &g.scene {
-            self.sim.reset(s)?;
-        }
-        self.goal = Some(g.index);
-        self.step = 0;
-        self.frame = 0;
-        let mut out = Vec::new();
-        let f = self.sim.grab(true);
-        self.land_at_s = g.landing.map(|l| f.time_s + l.duration_s);
-        self.learn_every = g.landing.map_or(0, |l| l.learn_every);
-        self.mode = match g.landing {
-            Some(_) => CommandKind::Acceleration,
-            None => CommandKind::DeltaPosition,
-        };
-        self.publish(f, true, &mut out);
-        Ok(out)
-    }
-
-    /// Executes a command for the current goal's next step; anything else is stale and
-    /// ignored (`None`).
-    /// Executes `c` if it is the next command of the current goal, of the kind the goal's
-    /// mode takes (a move in step mode, an acceleration in stream mode), one value per hand
-    /// joint; refuses anything else, by reason, and counts it.
-    pub fn on_command(&mut self, c: &JointCommand) -> Result<Vec<Out>, Refusal> {
-        let refusal = if Some(c.goal) != self.goal || c.step != self.step + 1 {
-            Some(Refusal::NotNext)
-        } else if c.kind != self.mode {
-            Some(Refusal::WrongKind)
-        } else if c.values.len() != self.sim.model.hand.len() {
-            Some(Refusal::WrongLength)
-        } else {
-            None
-        };
-        if let Some(r) = refusal {
-            self.refused[r as usize] += 1;
-            return Err(r);
-        }
-        self.step = c.step;
-        let mut out = Vec::new();
-        match c.kind {
-            CommandKind::DeltaPosition => {
-                let mut frames = Vec::new();
-                self.sim.execute_delta(&c.values, |f| frames.push(f));
-                for f in frames {
-                    let settled = f.settled;
-                    self.publish(f, settled, &mut out);
-                }
-            }
-            CommandKind::Acceleration => {
-                let f = self.sim.execute_acceleration(&c.values);
-                self.publish(f, true, &mut out);
-            }
-        }
-        Ok(out)
-    }
-}
-
-/// Why the plant refused a command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Refusal {
-    /// Not the next step of the current goal (stale, repeated, or ahead).
-    NotNext = 0,
-    /// Not the kind the goal's mode takes.
-    WrongKind = 1,
-    /// Not one value per hand joint.
-    WrongLength = 2,
-}
-
-impl std::fmt::Display for Refusal {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::NotNext => "not the next step of the current goal",
-            Self::WrongKind => "not the command kind of the goal's mode",
-            Self::WrongLength => "not one value per hand joint",
-        })
-    }
-}
-
-/// Runs the plant service until `shutdown` fires.
-pub async fn run(bus: Bus, mut plant: Plant, mut shutdown: Shutdown) -> Result<(), BusError> {
+/// Runs the plant service until `shutdown` fires; with `keep`, resumes from its state and
+/// saves it before each input it acts on.
+pub async fn run(
+    bus: Bus,
+    plant: Plant,
+    keep: Option<Keep>,
+    mut shutdown: Shutdown,
+) -> Result<(), ServiceError> {
     let keys = bus.keys().clone();
+    let saved = match &keep {
+        Some(k) => STATE.load_for::<PlantState>(&k.dir, &k.id)?,
+        None => None,
+    };
+    let (plant, first) = match saved {
+        Some(s) => {
+            let (p, out) = Plant::resume(plant.sim, &s)?;
+            tracing::info!(at = ?p.at(), "plant resumed from its state; publishing its last input's frames again");
+            (p, out)
+        }
+        None => (plant, Vec::new()),
+    };
     let mut goals = bus.subscribe::<Goal>(&keys.goal()).await?;
     let mut cmds = bus.subscribe::<JointCommand>(&keys.command()).await?;
-    let frames = bus.publisher::<CameraFrame>(&keys.frame()).await?;
-    let states = bus.publisher::<JointState>(&keys.state()).await?;
-    let truths = bus.publisher::<GroundTruth>(&keys.truth()).await?;
+    let outs = Outs {
+        frames: bus
+            .cached_publisher::<CameraFrame>(&keys.frame(), FRAME_CACHE)
+            .await?,
+        states: bus.publisher::<JointState>(&keys.state()).await?,
+        truths: bus
+            .cached_publisher::<GroundTruth>(&keys.truth(), TRUTH_CACHE)
+            .await?,
+    };
     let _alive = bus.alive().await?;
-    let refusals = gannet_bus::throttle::Throttle::default();
+    publish(&bus, &outs, first).await?;
+    let mut svc = Service {
+        plant,
+        keep,
+        refusals: Throttle::default(),
+        save_errors: Throttle::default(),
+    };
+    let mut reask = Reask::now();
     loop {
-        let out = tokio::select! {
+        let inputs = tokio::select! {
             _ = shutdown.wait() => break,
-            g = goals.recv() => match g {
-                Some(g) => match plant.on_goal(&g) {
-                    Ok(o) => o,
-                    Err(e) => {
-                        tracing::error!(goal = g.index, "plant cannot set up the goal: {e}");
-                        continue;
-                    }
-                },
-                None => break,
-            },
-            c = cmds.recv() => match c {
-                Some(c) => match plant.on_command(&c) {
-                    Ok(o) => o,
-                    Err(why) => {
-                        if let Some(held) = refusals.check(std::time::Instant::now()) {
-                            tracing::warn!(goal = c.goal, step = c.step, refused = ?plant.refused, held_back = held, "plant refused a command: {why}");
-                        }
-                        continue;
-                    }
-                },
-                None => break,
-            },
+            g = goals.recv() => match g { Some(g) => vec![Input::Goal(g)], None => break },
+            c = cmds.recv() => match c { Some(c) => vec![Input::Command(c)], None => break },
+            _ = reask.due() => {
+                reask.asked();
+                let mut v: Vec<Input> = bus.history::<Goal>(&keys.goal(), Some(4), Reask::TIMEOUT).await?
+                    .into_iter().map(Input::Goal).collect();
+                v.extend(bus.history::<JointCommand>(&keys.command(), Some(4), Reask::TIMEOUT).await?
+                    .into_iter().map(Input::Command));
+                v.sort_by_key(order);
+                v
+            }
         };
-        // Truth and state first: they belong to the settled frame that ends the batch.
-        for o in &out {
-            match o {
-                Out::Truth(t) => {
-                    let mut t = t.clone();
-                    t.header = bus.header();
-                    truths.put(&t).await?;
-                }
-                Out::State(s) => {
-                    let mut s = s.clone();
-                    s.header = bus.header();
-                    states.put(&s).await?;
-                }
-                Out::Frame(_) => {}
+        for input in inputs {
+            let out = svc.on(input);
+            if !out.is_empty() {
+                reask.progressed();
             }
-        }
-        for o in out {
-            if let Out::Frame(mut f) = o {
-                f.header = bus.header();
-                frames.put(&f).await?;
-            }
+            publish(&bus, &outs, out).await?;
         }
     }
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use gannet_schema::{Disc, Scene, Tolerance, Xi};
-
-    fn plant_and_goal() -> (Plant, Goal) {
-        let (model, profile) =
-            gannet_sim::profile::load_robot(&gannet_sim::RobotSource::default(), None, &[])
-                .unwrap();
-        let sim = Simulator::new(model, &profile);
-        let mut start = vec![0.0; sim.model.chain.dof()];
-        for (&w, &s) in sim.model.wrist.iter().zip(&profile.start.wrist_seed_rad) {
-            start[w] = s;
-        }
-        let (q, _) = sim.model.pose_with_hand(&start, &[0.1, 0.6, 1.5]);
-        let goal = Goal {
-            header: Header::now(0),
-            index: 4,
-            desired: Xi {
-                x_px: 0.0,
-                y_px: 0.0,
-                area_px: 500.0,
-            },
-            tolerance: Tolerance {
-                centroid_px: 0.5,
-                area_frac: 0.01,
-            },
-            max_steps: 50,
-            scene: Some(Scene {
-                start_joints_rad: q,
-                target: Disc {
-                    centre_in_world_m: [0.6, 0.0, 0.0],
-                    radius_m: 0.02,
-                },
-                camera_rotation_rad: 0.0,
-                noise_centroid_px: 0.0,
-                noise_area_frac: 0.0,
-                noise_seed: 0,
-            }),
-            landing: None,
-        };
-        (Plant::new(sim), goal)
+/// Inputs in the order the plant takes them: a goal before its steps.
+fn order(i: &Input) -> (u32, u32) {
+    match i {
+        Input::Goal(g) => (g.index, 0),
+        Input::Command(c) => (c.goal, c.step),
     }
+}
 
-    #[test]
-    fn stream_commands_give_one_frame_a_period_with_state_and_truth() {
-        let (mut plant, mut goal) = plant_and_goal();
-        goal.landing = Some(gannet_schema::Landing {
-            duration_s: 2.0,
-            learn_every: 0,
-        });
-        plant.on_goal(&goal).unwrap();
-        let period = plant.sim.period_s;
-        let mut last_time = 0.0;
-        for step in 1..=3 {
-            let c = JointCommand {
-                header: Header::now(0),
-                goal: 4,
-                step,
-                kind: CommandKind::Acceleration,
-                values: vec![0.5, 0.0, 0.0],
-            };
-            let out = plant.on_command(&c).unwrap();
-            assert_eq!(out.len(), 3, "state, truth and one frame");
-            let Some(Out::Frame(f)) = out.last() else {
-                panic!("the frame comes last: {out:?}")
-            };
-            assert!(!f.settled, "the arm is moving");
-            assert_eq!((f.step, f.frame), (step, step));
-            assert!((f.sim_time_s - last_time - period).abs() < 1e-9 || step == 1);
-            last_time = f.sim_time_s;
-            let h = plant.sim.model.hand[0];
-            assert!(
-                (f.velocities_rad_s[h] - 0.5 * period * f64::from(step)).abs() < 0.02,
-                "θ̇ {} after {step} ticks at 0.5 rad/s²",
-                f.velocities_rad_s[h]
-            );
+struct Service {
+    plant: Plant,
+    keep: Option<Keep>,
+    refusals: Throttle,
+    save_errors: Throttle,
+}
+
+impl Service {
+    /// Admits, saves and acts on one input; what to publish.
+    fn on(&mut self, input: Input) -> Vec<Out> {
+        match self.plant.admit(&input) {
+            Ok(()) => {}
+            Err(Refusal::Stale) => return Vec::new(),
+            Err(why) => {
+                if let Some(held) = self.refusals.check(std::time::Instant::now()) {
+                    tracing::warn!(input = ?order(&input), at = ?self.plant.at(), refused = ?self.plant.refused, held_back = held, "plant refused an input: {why}");
+                }
+                return Vec::new();
+            }
         }
-        // A stale command (wrong step) is ignored.
-        let mut c = JointCommand {
-            header: Header::now(0),
-            goal: 4,
-            step: 9,
-            kind: CommandKind::Acceleration,
-            values: vec![0.0; 3],
-        };
-        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::NotNext);
-        // A move in stream mode, and a command for too few joints, are refused by name.
-        c.step = 4;
-        c.kind = CommandKind::DeltaPosition;
-        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::WrongKind);
-        c.kind = CommandKind::Acceleration;
-        c.values = vec![0.0; 2];
-        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::WrongLength);
-        assert_eq!(plant.refused, [1, 1, 1]);
-        c.values = vec![0.0; 3];
-        assert!(plant.on_command(&c).is_ok());
+        if let Some(k) = &self.keep {
+            if let Err(e) = STATE.save(&k.dir, &k.id, &self.plant.before(&input)) {
+                if let Some(held) = self.save_errors.check(std::time::Instant::now()) {
+                    tracing::error!(
+                        held_back = held,
+                        "plant cannot save its state (a restart would lose its place): {e}"
+                    );
+                }
+            }
+        }
+        match self.plant.act(&input) {
+            Ok(o) => o,
+            Err(e) => {
+                tracing::error!(input = ?order(&input), "plant cannot act on the input: {e}");
+                Vec::new()
+            }
+        }
     }
+}
+
+/// Publishes a batch: truth and state first (they belong to the settled frame that ends it).
+async fn publish(bus: &Bus, outs: &Outs, out: Vec<Out>) -> Result<(), BusError> {
+    for o in &out {
+        match o {
+            Out::Truth(t) => {
+                let mut t = t.clone();
+                t.header = bus.header();
+                outs.truths.put(&t).await?;
+            }
+            Out::State(s) => {
+                let mut s = s.clone();
+                s.header = bus.header();
+                outs.states.put(&s).await?;
+            }
+            Out::Frame(_) => {}
+        }
+    }
+    for o in out {
+        if let Out::Frame(mut f) = o {
+            f.header = bus.header();
+            outs.frames.put(&f).await?;
+        }
+    }
+    Ok(())
 }

@@ -75,6 +75,13 @@ pub enum StoreError {
     },
 }
 
+/// Where a service keeps its state, and whose it is.
+#[derive(Debug, Clone)]
+pub struct Keep {
+    pub dir: PathBuf,
+    pub id: Identity,
+}
+
 /// One service's state file: its name, the service it is for, and the layout version of
 /// the state it holds.
 #[derive(Debug, Clone, Copy)]

@@ -11,10 +11,42 @@ pub mod blob;
 
 pub use blob::{find_blob, observe, Blob};
 
-use gannet_bus::{Bus, BusError, Shutdown};
+use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{CameraFrame, Observation};
 
-/// Runs the vision service until `shutdown` fires or its input closes.
+/// Frames further ahead than this within a goal are no plant's.
+pub const MAX_FRAMES_AHEAD: u32 = 10_000;
+
+/// Which frames vision takes: each once, in order, the next goal's at most (the loop cannot
+/// run ahead of its vision). Vision keeps no state: a restarted one takes the first frame it
+/// gets, and what it republishes its readers drop as already taken.
+#[derive(Debug, Default)]
+pub struct Window {
+    last: Option<(u32, u32)>,
+    /// Frames refused as beyond the window.
+    pub refused: u64,
+}
+
+impl Window {
+    /// Whether to take frame `frame` of goal `goal` (moving the window if so).
+    pub fn take(&mut self, goal: u32, frame: u32) -> bool {
+        let ok = match self.last {
+            None => true,
+            Some(last) if (goal, frame) <= last => return false,
+            Some((g, f)) if goal == g => frame - f <= MAX_FRAMES_AHEAD,
+            Some((g, _)) => goal - g == 1 && frame <= MAX_FRAMES_AHEAD,
+        };
+        if ok {
+            self.last = Some((goal, frame));
+        } else {
+            self.refused += 1;
+        }
+        ok
+    }
+}
+
+/// Runs the vision service until `shutdown` fires or its input closes. It asks the plant's
+/// frame cache for what it missed when it starts and whenever no frame came for a while.
 pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), BusError> {
     let keys = bus.keys().clone();
     let mut frames = bus.subscribe::<CameraFrame>(&keys.frame()).await?;
@@ -22,15 +54,61 @@ pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), B
         .cached_publisher::<Observation>(&keys.observation(), cache)
         .await?;
     let _alive = bus.alive().await?;
+    let mut window = Window::default();
+    let mut reask = Reask::now();
+    let refusals = gannet_bus::throttle::Throttle::default();
     loop {
-        tokio::select! {
+        let batch = tokio::select! {
             _ = shutdown.wait() => break,
-            f = frames.recv() => {
-                let Some(frame) = f else { break };
+            f = frames.recv() => match f { Some(f) => vec![f], None => break },
+            _ = reask.due() => {
+                reask.asked();
+                let mut h = bus.history::<CameraFrame>(&keys.frame(), None, Reask::TIMEOUT).await?;
+                h.sort_by_key(|f| (f.goal, f.frame));
+                h
+            }
+        };
+        for frame in batch {
+            let before = window.refused;
+            if window.take(frame.goal, frame.frame) {
+                reask.progressed();
                 let obs = observe(&frame, bus.header());
                 out.put(&obs).await?;
+            } else if window.refused != before {
+                if let Some(held) = refusals.check(std::time::Instant::now()) {
+                    tracing::warn!(
+                        goal = frame.goal,
+                        frame = frame.frame,
+                        refused = window.refused,
+                        held_back = held,
+                        "vision refused a frame beyond the next goal or too far ahead"
+                    );
+                }
             }
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_are_taken_once_in_order_within_the_next_goal() {
+        let mut w = Window::default();
+        assert!(w.take(3, 7), "a fresh vision takes what comes first");
+        assert!(w.take(3, 8));
+        assert!(
+            !w.take(3, 8) && !w.take(3, 2) && !w.take(2, 50),
+            "taken or older"
+        );
+        assert!(w.take(3, 20), "frames lost on the way leave a gap");
+        assert!(!w.take(5, 0), "a goal beyond the next");
+        assert!(!w.take(3, 20 + MAX_FRAMES_AHEAD + 1));
+        assert!(!w.take(u32::MAX, 0));
+        assert_eq!(w.refused, 3);
+        assert!(w.take(4, 0));
+        assert_eq!(w.last, Some((4, 0)));
+    }
 }
