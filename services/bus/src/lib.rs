@@ -259,24 +259,47 @@ impl Bus {
         &self,
         key: &str,
     ) -> Result<Subscriber<M>, BusError> {
+        self.advanced(key, true).await
+    }
+
+    /// A subscriber of `M` on `key` that takes each [`Bus::cached_publisher`]'s messages in
+    /// order and recovers those it missed (a short disconnect, a router restart) from its
+    /// cache before it goes on; no history when it starts (a service that needs the past asks
+    /// for it, [`Bus::history`]). Messages that could not be recovered are counted
+    /// ([`Subscriber::missed`]) and logged.
+    pub async fn subscribe_ordered<M: Message + Send + 'static>(
+        &self,
+        key: &str,
+    ) -> Result<Subscriber<M>, BusError> {
+        self.advanced(key, false).await
+    }
+
+    async fn advanced<M: Message + Send + 'static>(
+        &self,
+        key: &str,
+        history: bool,
+    ) -> Result<Subscriber<M>, BusError> {
         let (tx, rx) = mpsc::unbounded_channel();
         let bad = Arc::new(Bad::default());
         let missed = Arc::new(AtomicU64::new(0));
         let (bad2, missed2) = (bad.clone(), missed.clone());
         let service = self.service;
-        let sub = self
+        let builder = self
             .session
             .declare_subscriber(key.to_string())
-            // History once, at the start. Not `detect_late_publishers`: in zenoh-ext 1.10 a
-            // publisher found that way has its live samples delivered before its history
-            // arrives, and the history is then dropped as old (seen as whole goals lost by a
-            // restarted learner, in about two runs of three of tests/faults.rs).
-            .history(HistoryConfig::default())
             .recovery(RecoveryConfig::default().heartbeat())
             .subscriber_detection()
-            .callback(move |sample| deliver(&tx, &bad2, service, &sample))
-            .await
-            .map_err(zerr)?;
+            .callback(move |sample| deliver(&tx, &bad2, service, &sample));
+        // History once, at the start. Not `detect_late_publishers`: in zenoh-ext 1.10 a
+        // publisher found that way has its live samples delivered before its history
+        // arrives, and the history is then dropped as old (seen as whole goals lost by a
+        // restarted learner, in about two runs of three of tests/faults.rs).
+        let sub = if history {
+            builder.history(HistoryConfig::default()).await
+        } else {
+            builder.await
+        }
+        .map_err(zerr)?;
         let ke = key.to_string();
         let listener = sub
             .sample_miss_listener()
@@ -418,6 +441,7 @@ impl Bus {
 /// restarted publisher or subscriber, a short disconnect, a router restart) comes back so; the
 /// service drops what it has already taken.
 #[derive(Debug)]
+#[allow(clippy::new_without_default)]
 pub struct Reask {
     next: tokio::time::Instant,
 }
@@ -430,10 +454,11 @@ impl Reask {
     /// How long one re-ask waits for replies.
     pub const TIMEOUT: std::time::Duration = std::time::Duration::from_millis(1000);
 
-    /// Due at once (a service asks when it starts).
-    pub fn now() -> Self {
+    /// Due after a quiet [`Reask::EVERY`] (a service asks once before its loop, so that
+    /// what it missed comes before the live messages waiting for it).
+    pub fn new() -> Self {
         Self {
-            next: tokio::time::Instant::now(),
+            next: tokio::time::Instant::now() + Self::EVERY,
         }
     }
     /// Resolves when it is time to ask.

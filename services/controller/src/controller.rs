@@ -206,13 +206,13 @@ impl Controller {
             if w.version == have {
                 return Ok(Vec::new()); // the same weights again (a query and a put crossed)
             }
-            if w.version < have {
+            if w.version < have && !self.fills_gap(&w) {
                 return Err(Rejected::Older {
                     have,
                     got: w.version,
                 });
             }
-            if w.version - have > MAX_VERSION_JUMP {
+            if w.version.saturating_sub(have) > MAX_VERSION_JUMP {
                 return Err(Rejected::FarAhead {
                     have,
                     got: w.version,
@@ -244,11 +244,12 @@ impl Controller {
                 w.step_limit_rad,
             )));
         }
-        self.newest_version = Some(w.version);
+        self.newest_version = self.newest_version.max(Some(w.version));
         self.epoch = Some(w.epoch);
         self.weights.insert(
             through(&w),
             Loaded {
+                version: w.version,
                 net,
                 step_limit: w.step_limit_rad.clone(),
                 setpoint_limit: w.setpoint_limit.clone(),
@@ -323,14 +324,42 @@ impl Controller {
             return Readiness::Go;
         }
         match self.needs(o) {
-            None => Readiness::Go,
-            Some(need) => {
-                if self.weights.keys().next_back().is_some_and(|k| *k >= need) {
-                    Readiness::Go
-                } else {
-                    Readiness::Wait
-                }
-            }
+            Some(need) if !self.covers(need) => Readiness::Wait,
+            _ => Readiness::Go,
+        }
+    }
+
+    /// Whether older weights `w` are ones lost on the way and asked for again: not held, and
+    /// between the versions held before and after where they were trained through.
+    fn fills_gap(&self, w: &Weights) -> bool {
+        use std::ops::Bound::{Excluded, Unbounded};
+        let at = through(w);
+        if self.weights.contains_key(&at) {
+            return false;
+        }
+        let before = self.weights.range(..at).next_back();
+        let after = self.weights.range((Excluded(at), Unbounded)).next();
+        before.is_none_or(|(_, b)| b.version < w.version)
+            && after.is_some_and(|(_, a)| a.version > w.version)
+    }
+
+    /// Whether the weights taken for `need` are surely those the learner made for it: held
+    /// for exactly `need`, or the newest held before it and the first held after it are
+    /// consecutive versions (a learner's versions go up by one, so none came between them).
+    /// Weights lost on the way (a router restart) leave a gap: the observation waits for
+    /// them (the controller asks the learner's cache again) rather than fly on older ones.
+    fn covers(&self, need: Through) -> bool {
+        use std::ops::Bound::{Excluded, Unbounded};
+        if self.weights.contains_key(&need) {
+            return true;
+        }
+        let Some((_, after)) = self.weights.range((Excluded(need), Unbounded)).next() else {
+            return false;
+        };
+        match self.weights.range(..need).next_back() {
+            Some((_, before)) => after.version == before.version + 1,
+            // Nothing held before: the learner's first weights, or ones long gone.
+            None => after.version <= 1,
         }
     }
 
@@ -691,6 +720,39 @@ mod tests {
         assert!(c.on_goal(goal(1_000_000_000)).is_empty());
         assert_eq!((c.refused_ahead, c.newest_goal()), (3, Some(1)));
         assert_eq!(c.on_observation(obs(1, 2)).len(), 1);
+    }
+
+    #[test]
+    fn weights_lost_on_the_way_are_waited_for_not_flown_around() {
+        let mut c = Controller::new(cfg());
+        let (n1, n2, n3) = (
+            Mlp::new(&[8, 4, 3], 1).unwrap(),
+            Mlp::new(&[8, 4, 3], 2).unwrap(),
+            Mlp::new(&[8, 4, 3], 3).unwrap(),
+        );
+        c.on_weights(weights(1, Some(0), Some(&n1))).unwrap();
+        // Version 2 (through goal 1) is lost; version 3 (through goal 2) comes.
+        c.on_weights(weights(3, Some(2), Some(&n3))).unwrap();
+        for g in 0..=3 {
+            c.on_goal(goal(g));
+        }
+        assert!(
+            c.on_observation(obs(3, 0)).is_empty(),
+            "goal 3 flies on goal 1's weights, not goal 0's"
+        );
+        assert_eq!(c.awaited(), Some((1, None)));
+        // Asked for again, they fill the gap (and older ones than that are still refused).
+        let cmds = c.on_weights(weights(2, Some(1), Some(&n2))).unwrap();
+        assert_eq!(cmds.len(), 1);
+        let o = obs(3, 0);
+        let mut want = n2.eval(&reach().input(&o.xi, &goal(3).desired, &o.joints_rad));
+        limit(&mut want, &[0.1; 3]);
+        assert_eq!(cmds[0].values, want);
+        assert_eq!(c.weights_version(), Some(3));
+        assert!(matches!(
+            c.on_weights(weights(2, Some(1), Some(&n2))),
+            Err(Rejected::Older { .. })
+        ));
     }
 
     #[test]

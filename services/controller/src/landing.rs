@@ -1,11 +1,12 @@
 //! Setup II's policy: every frame of a landing goal is flown by the [`Lander`]. A goal's
 //! first frame starts the lander on it, with the weights trained through goal k − lag; a
-//! goal learned within ([`Landing::learn_every`], which the goal brings), the lander keeps
-//! the network it has (without a learner, it takes the newest), and on each frame the
-//! learner retrains on it waits for, and takes, the weights trained through that frame.
+//! goal learned within ([`Landing::learn_every`], which the goal brings) starts on the
+//! network the goal before ended on, the newest trained within it (without a learner, on the
+//! newest), and on each frame the learner retrains on it waits for, and takes, the weights
+//! trained through that frame.
 
 use crate::lander::{Lander, LanderConfig};
-use crate::policy::{Loaded, Policy, Shape, Through};
+use crate::policy::{Loaded, Policy, Shape, Through, WHOLE};
 use gannet_schema::{Goal, JointCommand, Landing, Observation};
 
 #[derive(Debug)]
@@ -50,6 +51,12 @@ impl Policy for LandPolicy {
 
     fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Through> {
         if learned_within(goal) {
+            if o.frame == 0 {
+                // A goal learned within starts on the network the last one ended on: the
+                // newest trained within the goal before (named here, not left in the
+                // lander, so that a restarted controller starts the goal on it too).
+                return o.goal.checked_sub(1).map(|prev| Some((prev, WHOLE - 1)));
+            }
             return takes_weights(goal, o).then_some(Some((o.goal, o.frame)));
         }
         crate::policy::lagged(o, lag)
@@ -60,12 +67,12 @@ impl Policy for LandPolicy {
         goal: &Goal,
         o: &Observation,
         weights: Option<&Loaded>,
-        present: bool,
+        _present: bool,
     ) -> Option<JointCommand> {
         goal.landing.as_ref()?;
         let starts = self.lander.goal_index() != Some(o.goal);
         let within = learned_within(goal);
-        let take = (starts && (!within || !present)) || (within && takes_weights(goal, o));
+        let take = starts || (within && takes_weights(goal, o));
         if starts {
             self.lander.on_goal(goal.clone());
         }

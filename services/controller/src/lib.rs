@@ -45,9 +45,11 @@ const REASK_OBSERVATIONS: u32 = 256;
 /// goal from the start again, on the same weights) and whenever nothing came for a while.
 pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Result<(), BusError> {
     let keys = bus.keys().clone();
-    let mut goals = bus.subscribe::<Goal>(&keys.goal()).await?;
-    let mut weights = bus.subscribe::<Weights>(&keys.weights()).await?;
-    let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
+    let mut goals = bus.subscribe_ordered::<Goal>(&keys.goal()).await?;
+    let mut weights = bus.subscribe_ordered::<Weights>(&keys.weights()).await?;
+    let mut obs = bus
+        .subscribe_ordered::<Observation>(&keys.observation())
+        .await?;
     let out = bus
         .cached_publisher::<JointCommand>(&keys.command(), COMMAND_CACHE)
         .await?;
@@ -61,16 +63,25 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     // No learner seen yet: wait for one this long.
     let mut give_up = Some(tokio::time::Instant::now() + grace);
     let (refusals, weight_refusals) = (Throttle::default(), Throttle::default());
-    let mut reask = Reask::now();
-    let mut recent = RESUME_OBSERVATIONS;
+    let mut reask = Reask::new();
+    // What a restarted controller missed comes before the live messages waiting for it.
+    let mut cmds = recover(
+        &bus,
+        &mut ctl,
+        RESUME_OBSERVATIONS,
+        (&refusals, &weight_refusals),
+    )
+    .await?;
     loop {
-        let cmds = tokio::select! {
+        for mut c in cmds {
+            c.header = bus.header();
+            out.put(&c).await?;
+        }
+        cmds = tokio::select! {
             _ = shutdown.wait() => break,
             _ = reask.due() => {
                 reask.asked();
-                let cmds = recover(&bus, &mut ctl, recent, (&refusals, &weight_refusals)).await?;
-                recent = REASK_OBSERVATIONS;
-                cmds
+                recover(&bus, &mut ctl, REASK_OBSERVATIONS, (&refusals, &weight_refusals)).await?
             }
             g = goals.recv() => match g { Some(g) => ctl.on_goal(g), None => break },
             w = weights.recv() => match w {
@@ -116,10 +127,6 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
             (Some(a), Some((b, since))) if a == b => Some((b, since)),
             (a, _) => a.map(|a| (a, tokio::time::Instant::now())),
         };
-        for mut c in cmds {
-            c.header = bus.header();
-            out.put(&c).await?;
-        }
     }
     Ok(())
 }
@@ -144,7 +151,7 @@ fn observe(ctl: &mut Controller, o: Observation, refusals: &Throttle) -> Vec<Joi
 }
 
 /// What the caches hold that this controller has not taken: goals, weights (in version
-/// order, those newer than its newest) and the `recent` newest observations, in order.
+/// order) and the `recent` newest observations, in order.
 async fn recover(
     bus: &Bus,
     ctl: &mut Controller,
@@ -167,8 +174,16 @@ async fn recover(
         .await?;
     ws.sort_by_key(|w| w.version);
     for w in ws {
-        if ctl.weights_version().is_none_or(|v| w.version > v) {
-            cmds.extend(take_weights(ctl, w, weight_refusals));
+        // The cache holds the weights taken already: older ones are expected here, and only
+        // those lost on the way are taken.
+        match ctl.on_weights(w) {
+            Ok(c) => cmds.extend(c),
+            Err(Rejected::Older { .. }) => {}
+            Err(e) => {
+                if let Some(held) = weight_refusals.check(std::time::Instant::now()) {
+                    tracing::warn!(held_back = held, "controller refused cached weights: {e:?}");
+                }
+            }
         }
     }
     let mut os = bus

@@ -16,6 +16,8 @@ pub const WHOLE: u32 = u32::MAX;
 /// Weights the controller accepted.
 #[derive(Debug, Clone)]
 pub struct Loaded {
+    /// The learner's version of these weights.
+    pub version: u64,
     pub net: Option<Mlp>,
     pub step_limit: Vec<f64>,
     pub setpoint_limit: Vec<f64>,

@@ -74,6 +74,7 @@ impl Policy for ReachPolicy {
                 net: Some(net),
                 step_limit,
                 setpoint_limit,
+                ..
             }) => {
                 let setpoint = self.reach.toward(&o.xi, &goal.desired, setpoint_limit);
                 let input = self.reach.input(&o.xi, &setpoint, &o.joints_rad);

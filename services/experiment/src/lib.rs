@@ -152,8 +152,10 @@ pub async fn run<T: Task>(
     mut shutdown: Shutdown,
 ) -> Result<Vec<T::Record>, ExperimentError> {
     let keys = bus.keys().clone();
-    let mut obs = bus.subscribe::<Observation>(&keys.observation()).await?;
-    let mut truth = bus.subscribe::<GroundTruth>(&keys.truth()).await?;
+    let mut obs = bus
+        .subscribe_ordered::<Observation>(&keys.observation())
+        .await?;
+    let mut truth = bus.subscribe_ordered::<GroundTruth>(&keys.truth()).await?;
     let goals = bus
         .cached_publisher::<Goal>(&keys.goal(), GOAL_CACHE)
         .await?;
@@ -181,20 +183,10 @@ pub async fn run<T: Task>(
     };
     g.header = bus.header();
     goals.put(&g).await?;
-    let mut reask = Reask::now();
-    let mut recent = RESUME_HISTORY;
+    let mut reask = Reask::new();
+    // What a restarted experiment missed of its goal comes before the live messages.
+    let mut inputs = history(&bus, RESUME_HISTORY).await?;
     loop {
-        let inputs = tokio::select! {
-            _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records().len(), total }),
-            o = obs.recv() => match o { Some(o) => vec![Seen::Observation(o)], None => break },
-            t = truth.recv() => match t { Some(t) => vec![Seen::Truth(t)], None => break },
-            _ = reask.due() => {
-                reask.asked();
-                let h = history(&bus, recent).await?;
-                recent = REASK_HISTORY;
-                h
-            }
-        };
         for input in inputs {
             let p = match input {
                 Seen::Observation(o) => exp.on_observation(o),
@@ -219,6 +211,15 @@ pub async fn run<T: Task>(
                 None => return Ok(exp.records().to_vec()),
             }
         }
+        inputs = tokio::select! {
+            _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records().len(), total }),
+            o = obs.recv() => match o { Some(o) => vec![Seen::Observation(o)], None => break },
+            t = truth.recv() => match t { Some(t) => vec![Seen::Truth(t)], None => break },
+            _ = reask.due() => {
+                reask.asked();
+                history(&bus, REASK_HISTORY).await?
+            }
+        };
     }
     Err(ExperimentError::Stopped {
         done: exp.records().len(),

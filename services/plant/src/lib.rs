@@ -80,8 +80,10 @@ pub async fn run(
         }
         None => (plant, Vec::new()),
     };
-    let mut goals = bus.subscribe::<Goal>(&keys.goal()).await?;
-    let mut cmds = bus.subscribe::<JointCommand>(&keys.command()).await?;
+    let mut goals = bus.subscribe_ordered::<Goal>(&keys.goal()).await?;
+    let mut cmds = bus
+        .subscribe_ordered::<JointCommand>(&keys.command())
+        .await?;
     let outs = Outs {
         frames: bus
             .cached_publisher::<CameraFrame>(&keys.frame(), FRAME_CACHE)
@@ -99,22 +101,9 @@ pub async fn run(
         refusals: Throttle::default(),
         save_errors: Throttle::default(),
     };
-    let mut reask = Reask::now();
+    let mut reask = Reask::new();
+    let mut inputs = asked(&bus).await?;
     loop {
-        let inputs = tokio::select! {
-            _ = shutdown.wait() => break,
-            g = goals.recv() => match g { Some(g) => vec![Input::Goal(g)], None => break },
-            c = cmds.recv() => match c { Some(c) => vec![Input::Command(c)], None => break },
-            _ = reask.due() => {
-                reask.asked();
-                let mut v: Vec<Input> = bus.history::<Goal>(&keys.goal(), Some(4), Reask::TIMEOUT).await?
-                    .into_iter().map(Input::Goal).collect();
-                v.extend(bus.history::<JointCommand>(&keys.command(), Some(4), Reask::TIMEOUT).await?
-                    .into_iter().map(Input::Command));
-                v.sort_by_key(order);
-                v
-            }
-        };
         for input in inputs {
             let out = svc.on(input);
             if !out.is_empty() {
@@ -122,8 +111,36 @@ pub async fn run(
             }
             publish(&bus, &outs, out).await?;
         }
+        inputs = tokio::select! {
+            _ = shutdown.wait() => break,
+            g = goals.recv() => match g { Some(g) => vec![Input::Goal(g)], None => break },
+            c = cmds.recv() => match c { Some(c) => vec![Input::Command(c)], None => break },
+            _ = reask.due() => {
+                reask.asked();
+                asked(&bus).await?
+            }
+        };
     }
     Ok(())
+}
+
+/// The newest goals and commands of their caches, in the order the plant takes them.
+async fn asked(bus: &Bus) -> Result<Vec<Input>, BusError> {
+    let keys = bus.keys();
+    let mut v: Vec<Input> = bus
+        .history::<Goal>(&keys.goal(), Some(4), Reask::TIMEOUT)
+        .await?
+        .into_iter()
+        .map(Input::Goal)
+        .collect();
+    v.extend(
+        bus.history::<JointCommand>(&keys.command(), Some(4), Reask::TIMEOUT)
+            .await?
+            .into_iter()
+            .map(Input::Command),
+    );
+    v.sort_by_key(order);
+    Ok(v)
 }
 
 /// Inputs in the order the plant takes them: a goal before its steps.

@@ -49,25 +49,16 @@ impl Window {
 /// frame cache for what it missed when it starts and whenever no frame came for a while.
 pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), BusError> {
     let keys = bus.keys().clone();
-    let mut frames = bus.subscribe::<CameraFrame>(&keys.frame()).await?;
+    let mut frames = bus.subscribe_ordered::<CameraFrame>(&keys.frame()).await?;
     let out = bus
         .cached_publisher::<Observation>(&keys.observation(), cache)
         .await?;
     let _alive = bus.alive().await?;
     let mut window = Window::default();
-    let mut reask = Reask::now();
+    let mut reask = Reask::new();
     let refusals = gannet_bus::throttle::Throttle::default();
+    let mut batch = asked(&bus).await?;
     loop {
-        let batch = tokio::select! {
-            _ = shutdown.wait() => break,
-            f = frames.recv() => match f { Some(f) => vec![f], None => break },
-            _ = reask.due() => {
-                reask.asked();
-                let mut h = bus.history::<CameraFrame>(&keys.frame(), None, Reask::TIMEOUT).await?;
-                h.sort_by_key(|f| (f.goal, f.frame));
-                h
-            }
-        };
         for frame in batch {
             let before = window.refused;
             if window.take(frame.goal, frame.frame) {
@@ -86,8 +77,25 @@ pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), B
                 }
             }
         }
+        batch = tokio::select! {
+            _ = shutdown.wait() => break,
+            f = frames.recv() => match f { Some(f) => vec![f], None => break },
+            _ = reask.due() => {
+                reask.asked();
+                asked(&bus).await?
+            }
+        };
     }
     Ok(())
+}
+
+/// What the plant's frame cache holds, in order.
+async fn asked(bus: &Bus) -> Result<Vec<CameraFrame>, BusError> {
+    let mut h = bus
+        .history::<CameraFrame>(&bus.keys().frame(), None, Reask::TIMEOUT)
+        .await?;
+    h.sort_by_key(|f| (f.goal, f.frame));
+    Ok(h)
 }
 
 #[cfg(test)]

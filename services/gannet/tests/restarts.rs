@@ -1,0 +1,250 @@
+//! Every service restartable with the same results. In `gannet launch` of the shipped local
+//! deployments (moved to a free port), one process is SIGKILLed at a random goal; the launch
+//! restarts it, the run finishes by itself, and its records equal, bit for bit, those of the
+//! undisturbed run of the same seed (played in lockstep here, which the bus equals).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use common::{root, wait, Kill};
+use gannet_bus::{free_port, Bus, ZenohOptions};
+use gannet_schema::{GoalResult, JointCommand};
+
+/// When the victim is killed once its goal is under way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum When {
+    /// As the goal's first result-free moment comes: its goal just went out.
+    GoalStart,
+    /// Right as a command of the goal is seen: the plant is executing it, between the
+    /// command and its frames.
+    MidStep,
+}
+
+/// A goal in `lo..hi`, different from run to run (printed, so a failure can be replayed).
+fn random_goal(lo: u32, hi: u32) -> u32 {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos();
+    lo + (nanos ^ std::process::id()) % (hi - lo)
+}
+
+/// The child of `parent` that runs `gannet <service> …`.
+fn child_running(parent: u32, service: &str) -> Option<u32> {
+    for e in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+            continue;
+        };
+        // pid (comm) state ppid …; comm may hold spaces, so read after the last ')'.
+        let ppid = stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().nth(1))
+            .and_then(|p| p.parse::<u32>().ok());
+        if ppid != Some(parent) {
+            continue;
+        }
+        let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+        let args: Vec<&[u8]> = cmd.split(|&b| b == 0).collect();
+        if args.get(1) == Some(&service.as_bytes()) {
+            return Some(pid);
+        }
+    }
+    None
+}
+
+/// The shipped launch file `name`, moved from its port to `port`, written into `dir`.
+fn launch_file(name: &str, port: u16, dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(root().join("deploy").join(name)).unwrap();
+    let moved = text
+        .replace("tcp/127.0.0.1:7447", &format!("tcp/127.0.0.1:{port}"))
+        .replace("tcp/127.0.0.1:7448", &format!("tcp/127.0.0.1:{port}"));
+    assert_ne!(moved, text, "{name} names its router's endpoint");
+    let p = dir.join(name);
+    std::fs::write(&p, moved).unwrap();
+    p
+}
+
+/// Runs `file` (a shipped launch file) for `goals` goals of `seed`, kills `victim` once goal
+/// `at` is under way, and returns the report's records and the run folder.
+async fn killed(
+    file: &str,
+    seed: u64,
+    goals: u32,
+    victim: &str,
+    at: u32,
+    when: When,
+) -> (serde_json::Value, PathBuf) {
+    let port = free_port().unwrap();
+    let dir = std::env::temp_dir().join(format!(
+        "gannet-restart-{}-{victim}-{when:?}-{}",
+        file.trim_end_matches(".toml"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (out, log) = (dir.join("run"), dir.join("launch.log"));
+    let launch_toml = launch_file(file, port, &dir);
+    let logf = std::fs::File::create(&log).unwrap();
+    let mut launch = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(["launch", launch_toml.to_str().unwrap(), "--seed"])
+        .arg(seed.to_string())
+        .arg("--goals")
+        .arg(goals.to_string())
+        .arg("--out")
+        .arg(&out)
+        .current_dir(root())
+        .stdout(Stdio::from(logf.try_clone().unwrap()))
+        .stderr(Stdio::from(logf))
+        .spawn()
+        .unwrap()]);
+    let launch_pid = launch.0[0].id();
+    eprintln!(
+        "{file}: killing {victim} ({when:?}) at goal {at} of {goals}, seed {seed}; log {log:?}"
+    );
+
+    // Watch the results (and commands) like a monitor.
+    let me = Bus::open(&ZenohOptions::loopback_client(port), "oscar6", "monitor")
+        .await
+        .unwrap();
+    let keys = me.keys().clone();
+    let mut results = me.subscribe::<GoalResult>(&keys.result()).await.unwrap();
+    let mut cmds = me.subscribe::<JointCommand>(&keys.command()).await.unwrap();
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(300);
+    let mut killed = false;
+    while !killed {
+        tokio::select! {
+            r = results.recv() => {
+                let r = r.unwrap();
+                if r.index + 1 == at && when == When::GoalStart {
+                    killed = kill(launch_pid, victim);
+                }
+            }
+            c = cmds.recv() => {
+                let c = c.unwrap();
+                if c.goal >= at && when == When::MidStep {
+                    killed = kill(launch_pid, victim);
+                }
+            }
+            _ = tokio::time::sleep_until(deadline) => {
+                panic!("goal {at} never came; log:\n{}", std::fs::read_to_string(&log).unwrap_or_default())
+            }
+        }
+    }
+    let status = wait(&mut launch.0[0], Duration::from_secs(300), "the launch");
+    let text = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(
+        status.success(),
+        "the launch failed ({status}); log:\n{text}"
+    );
+    assert!(
+        text.contains(&format!("[launch] {victim} exited (signal: 9")),
+        "{victim} was killed and restarted; log:\n{text}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    (report["goals"].clone(), dir)
+}
+
+/// Kills the launch's child that runs `service`; whether there was one.
+fn kill(launch: u32, service: &str) -> bool {
+    let Some(pid) = child_running(launch, service) else {
+        return false;
+    };
+    Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status()
+        .unwrap()
+        .success()
+}
+
+async fn reach(victim: &str, seed: u64, when: When) -> PathBuf {
+    const GOALS: u32 = 60;
+    let at = random_goal(5, 50);
+    let (got, dir) = killed("local.toml", seed, GOALS, victim, at, when).await;
+    let want = serde_json::to_value(common::reach_lockstep(seed, GOALS)).unwrap();
+    assert!(
+        got == want,
+        "Setup I, {victim} killed at goal {at}: the records differ from the undisturbed run's ({dir:?})"
+    );
+    dir
+}
+
+async fn land(victim: &str, seed: u64, when: When) {
+    const GOALS: u32 = 16;
+    let at = random_goal(3, 13);
+    let (got, dir) = killed("land.toml", seed, GOALS, victim, at, when).await;
+    let want = serde_json::to_value(common::land_lockstep(seed, GOALS)).unwrap();
+    assert!(
+        got == want,
+        "Setup II, {victim} killed at goal {at}: the records differ from the undisturbed run's ({dir:?})"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_plant_resumes_the_arm_where_it_was() {
+    let dir = reach("plant", 2, When::GoalStart).await;
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_plant_killed_between_a_command_and_its_frames_acts_on_it_again() {
+    let dir = reach("plant", 3, When::MidStep).await;
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_vision_takes_the_frames_it_missed_from_the_plant() {
+    let dir = reach("vision", 4, When::MidStep).await;
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_controller_takes_its_goal_from_the_start_on_the_same_weights() {
+    let dir = reach("controller", 5, When::MidStep).await;
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_learner_resumes_from_its_state() {
+    let dir = reach("learner", 6, When::GoalStart).await;
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_experiment_goes_on_from_the_goal_under_way() {
+    let dir = reach("experiment", 7, When::MidStep).await;
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_killed_router_loses_nothing() {
+    let dir = reach("router", 8, When::MidStep).await;
+    let (_, s) = gannet_learner::store::load(&dir.join("run/state/learner"))
+        .unwrap()
+        .unwrap();
+    assert_eq!(
+        (s.missed_frames, s.missed_goals),
+        (0, 0),
+        "the learner lost nothing across the router's restart"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_landing_survives_a_killed_plant() {
+    land("plant", 1, When::MidStep).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_landing_survives_a_killed_controller() {
+    land("controller", 2, When::MidStep).await;
+}
