@@ -20,8 +20,9 @@ use gannet_schema::{GoalResult, JointCommand};
 enum When {
     /// As the goal's first result-free moment comes: its goal just went out.
     GoalStart,
-    /// Right as a command of the goal is seen: the plant is executing it, between the
-    /// command and its frames.
+    /// Right as a command of the goal (or a later one), its second step or later, is seen:
+    /// the plant is executing it, between the command and its frames, with the arm away from
+    /// where the goal put it.
     MidStep,
 }
 
@@ -129,7 +130,7 @@ async fn killed(
             }
             c = cmds.recv() => {
                 let c = c.unwrap();
-                if c.goal >= at && when == When::MidStep {
+                if c.goal >= at && c.step >= 2 && when == When::MidStep {
                     killed = kill(launch_pid, victim);
                 }
             }
