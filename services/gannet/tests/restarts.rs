@@ -124,7 +124,7 @@ async fn killed(
         tokio::select! {
             r = results.recv() => {
                 let r = r.unwrap();
-                if r.index + 1 == at && when == When::GoalStart {
+                if r.index + 1 >= at && when == When::GoalStart {
                     killed = kill(launch_pid, victim);
                 }
             }
