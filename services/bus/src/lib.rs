@@ -441,9 +441,14 @@ impl Bus {
 /// restarted publisher or subscriber, a short disconnect, a router restart) comes back so; the
 /// service drops what it has already taken.
 #[derive(Debug)]
-#[allow(clippy::new_without_default)]
 pub struct Reask {
     next: tokio::time::Instant,
+}
+
+impl Default for Reask {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl Reask {

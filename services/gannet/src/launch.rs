@@ -49,7 +49,8 @@ pub struct LaunchArgs {
     /// Overrides the experiment's number of goals.
     #[arg(long)]
     pub goals: Option<u32>,
-    /// Overrides the experiment's run folder.
+    /// The run folder: the experiment's report, and the state of the processes that keep
+    /// one under state/ (default: the experiment's --out, else runs/<UTC date-time>/).
     #[arg(long)]
     pub out: Option<PathBuf>,
 }

@@ -404,7 +404,10 @@ mod tests {
         assert!(plant.on_goal(&old).is_ok());
     }
 
-    fn frames(out: &[Out]) -> Vec<(u32, u32, f64, Vec<f64>, Vec<u8>)> {
+    /// A frame's step, index, time, joints and image.
+    type Grabbed = (u32, u32, f64, Vec<f64>, Vec<u8>);
+
+    fn frames(out: &[Out]) -> Vec<Grabbed> {
         out.iter()
             .filter_map(|o| match o {
                 Out::Frame(f) => Some((
