@@ -379,8 +379,8 @@ impl Bus {
         Ok(decode_replies(key, replies).await)
     }
 
-    /// Watches the liveliness token `key` (for instance `Keys::alive("learner")`): `true`
-    /// when it appears (or already exists), `false` when it goes.
+    /// Watches the liveliness token `key` (for instance `Keys::alive("learner")`, or a
+    /// wildcard): `true` when it appears (or already exists), `false` when it goes.
     pub async fn presence(&self, key: &str) -> Result<Presence, BusError> {
         let (tx, rx) = mpsc::unbounded_channel();
         let sub = self
@@ -389,7 +389,8 @@ impl Bus {
             .declare_subscriber(key.to_string())
             .history(true)
             .callback(move |sample| {
-                let _ = tx.send(sample.kind() == zenoh::sample::SampleKind::Put);
+                let put = sample.kind() == zenoh::sample::SampleKind::Put;
+                let _ = tx.send((sample.key_expr().as_str().to_string(), put));
             })
             .await
             .map_err(zerr)?;
@@ -496,7 +497,13 @@ async fn decode_replies<M: Message>(
                 Ok(m) => out.push(m),
                 Err(e) => tracing::warn!(key, "dropped a reply: {e}"),
             },
-            Err(e) => tracing::warn!(key, "query error: {:?}", e.payload().to_bytes()),
+            // A cache that does not answer in time (its service stopped): the waiter asks
+            // again, and says so once it gives up.
+            Err(e) => tracing::debug!(
+                key,
+                "query error: {}",
+                String::from_utf8_lossy(&e.payload().to_bytes())
+            ),
         }
     }
     out
@@ -638,13 +645,17 @@ impl<M> Subscriber<M> {
 /// Appearances (`true`) and departures (`false`) of a liveliness token, see [`Bus::presence`].
 #[derive(Debug)]
 pub struct Presence {
-    rx: mpsc::UnboundedReceiver<bool>,
+    rx: mpsc::UnboundedReceiver<(String, bool)>,
     _sub: zenoh::pubsub::Subscriber<()>,
 }
 
 impl Presence {
     /// The next change; `None` when the session closed.
     pub async fn recv(&mut self) -> Option<bool> {
+        self.rx.recv().await.map(|(_, p)| p)
+    }
+    /// The next change with the token's key (for a wildcard, e.g. `gannet/<robot>/alive/*`).
+    pub async fn recv_keyed(&mut self) -> Option<(String, bool)> {
         self.rx.recv().await
     }
 }

@@ -10,6 +10,7 @@
 //! - [`landing`]: Setup II's part: landing goals and their score at τd.
 //! - [`land_report`]: Setup II's report, Fig. 11 and the noise sweep's Fig. 12.
 //! - [`report`]: headline figures, the summary table, and the run folder.
+//! - [`stall`]: who the loop waits on when it stops.
 //! - [`run`]: the service.
 
 pub mod land_report;
@@ -18,6 +19,7 @@ pub mod reaching;
 pub mod report;
 pub mod scene;
 pub mod score;
+pub mod stall;
 pub mod task;
 
 pub use land_report::{LandReport, NoiseLevel, NoiseReport};
@@ -32,7 +34,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use gannet_bus::{Bus, BusError, Reask, Shutdown};
-use gannet_schema::{Goal, GoalResult, GroundTruth, Observation, SERVICES};
+use gannet_schema::{Goal, GoalResult, GroundTruth, JointCommand, Observation, SERVICES};
 pub use gannet_store::Keep;
 use gannet_store::{StateFile, StoreError};
 
@@ -139,34 +141,59 @@ const RESUME_HISTORY: u32 = 4096;
 /// Observations and truths a waiting experiment asks for again.
 const REASK_HISTORY: u32 = 256;
 
+/// How the experiment service runs, beyond its task.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Where it keeps its records, and resumes from.
+    pub keep: Option<Keep>,
+    /// No progress (no new observation or truth) for this long ends the run as stalled.
+    pub stall_timeout: Duration,
+}
+
+/// What a run played: the records, and why it stopped early if it stalled.
+#[derive(Debug)]
+pub struct Played<R> {
+    pub records: Vec<R>,
+    /// Who the loop was waiting on when it stalled.
+    pub stalled: Option<String>,
+}
+
 /// Runs the experiment service: waits for the other services, plays every goal and returns
 /// the records. `progress` sees each record as its goal ends (and those a resumed run had).
-/// With `keep`, it saves the records at the end of every goal and, restarted on them, goes on
-/// from the goal under way. It asks the caches of observations and truth for what it missed
-/// when it starts and whenever nothing came for a while.
+/// With a state directory, it saves the records at the end of every goal and, restarted on
+/// them, goes on from the goal under way. It asks the caches of observations and truth for
+/// what it missed when it starts and whenever nothing came for a while; when nothing comes
+/// for the stall timeout, it stops and says who the loop waits on.
 pub async fn run<T: Task>(
     bus: Bus,
     mut exp: T,
-    keep: Option<Keep>,
+    opts: Options,
     mut progress: impl FnMut(&T::Record),
     mut shutdown: Shutdown,
-) -> Result<Vec<T::Record>, ExperimentError> {
+) -> Result<Played<T::Record>, ExperimentError> {
     let keys = bus.keys().clone();
     let mut obs = bus
         .subscribe_ordered::<Observation>(&keys.observation())
         .await?;
     let mut truth = bus.subscribe_ordered::<GroundTruth>(&keys.truth()).await?;
+    let mut cmds = bus.subscribe::<JointCommand>(&keys.command()).await?;
+    let mut alive = bus
+        .presence(&format!("gannet/{}/alive/*", keys.robot()))
+        .await?;
     let goals = bus
         .cached_publisher::<Goal>(&keys.goal(), GOAL_CACHE)
         .await?;
     let results = bus.publisher::<GoalResult>(&keys.result()).await?;
     let _alive = bus.alive().await?;
     wait_for_services(&bus, Duration::from_secs(30)).await?;
-    let total = exp.total();
-    if total == 0 {
-        return Ok(Vec::new());
+    let played = |exp: &T, stalled| Played {
+        records: exp.records().to_vec(),
+        stalled,
+    };
+    if exp.total() == 0 {
+        return Ok(played(&exp, None));
     }
-    let saved = match &keep {
+    let saved = match &opts.keep {
         Some(k) => STATE.load_for::<Vec<T::Record>>(&k.dir, &k.id)?,
         None => None,
     };
@@ -179,11 +206,14 @@ pub async fn run<T: Task>(
         None => Some(exp.start()?),
     };
     let Some(mut g) = first else {
-        return Ok(exp.records().to_vec());
+        return Ok(played(&exp, None));
     };
+    let mut under_way = g.index;
     g.header = bus.header();
     goals.put(&g).await?;
     let mut reask = Reask::new();
+    let mut watch = stall::Watch::default();
+    let mut stall_at = tokio::time::Instant::now() + opts.stall_timeout;
     // What a restarted experiment missed of its goal comes before the live messages.
     let mut inputs = history(&bus, RESUME_HISTORY).await?;
     loop {
@@ -197,7 +227,7 @@ pub async fn run<T: Task>(
             };
             reask.progressed();
             progress(&rec);
-            if let Some(k) = &keep {
+            if let Some(k) = &opts.keep {
                 STATE.save(&k.dir, &k.id, &exp.records())?;
             }
             let mut result = exp.result(&rec);
@@ -205,25 +235,56 @@ pub async fn run<T: Task>(
             results.put(&result).await?;
             match next {
                 Some(mut g) => {
+                    under_way = g.index;
                     g.header = bus.header();
                     goals.put(&g).await?;
                 }
-                None => return Ok(exp.records().to_vec()),
+                None => return Ok(played(&exp, None)),
             }
         }
         inputs = tokio::select! {
-            _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records().len(), total }),
-            o = obs.recv() => match o { Some(o) => vec![Seen::Observation(o)], None => break },
-            t = truth.recv() => match t { Some(t) => vec![Seen::Truth(t)], None => break },
+            _ = shutdown.wait() => return Err(ExperimentError::Stopped { done: exp.records().len(), total: exp.total() }),
+            o = obs.recv() => match o {
+                Some(o) => {
+                    watch.on_observation(&o);
+                    stall_at = tokio::time::Instant::now() + opts.stall_timeout;
+                    vec![Seen::Observation(o)]
+                }
+                None => break,
+            },
+            t = truth.recv() => match t {
+                Some(t) => {
+                    watch.on_truth(&t);
+                    stall_at = tokio::time::Instant::now() + opts.stall_timeout;
+                    vec![Seen::Truth(t)]
+                }
+                None => break,
+            },
+            c = cmds.recv() => match c { Some(c) => { watch.on_command(&c); Vec::new() } None => break },
+            a = alive.recv_keyed() => match a {
+                Some((key, up)) => {
+                    watch.on_alive(key.rsplit('/').next().unwrap_or(""), up);
+                    Vec::new()
+                }
+                None => break,
+            },
             _ = reask.due() => {
                 reask.asked();
                 history(&bus, REASK_HISTORY).await?
+            }
+            _ = tokio::time::sleep_until(stall_at) => {
+                let why = format!(
+                    "the loop made no progress for {:.0} s: {}",
+                    opts.stall_timeout.as_secs_f64(),
+                    watch.waiting_on(&keys, under_way)
+                );
+                return Ok(played(&exp, Some(why)));
             }
         };
     }
     Err(ExperimentError::Stopped {
         done: exp.records().len(),
-        total,
+        total: exp.total(),
     })
 }
 

@@ -53,6 +53,14 @@ checked!(
     /// A number above zero, infinity allowed (a patience that never runs out).
     Patience(f64, "f64"), |v| v > 0.0, "a number of seconds above zero (inf: for ever)"
 );
+impl Patience {
+    /// As a duration; infinity (for ever) is about ten years, a deadline that far off can
+    /// still be computed.
+    pub fn duration(self) -> std::time::Duration {
+        std::time::Duration::from_secs_f64(self.get().min(3.0e8))
+    }
+}
+
 checked!(
     /// A number in (0, 1].
     Fraction(f64, "f64"), |v| v > 0.0 && v <= 1.0, "a number in (0, 1]"
@@ -107,6 +115,8 @@ mod tests {
         assert!(e.contains("x = nan"), "{e}");
         assert!(Fraction::new(1.0).is_ok() && Fraction::new(1.5).is_err());
         assert!(Patience::new(f64::INFINITY).is_ok() && Patience::new(0.0).is_err());
+        let forever = Patience::new(f64::INFINITY).unwrap().duration();
+        assert!(tokio::time::Instant::now().checked_add(forever).is_some());
         assert!(NonNegative::new(0.0).is_ok() && NonNegative::new(f64::NAN).is_err());
     }
 }

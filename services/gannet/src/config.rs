@@ -72,6 +72,10 @@ pub struct RunFile {
     /// Goals to play; by default 1200 reaching, 200 landing.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub goals: Option<Count>,
+    /// Seconds without progress (no new observation or truth) after which the experiment
+    /// stops, says who the loop waits on, writes the report of the goals played and exits
+    /// non-zero ("inf": never).
+    pub stall_timeout_s: Patience,
     pub robot: RobotSection,
     pub controller: ControllerSection,
     pub learner: LearnerSection,
@@ -86,6 +90,7 @@ impl Default for RunFile {
             setup: SetupArg::Reach,
             seed: 1,
             goals: None,
+            stall_timeout_s: Patience::new(60.0).unwrap_or_else(|_| unreachable!()),
             robot: RobotSection::default(),
             controller: ControllerSection::default(),
             learner: LearnerSection::default(),

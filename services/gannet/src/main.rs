@@ -54,8 +54,13 @@ enum ConfigCommand {
 fn main() -> anyhow::Result<()> {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+                // A service that asks a stopped one's cache again (each second, see
+                // `Reask`) times out; zenoh warns of each such query, gannet says once.
+                tracing_subscriber::EnvFilter::new(
+                    "warn,zenoh::net::routing::dispatcher::queries=error",
+                )
+            }),
         )
         .with_writer(std::io::stderr)
         .init();

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
@@ -124,7 +124,11 @@ pub async fn over_zenoh<T: Task>(
         services.state_dir,
         stopped.clone(),
     ));
-    let result = gannet_experiment::run(exp_bus, task, None, &mut progress, stopped.clone()).await;
+    let opts = gannet_experiment::Options {
+        keep: None,
+        stall_timeout: setup.run.stall_timeout_s.duration(),
+    };
+    let result = gannet_experiment::run(exp_bus, task, opts, &mut progress, stopped.clone()).await;
     stop.fire();
     for (name, h) in [("plant", plant), ("vision", vision), ("controller", ctl)] {
         match tokio::time::timeout(Duration::from_secs(10), h).await {
@@ -141,7 +145,11 @@ pub async fn over_zenoh<T: Task>(
         _ => {}
     }
     router.close().await.ok();
-    Ok(result?)
+    let played = result?;
+    match played.stalled {
+        Some(why) => bail!("{why} ({} goals played)", played.records.len()),
+        None => Ok(played.records),
+    }
 }
 
 /// Creates the run folder, refusing one that holds a report already.

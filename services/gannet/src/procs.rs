@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{anyhow, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 
 use gannet_bus::{shutdown, Bus, Shutdown, ZenohOptions};
 
@@ -233,25 +233,39 @@ async fn experiment(
     let goals = setup.run.goals();
     let pb = bar(goals, quiet, "goals");
     let t0 = Instant::now();
-    match setup.run.setup {
+    let opts = gannet_experiment::Options {
+        keep,
+        stall_timeout: setup.run.stall_timeout_s.duration(),
+    };
+    let stalled = match setup.run.setup {
         SetupArg::Land => {
             let unit = quantisation_unit(&setup, UNIT_SAMPLES)?;
             let level = setup.run.land.experiment.noise_level.get();
             let mut s = setup.clone();
             s.land_noise = (level * unit.0, level * unit.1);
-            let records =
-                gannet_experiment::run(bus, s.landing(goals), keep, |_| pb.inc(1), stop).await?;
+            let played =
+                gannet_experiment::run(bus, s.landing(goals), opts, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();
-            landing::finish(out, &s, level, records, t0.elapsed().as_secs_f64())
+            let wall_s = t0.elapsed().as_secs_f64();
+            landing::finish(out, &s, level, played.records, wall_s)?;
+            played.stalled
         }
         SetupArg::Reach => {
             let e = &setup.run.reach.experiment;
             let exp = setup.experiment(goals, e.rotate_camera_at, e.rotate_camera_deg);
-            let records = gannet_experiment::run(bus, exp, keep, |_| pb.inc(1), stop).await?;
+            let played = gannet_experiment::run(bus, exp, opts, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();
             let wall_s = t0.elapsed().as_secs_f64();
-            reaching::finish(out, &setup, "learned", records, None, wall_s)
+            reaching::finish(out, &setup, "learned", played.records, None, wall_s)?;
+            played.stalled
         }
+    };
+    match stalled {
+        Some(why) => bail!(
+            "{why}; the report of the goals played is in {}",
+            out.display()
+        ),
+        None => Ok(()),
     }
 }
 

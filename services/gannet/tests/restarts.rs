@@ -63,10 +63,16 @@ fn child_running(parent: u32, service: &str) -> Option<u32> {
 
 /// The shipped launch file `name`, moved from its port to `port`, written into `dir`.
 fn launch_file(name: &str, port: u16, dir: &Path) -> PathBuf {
+    launch_file_with(name, port, dir, "")
+}
+
+/// The same, with `extra` (quoted arguments, comma first) appended to its `common`.
+fn launch_file_with(name: &str, port: u16, dir: &Path, extra: &str) -> PathBuf {
     let text = std::fs::read_to_string(root().join("deploy").join(name)).unwrap();
     let moved = text
         .replace("tcp/127.0.0.1:7447", &format!("tcp/127.0.0.1:{port}"))
-        .replace("tcp/127.0.0.1:7448", &format!("tcp/127.0.0.1:{port}"));
+        .replace("tcp/127.0.0.1:7448", &format!("tcp/127.0.0.1:{port}"))
+        .replace(r#""--seed", "1""#, &format!(r#""--seed", "1"{extra}"#));
     assert_ne!(moved, text, "{name} names its router's endpoint");
     let p = dir.join(name);
     std::fs::write(&p, moved).unwrap();
@@ -248,4 +254,73 @@ async fn a_landing_survives_a_killed_plant() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_landing_survives_a_killed_controller() {
     land("controller", 2, When::MidStep).await;
+}
+
+/// Sends `signal` to the launch's child that runs `service`, if it runs.
+fn signal(launch: u32, service: &str, signal: &str) -> bool {
+    child_running(launch, service).is_some_and(|pid| {
+        Command::new("kill")
+            .args([signal, &pid.to_string()])
+            .status()
+            .is_ok_and(|s| s.success())
+    })
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stalled_loop_names_its_waiter_writes_the_goals_played_and_fails() {
+    let port = free_port().unwrap();
+    let dir = std::env::temp_dir().join(format!("gannet-stall-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (out, log) = (dir.join("run"), dir.join("launch.log"));
+    let file = launch_file_with(
+        "local.toml",
+        port,
+        &dir,
+        r#", "--set", "stall_timeout_s=3""#,
+    );
+    let logf = std::fs::File::create(&log).unwrap();
+    let mut launch = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(["launch", file.to_str().unwrap(), "--goals", "60", "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .stdout(Stdio::from(logf.try_clone().unwrap()))
+        .stderr(Stdio::from(logf))
+        .spawn()
+        .unwrap()]);
+    let pid = launch.0[0].id();
+    let me = Bus::open(&ZenohOptions::loopback_client(port), "oscar6", "monitor")
+        .await
+        .unwrap();
+    let mut results = me
+        .subscribe::<GoalResult>(&me.keys().result())
+        .await
+        .unwrap();
+    // The controller freezes (alive, token held, but silent) once goal 10 is under way.
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(120);
+    loop {
+        tokio::select! {
+            r = results.recv() => if r.unwrap().index >= 9 { break },
+            _ = tokio::time::sleep_until(deadline) => panic!("goal 10 never came"),
+        }
+    }
+    assert!(signal(pid, "controller", "-STOP"));
+    let status = wait(&mut launch.0[0], Duration::from_secs(120), "the launch");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(!status.success(), "a stalled run fails; log:\n{text}");
+    assert!(
+        text.contains(
+            "no progress for 3 s: waiting on the controller (gannet/oscar6/controller/command)"
+        ),
+        "the waiter, its key and goal are named; log:\n{text}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let played = report["goals"].as_array().unwrap().len();
+    assert!(
+        (10..60).contains(&played),
+        "the goals played are reported: {played}"
+    );
+    drop(launch);
+    std::fs::remove_dir_all(dir).ok();
 }
