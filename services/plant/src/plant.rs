@@ -75,10 +75,14 @@ pub enum Refusal {
     WrongLength = 2,
     /// A goal or step already acted on (a replay, after a restart or a re-ask).
     Stale = 3,
+    /// A value not finite, or beyond what the joint can do in one command: a move further
+    /// than its velocity limit covers in the longest move (`max_move_s`), an acceleration
+    /// above what takes it from rest to that limit in one period.
+    Envelope = 4,
 }
 
 /// How many kinds of [`Refusal`] there are.
-pub const REFUSALS: usize = 4;
+pub const REFUSALS: usize = 5;
 
 impl std::fmt::Display for Refusal {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -87,6 +91,7 @@ impl std::fmt::Display for Refusal {
             Self::WrongKind => "not the command kind of the goal's mode",
             Self::WrongLength => "not one value per hand joint",
             Self::Stale => "already acted on",
+            Self::Envelope => "a value not finite or beyond what the joint can do in one command",
         })
     }
 }
@@ -150,11 +155,28 @@ impl Plant {
                     Some(Refusal::WrongKind)
                 } else if c.values.len() != self.sim.model.hand.len() {
                     Some(Refusal::WrongLength)
+                } else if !self.within_envelope(c) {
+                    Some(Refusal::Envelope)
                 } else {
                     None
                 }
             }
         }
+    }
+
+    /// Whether every value of `c` (one per hand joint, of the goal's kind) is finite and
+    /// within what its joint can do in one command. (Positions are kept within the joint
+    /// limits by the simulator whatever the command.)
+    fn within_envelope(&self, c: &JointCommand) -> bool {
+        let joints = &self.sim.model.chain.joints;
+        self.sim.model.hand.iter().zip(&c.values).all(|(&h, &v)| {
+            let speed = joints[h].velocity_limit;
+            let max = match c.kind {
+                CommandKind::DeltaPosition => speed * self.sim.settle.max_move_s,
+                CommandKind::Acceleration => speed / self.sim.period_s,
+            };
+            v.is_finite() && v.abs() <= max
+        })
     }
 
     /// What to save before acting on the admitted `input`.
@@ -383,7 +405,7 @@ mod tests {
         c.kind = CommandKind::Acceleration;
         c.values = vec![0.0; 2];
         assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::WrongLength);
-        assert_eq!(plant.refused, [1, 1, 1, 0]);
+        assert_eq!(plant.refused, [1, 1, 1, 0, 0]);
         c.values = vec![0.0; 3];
         assert!(plant.on_command(&c).is_ok());
         // The same command again, an older goal, or a goal beyond the next.
@@ -399,9 +421,26 @@ mod tests {
             plant.on_goal(&old),
             Err(PlantError::Refused(Refusal::NotNext))
         ));
-        assert_eq!(plant.refused, [2, 1, 1, 2]);
+        assert_eq!(plant.refused, [2, 1, 1, 2, 0]);
         old.index = 5;
         assert!(plant.on_goal(&old).is_ok());
+        // The envelope: a NaN, a move no joint makes in one command, an acceleration that
+        // would take it past its speed limit within one period.
+        let mut c = JointCommand {
+            header: Header::now(0),
+            goal: 5,
+            step: 1,
+            kind: CommandKind::Acceleration,
+            values: vec![f64::NAN, 0.0, 0.0],
+        };
+        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::Envelope);
+        let h = plant.sim.model.hand[1];
+        let speed = plant.sim.model.chain.joints[h].velocity_limit;
+        c.values = vec![0.0, 1.01 * speed / plant.sim.period_s, 0.0];
+        assert_eq!(plant.on_command(&c).unwrap_err(), Refusal::Envelope);
+        assert_eq!(plant.refused[Refusal::Envelope as usize], 2);
+        c.values = vec![0.0, 0.99 * speed / plant.sim.period_s, 0.0];
+        assert!(plant.on_command(&c).is_ok());
     }
 
     /// A frame's step, index, time, joints and image.
@@ -456,6 +495,8 @@ mod tests {
             b.on_command(&cmd(3, 0.02)).unwrap(),
         );
         assert_eq!(frames(&na), frames(&nb));
+        // A move further than any joint goes in one command is refused.
+        assert_eq!(b.on_command(&cmd(4, 1e3)).unwrap_err(), Refusal::Envelope);
         // Its place came back too: the step it did is stale to it.
         assert_eq!(b.on_command(&cmd(3, 0.02)).unwrap_err(), Refusal::Stale);
     }
