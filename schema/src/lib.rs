@@ -43,3 +43,8 @@ pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message}
 ///   `learn_every`, and so do [`CameraFrame`] and [`Observation`].
 /// - 6: [`Weights`] end with `epoch`, the learner incarnation that made them.
 pub const SCHEMA_VERSION: u16 = 6;
+
+/// Frames a message may lie ahead of the last one of its goal a reader took (a goal has tens
+/// to hundreds of frames, and a reader that missed some skips them): further than this is no
+/// plant's, and is refused.
+pub const MAX_FRAMES_AHEAD: u32 = 10_000;

@@ -11,7 +11,7 @@ use crate::oracle::OraclePolicy;
 use crate::policy::{Loaded, Policy, Shape, Through, WHOLE};
 use crate::reaching::ReachPolicy;
 use gannet_neural::Mlp;
-use gannet_schema::{Goal, JointCommand, Observation, Weights};
+use gannet_schema::{Goal, JointCommand, Observation, Weights, MAX_FRAMES_AHEAD};
 
 /// Which setup's policy commands, with its configuration.
 #[derive(Debug, Clone)]
@@ -93,8 +93,9 @@ pub struct Controller {
     newest_version: Option<u64>,
     /// Wait for the weights of goal k − lag (a learner is there to make them).
     wait_for_learner: bool,
-    /// Goals beyond the next, and observations whose goal lies beyond the next one (no loop
-    /// runs that far ahead of its goals): counted, never queued.
+    /// Goals beyond the next, and observations whose goal lies beyond the next one or whose
+    /// frame lies more than `MAX_FRAMES_AHEAD` past the last taken (no loop runs that far
+    /// ahead): counted, never queued.
     pub refused_ahead: u64,
     /// Commands that were not finite and were sent as holding still instead.
     pub held_still: u64,
@@ -278,7 +279,11 @@ impl Controller {
             return Vec::new();
         }
         let newest = self.newest_goal();
-        if newest.is_some_and(|g| o.goal > g.saturating_add(1)) {
+        let frame_ahead = match self.last_taken {
+            Some((g, f)) if g == o.goal => o.frame - f > MAX_FRAMES_AHEAD,
+            _ => o.frame > MAX_FRAMES_AHEAD,
+        };
+        if frame_ahead || newest.is_some_and(|g| o.goal > g.saturating_add(1)) {
             self.refused_ahead += 1;
             return Vec::new();
         }
@@ -719,6 +724,11 @@ mod tests {
         assert_eq!(c.stale, 4);
         assert!(c.on_goal(goal(1_000_000_000)).is_empty());
         assert_eq!((c.refused_ahead, c.newest_goal()), (3, Some(1)));
+        // A frame of the goal far ahead of the last taken would leave every later one stale.
+        let mut far = obs(1, 3);
+        far.frame = 20 + MAX_FRAMES_AHEAD + 1;
+        assert!(c.on_observation(far).is_empty());
+        assert_eq!(c.refused_ahead, 4);
         assert_eq!(c.on_observation(obs(1, 2)).len(), 1);
     }
 

@@ -75,9 +75,7 @@ pub enum Mismatch {
 /// after a long absence skips many goals, but no loop runs this far ahead of it.
 pub const MAX_GOALS_AHEAD: u32 = 100_000;
 
-/// Frames an observation may lie ahead of the last one of its goal taken in (a goal has tens
-/// of frames).
-pub const MAX_FRAMES_AHEAD: u32 = 10_000;
+pub use gannet_schema::MAX_FRAMES_AHEAD;
 
 /// The goal whose observations are coming in.
 #[derive(Debug)]

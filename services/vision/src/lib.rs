@@ -14,8 +14,7 @@ pub use blob::{find_blob, observe, Blob};
 use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{CameraFrame, Observation};
 
-/// Frames further ahead than this within a goal are no plant's.
-pub const MAX_FRAMES_AHEAD: u32 = 10_000;
+use gannet_schema::MAX_FRAMES_AHEAD;
 
 /// Which frames vision takes: each once, in order, the next goal's at most (the loop cannot
 /// run ahead of its vision). Vision keeps no state: a restarted one takes the first frame it
