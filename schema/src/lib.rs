@@ -42,7 +42,8 @@ pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message}
 /// - 5: the schedule of learning within a landing goal travels with it: [`Landing`] ends with
 ///   `learn_every`, and so do [`CameraFrame`] and [`Observation`].
 /// - 6: [`Weights`] end with `epoch`, the learner incarnation that made them.
-pub const SCHEMA_VERSION: u16 = 6;
+/// - 7: [`JointState`] ends with `refused`, what the plant has refused by reason.
+pub const SCHEMA_VERSION: u16 = 7;
 
 /// Frames a message may lie ahead of the last one of its goal a reader took (a goal has tens
 /// to hundreds of frames, and a reader that missed some skips them): further than this is no

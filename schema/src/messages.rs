@@ -183,6 +183,27 @@ pub struct JointState {
     pub sim_time_s: f64,
     pub position_rad: Vec<f64>,
     pub velocity_rad_s: Vec<f64>,
+    /// What the plant has refused so far (replays of what it did are not counted).
+    pub refused: Refused,
+}
+
+/// Inputs a plant refused, by reason, since it started (or since the state it resumed).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Refused {
+    /// Not the next goal, nor the next step of the current goal.
+    pub not_next: u64,
+    /// A command not of the kind the goal's mode takes.
+    pub wrong_kind: u64,
+    /// A command without one value per hand joint.
+    pub wrong_length: u64,
+    /// A value not finite, or beyond what the joint can do in one command.
+    pub envelope: u64,
+}
+
+impl Refused {
+    pub fn total(&self) -> u64 {
+        self.not_next + self.wrong_kind + self.wrong_length + self.envelope
+    }
 }
 
 /// plant → vision: one binary camera image.

@@ -28,6 +28,9 @@ pub struct LandReport {
     pub first_goal_below_1mm: Option<u32>,
     pub wall_s: f64,
     pub goals: Vec<LandRecord>,
+    /// What the plant refused (a run over the bus; none in lockstep).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_refused: Option<gannet_schema::Refused>,
 }
 
 /// The first goal (1-based) from which every later goal lands within `tol_m`.

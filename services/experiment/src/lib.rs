@@ -34,7 +34,9 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use gannet_bus::{Bus, BusError, Reask, Shutdown};
-use gannet_schema::{Goal, GoalResult, GroundTruth, JointCommand, Observation, SERVICES};
+use gannet_schema::{
+    Goal, GoalResult, GroundTruth, JointCommand, JointState, Observation, Refused, SERVICES,
+};
 pub use gannet_store::Keep;
 use gannet_store::{StateFile, StoreError};
 
@@ -156,6 +158,8 @@ pub struct Played<R> {
     pub records: Vec<R>,
     /// Who the loop was waiting on when it stalled.
     pub stalled: Option<String>,
+    /// What the plant said it refused, last.
+    pub plant_refused: Option<Refused>,
 }
 
 /// Runs the experiment service: waits for the other services, plays every goal and returns
@@ -180,18 +184,21 @@ pub async fn run<T: Task>(
     let mut alive = bus
         .presence(&format!("gannet/{}/alive/*", keys.robot()))
         .await?;
+    let mut states = bus.subscribe::<JointState>(&keys.state()).await?;
+    let mut refused = None;
     let goals = bus
         .cached_publisher::<Goal>(&keys.goal(), GOAL_CACHE)
         .await?;
     let results = bus.publisher::<GoalResult>(&keys.result()).await?;
     let _alive = bus.alive().await?;
     wait_for_services(&bus, Duration::from_secs(30)).await?;
-    let played = |exp: &T, stalled| Played {
+    let played = |exp: &T, stalled, plant_refused| Played {
         records: exp.records().to_vec(),
         stalled,
+        plant_refused,
     };
     if exp.total() == 0 {
-        return Ok(played(&exp, None));
+        return Ok(played(&exp, None, refused));
     }
     let saved = match &opts.keep {
         Some(k) => STATE.load_for::<Vec<T::Record>>(&k.dir, &k.id)?,
@@ -206,7 +213,7 @@ pub async fn run<T: Task>(
         None => Some(exp.start()?),
     };
     let Some(mut g) = first else {
-        return Ok(played(&exp, None));
+        return Ok(played(&exp, None, refused));
     };
     let mut under_way = g.index;
     g.header = bus.header();
@@ -239,7 +246,7 @@ pub async fn run<T: Task>(
                     g.header = bus.header();
                     goals.put(&g).await?;
                 }
-                None => return Ok(played(&exp, None)),
+                None => return Ok(played(&exp, None, refused)),
             }
         }
         inputs = tokio::select! {
@@ -261,6 +268,7 @@ pub async fn run<T: Task>(
                 None => break,
             },
             c = cmds.recv() => match c { Some(c) => { watch.on_command(&c); Vec::new() } None => break },
+            s = states.recv() => match s { Some(s) => { refused = Some(s.refused); Vec::new() } None => break },
             a = alive.recv_keyed() => match a {
                 Some((key, up)) => {
                     watch.on_alive(key.rsplit('/').next().unwrap_or(""), up);
@@ -278,7 +286,7 @@ pub async fn run<T: Task>(
                     opts.stall_timeout.as_secs_f64(),
                     watch.waiting_on(&keys, under_way)
                 );
-                return Ok(played(&exp, Some(why)));
+                return Ok(played(&exp, Some(why), refused));
             }
         };
     }

@@ -52,6 +52,10 @@ pub struct Report {
     pub goals: Vec<GoalRecord>,
     pub figures: Figures,
     pub oracle: Option<Floor>,
+    /// What the plant refused (a run over the bus; none in lockstep, where nothing else
+    /// reaches it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_refused: Option<gannet_schema::Refused>,
     pub timing: Timing,
 }
 

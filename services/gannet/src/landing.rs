@@ -75,7 +75,7 @@ pub async fn up(how: &How, setup: &Setup, sweep: Option<&str>, out: &Path) -> Re
     let Some(sweep) = sweep else {
         let level = setup.run.land.experiment.noise_level.get();
         let (records, wall_s) = run_level(how, setup, level, unit).await?;
-        return finish(out, setup, level, records, wall_s);
+        return finish(out, setup, level, records, wall_s, None);
     };
     let mut levels = Vec::new();
     for l in sweep {
@@ -124,6 +124,7 @@ pub fn finish(
     noise_level: f64,
     records: Vec<LandRecord>,
     wall_s: f64,
+    plant_refused: Option<gannet_schema::Refused>,
 ) -> Result<()> {
     let report = LandReport {
         setup: "land".into(),
@@ -136,9 +137,11 @@ pub fn finish(
         first_goal_below_1mm: first_below(&records, 1e-3),
         wall_s,
         goals: records,
+        plant_refused,
     };
     write_land_run(out, &report)?;
     println!("{}", table(&report.goals, 10));
+    crate::reaching::print_refused(plant_refused);
     match report.first_goal_below_1mm {
         Some(g) => println!("the first goal within 1 mm at τd is goal {g}"),
         None => println!("no goal lands within 1 mm at τd"),

@@ -247,7 +247,7 @@ async fn experiment(
                 gannet_experiment::run(bus, s.landing(goals), opts, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();
             let wall_s = t0.elapsed().as_secs_f64();
-            landing::finish(out, &s, level, played.records, wall_s)?;
+            landing::finish(out, &s, level, played.records, wall_s, played.plant_refused)?;
             played.stalled
         }
         SetupArg::Reach => {
@@ -256,7 +256,16 @@ async fn experiment(
             let played = gannet_experiment::run(bus, exp, opts, |_| pb.inc(1), stop).await?;
             pb.finish_and_clear();
             let wall_s = t0.elapsed().as_secs_f64();
-            reaching::finish(out, &setup, "learned", played.records, None, wall_s)?;
+            let refused = played.plant_refused;
+            reaching::finish(
+                out,
+                &setup,
+                "learned",
+                played.records,
+                None,
+                wall_s,
+                refused,
+            )?;
             played.stalled
         }
     };

@@ -1,6 +1,7 @@
 //! A Setup I run (reaching): the learned controller's goals, the oracle's floor beside them,
 //! report.json, goals.csv, fig8.svg and the summary table.
 
+use gannet_schema::Refused;
 use std::path::Path;
 
 use anyhow::Result;
@@ -81,7 +82,7 @@ pub async fn up(how: &How, setup: &Setup, out: &Path) -> Result<()> {
         ControllerArg::Oracle => floor(&records),
         ControllerArg::Learned => None,
     };
-    finish(out, setup, label(which), records, oracle, wall_s)
+    finish(out, setup, label(which), records, oracle, wall_s, None)
 }
 
 /// Builds the report of a run, writes the run folder and prints the summary.
@@ -92,6 +93,7 @@ pub fn finish(
     records: Vec<GoalRecord>,
     oracle: Option<Floor>,
     wall_s: f64,
+    plant_refused: Option<Refused>,
 ) -> Result<()> {
     let steps: u64 = records.iter().map(|r| u64::from(r.steps)).sum();
     let frames: u64 = records.iter().map(|r| u64::from(r.frames)).sum();
@@ -106,6 +108,7 @@ pub fn finish(
         figures: figures(&records, setup.spec.max_steps),
         goals: records,
         oracle,
+        plant_refused,
         timing: Timing {
             wall_s,
             steps,
@@ -115,6 +118,7 @@ pub fn finish(
     };
     write_run_folder(out, &report)?;
     println!("{}", summary_table(&report, 100));
+    print_refused(plant_refused);
     let f = &report.figures;
     if let Some(e) = f.mean_error_701_800_m {
         println!(
@@ -142,4 +146,19 @@ pub fn finish(
         out.display()
     );
     Ok(())
+}
+
+/// Says what the plant refused, when it refused anything.
+pub fn print_refused(r: Option<Refused>) {
+    if let Some(r) = r.filter(|r| r.total() > 0) {
+        println!(
+            "the plant refused {} commands or goals: {} not the next, {} of the wrong kind, \
+             {} of the wrong length, {} beyond its envelope",
+            r.total(),
+            r.not_next,
+            r.wrong_kind,
+            r.wrong_length,
+            r.envelope
+        );
+    }
 }

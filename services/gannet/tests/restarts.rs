@@ -324,3 +324,77 @@ async fn a_stalled_loop_names_its_waiter_writes_the_goals_played_and_fails() {
     drop(launch);
     std::fs::remove_dir_all(dir).ok();
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_reported() {
+    use gannet_schema::{encode, CommandKind, JointState};
+    let port = free_port().unwrap();
+    let dir = std::env::temp_dir().join(format!("gannet-forged-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (out, log) = (dir.join("run"), dir.join("launch.log"));
+    let file = launch_file("local.toml", port, &dir);
+    let logf = std::fs::File::create(&log).unwrap();
+    let mut launch = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(["launch", file.to_str().unwrap(), "--goals", "30", "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .stdout(Stdio::from(logf.try_clone().unwrap()))
+        .stderr(Stdio::from(logf))
+        .spawn()
+        .unwrap()]);
+    let me = Bus::open(&ZenohOptions::loopback_client(port), "oscar6", "monitor")
+        .await
+        .unwrap();
+    let keys = me.keys().clone();
+    let mut results = me.subscribe::<GoalResult>(&keys.result()).await.unwrap();
+    let mut states = me.subscribe::<JointState>(&keys.state()).await.unwrap();
+    let model = common::default_setup(gannet::config::SetupArg::Reach, 1).model;
+    let forge = |goal, step, v: f64| JointCommand {
+        header: gannet_schema::Header::now(0),
+        goal,
+        step,
+        kind: CommandKind::DeltaPosition,
+        values: vec![v, -v, v],
+    };
+    // As each goal starts: a command for a step no goal is at, one beyond any joint's reach,
+    // and one that pre-empts the controller's first move (the bus cannot tell it from the
+    // controller's; the plant obeys it, within its envelope).
+    let (mut forged, mut outside) = (0, Vec::new());
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(240);
+    while forged < 10 {
+        tokio::select! {
+            r = results.recv() => {
+                let next = r.unwrap().index + 1;
+                for c in [forge(next, u32::MAX, 0.01), forge(next, 1, 1e4), forge(next, 1, 0.02)] {
+                    me.session().put(keys.command(), encode(&c).unwrap()).await.unwrap();
+                }
+                forged += 1;
+            }
+            s = states.recv() => {
+                let s = s.unwrap();
+                for (j, q) in model.chain.joints.iter().zip(&s.position_rad) {
+                    if *q < j.lower - 1e-9 || *q > j.upper + 1e-9 {
+                        outside.push((s.goal, s.step, *q));
+                    }
+                }
+            }
+            _ = tokio::time::sleep_until(deadline) => panic!("the run did not get to goal 10"),
+        }
+    }
+    let status = wait(&mut launch.0[0], Duration::from_secs(240), "the launch");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "the run finishes; log:\n{text}");
+    assert!(outside.is_empty(), "joints left their limits: {outside:?}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let refused = &report["plant_refused"];
+    let not_next = refused["not_next"].as_u64().unwrap();
+    assert!(
+        not_next >= 10,
+        "the report says what the plant refused: {refused}"
+    );
+    eprintln!("plant_refused: {refused}");
+    drop(launch);
+    std::fs::remove_dir_all(dir).ok();
+}

@@ -126,6 +126,17 @@ impl Plant {
         self.place.goal.map(|g| (g, self.place.step))
     }
 
+    /// What it has refused, by reason (replays aside).
+    pub fn refusals(&self) -> gannet_schema::Refused {
+        let r = &self.refused;
+        gannet_schema::Refused {
+            not_next: r[Refusal::NotNext as usize],
+            wrong_kind: r[Refusal::WrongKind as usize],
+            wrong_length: r[Refusal::WrongLength as usize],
+            envelope: r[Refusal::Envelope as usize],
+        }
+    }
+
     /// Whether the plant would act on `input`; a refusal is counted.
     pub fn admit(&mut self, input: &Input) -> Result<(), Refusal> {
         let r = self.refusal(input);
@@ -279,6 +290,7 @@ impl Plant {
                 sim_time_s: f.time_s,
                 position_rad: f.joints_rad.clone(),
                 velocity_rad_s: f.velocities_rad_s.clone(),
+                refused: self.refusals(),
             }));
             if let Some(target) = self.sim.target() {
                 out.push(Out::Truth(GroundTruth {
