@@ -215,7 +215,15 @@ struct View {
     results: Vec<String>,
     /// Version, arrival, and the learner's observation counts.
     weights: Option<(u64, Instant, u64, u64, u64)>,
+    /// The last message of each loop key, to say who a stopped loop waits on.
+    watch: gannet_experiment::stall::Watch,
+    /// The goal under way (robot, index), and when an observation or truth last came.
+    goal: Option<(String, u32)>,
+    progress: Option<Instant>,
 }
+
+/// Quiet this long, the monitor shows the loop as stalled.
+const STALLED_AFTER: Duration = Duration::from_secs(2);
 
 impl View {
     /// One message on `key`.
@@ -248,12 +256,57 @@ impl View {
                     self.results.remove(0);
                 }
             }
+        } else if topic == Some(&gannet_schema::keys::GOAL) {
+            if let Ok(g) = decode::<Goal>(bytes) {
+                let robot = key.split('/').nth(1).unwrap_or("").to_string();
+                self.goal = Some((robot, g.index));
+            }
+        } else if topic == Some(&gannet_schema::keys::OBSERVATION) {
+            if let Ok(o) = decode::<Observation>(bytes) {
+                self.watch.on_observation(&o);
+                self.progress = Some(Instant::now());
+            }
+        } else if topic == Some(&gannet_schema::keys::TRUTH) {
+            if let Ok(t) = decode::<GroundTruth>(bytes) {
+                self.watch.on_truth(&t);
+                self.progress = Some(Instant::now());
+            }
+        } else if topic == Some(&gannet_schema::keys::COMMAND) {
+            if let Ok(c) = decode::<JointCommand>(bytes) {
+                self.watch.on_command(&c);
+            }
         } else if topic == Some(&gannet_schema::keys::WEIGHTS) {
             if let Ok(w) = decode::<Weights>(bytes) {
                 let counts = (w.observations, w.missed_frames, w.missed_goals);
                 self.weights = Some((w.version, Instant::now(), counts.0, counts.1, counts.2));
             }
         }
+    }
+
+    /// A service's liveliness token `key` came (`up`) or went.
+    fn on_alive(&mut self, key: String, up: bool) {
+        let service = key.rsplit('/').next().unwrap_or("").to_string();
+        self.watch.on_alive(&service, up);
+        if up {
+            self.alive.insert(key);
+        } else {
+            self.alive.remove(&key);
+        }
+    }
+
+    /// "STALLED …" with who the loop waits on, when a goal is under way and nothing moved
+    /// for [`STALLED_AFTER`].
+    fn stalled(&self) -> Option<String> {
+        let (robot, goal) = self.goal.as_ref()?;
+        let quiet = self.progress?.elapsed();
+        let keys = gannet_schema::Keys::new(robot).ok()?;
+        (quiet >= STALLED_AFTER).then(|| {
+            format!(
+                "STALLED for {:.1} s: {}",
+                quiet.as_secs_f64(),
+                self.watch.waiting_on(&keys, *goal)
+            )
+        })
     }
 
     /// The report over the last `dt_s` seconds; the rates start again.
@@ -293,14 +346,17 @@ impl View {
         for r in &self.results {
             println!("  {r}");
         }
+        if let Some(line) = self.stalled() {
+            println!("{line}");
+        }
         self.counts.values_mut().for_each(|v| *v = 0);
         self.latency_ms.values_mut().for_each(Vec::clear);
     }
 }
 
 /// `gannet monitor`: which services are alive, message rate per key, the latest goal
-/// results, the weights' version and age, and the latency from each message's header stamp
-/// to its arrival here (p50, p99).
+/// results, the weights' version and age, the latency from each message's header stamp
+/// to its arrival here (p50, p99), and, when the loop has stopped, who it waits on.
 pub async fn monitor(a: MonitorArgs) -> Result<()> {
     a.every.check()?;
     let root = match &a.robot_name {
@@ -328,10 +384,7 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
             t = alive_sub.recv_async() => {
                 let Ok(t) = t else { break };
                 let k = t.key_expr().as_str().to_string();
-                match t.kind() {
-                    zenoh::sample::SampleKind::Put => { view.alive.insert(k); }
-                    zenoh::sample::SampleKind::Delete => { view.alive.remove(&k); }
-                }
+                view.on_alive(k, t.kind() == zenoh::sample::SampleKind::Put);
             }
             _ = tick.tick() => {
                 let dt = last.elapsed().as_secs_f64();
@@ -351,6 +404,51 @@ pub async fn monitor(a: MonitorArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_monitor_shows_a_stopped_loop_and_who_it_waits_on() {
+        let mut v = View::default();
+        let keys = gannet_schema::Keys::new("oscar6").unwrap();
+        for s in gannet_schema::SERVICES {
+            v.on_alive(keys.alive(s), true);
+        }
+        let goal = Goal {
+            header: gannet_schema::Header::now(0),
+            index: 7,
+            desired: gannet_schema::Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 500.0,
+            },
+            tolerance: gannet_schema::Tolerance {
+                centroid_px: 0.5,
+                area_frac: 0.01,
+            },
+            max_steps: 5,
+            scene: None,
+            landing: None,
+        };
+        v.take(keys.goal(), &gannet_schema::encode(&goal).unwrap());
+        assert_eq!(v.stalled(), None, "nothing came yet: not a stall");
+        let c = JointCommand {
+            header: gannet_schema::Header::now(0),
+            goal: 7,
+            step: 1,
+            kind: gannet_schema::CommandKind::DeltaPosition,
+            values: vec![0.0; 3],
+        };
+        v.take(keys.command(), &gannet_schema::encode(&c).unwrap());
+        v.progress = Instant::now().checked_sub(Duration::from_secs(3));
+        let line = v.stalled().unwrap();
+        assert!(
+            line.starts_with("STALLED for 3")
+                && line.contains("plant/frame")
+                && line.contains("goal 7 step 1"),
+            "{line}"
+        );
+        v.progress = Some(Instant::now());
+        assert_eq!(v.stalled(), None);
+    }
 
     #[test]
     fn a_report_window_must_be_a_positive_finite_time() {

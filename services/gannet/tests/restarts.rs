@@ -1,7 +1,9 @@
 //! Every service restartable with the same results. In `gannet launch` of the shipped local
 //! deployments (moved to a free port), one process is SIGKILLed at a random goal; the launch
 //! restarts it, the run finishes by itself, and its records equal, bit for bit, those of the
-//! undisturbed run of the same seed (played in lockstep here, which the bus equals).
+//! undisturbed run of the same seed (played in lockstep here, which the bus equals). Also in
+//! a launch: a frozen service makes the run stop with its name, and commands forged for the
+//! plant are refused or kept within its envelope, and reported.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
