@@ -15,9 +15,11 @@ async fn zenoh_run(
     progress: impl FnMut(&gannet_experiment::LandRecord),
 ) -> Vec<gannet_experiment::LandRecord> {
     let services = s.services(gannet::config::ControllerArg::Learned);
-    over_zenoh(s, services, s.landing(goals), &[], progress)
+    let played = over_zenoh(s, services, s.landing(goals), &[], progress)
         .await
-        .unwrap()
+        .unwrap();
+    assert_eq!(played.stalled, None);
+    played.records
 }
 
 fn lockstep_run(s: &Setup, goals: u32) -> Vec<gannet_experiment::LandRecord> {

@@ -42,7 +42,9 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
         let listen = listen.clone();
         tokio::spawn(async move {
             let services = s.services(ControllerArg::Learned);
-            over_zenoh(&s, services, s.experiment(12, 8, 45.0), &listen, |_| {}).await
+            over_zenoh(&s, services, s.experiment(12, 8, 45.0), &listen, |_| {})
+                .await
+                .map(|p| p.records)
         })
     };
     let monitor = loop {
@@ -94,7 +96,8 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     let services = s.services(ControllerArg::Learned);
     let again = over_zenoh(&s, services, s.experiment(12, 8, 45.0), &[], |_| {})
         .await
-        .unwrap();
+        .unwrap()
+        .records;
     assert_eq!(on_bus, again);
     let direct = reach(&s, ControllerArg::Learned, 12, 8, 45.0);
     assert_eq!(on_bus, direct);

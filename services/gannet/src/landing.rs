@@ -14,7 +14,7 @@ use gannet_experiment::{LandRecord, LandReport, LandSpec, NoiseLevel, NoiseRepor
 
 use crate::config::ControllerArg;
 use crate::noise_unit::quantisation_unit;
-use crate::play::{play, How};
+use crate::play::{play, How, Run};
 use crate::setup::Setup;
 
 /// Start views the noise unit is measured on.
@@ -40,7 +40,7 @@ async fn run_level(
     setup: &Setup,
     level: f64,
     unit: (f64, f64),
-) -> Result<(Vec<LandRecord>, f64)> {
+) -> Result<Run<LandRecord>> {
     let mut s = setup.clone();
     s.land_noise = (level * unit.0, level * unit.1);
     let task = s.landing(s.run.goals());
@@ -74,12 +74,16 @@ pub async fn up(how: &How, setup: &Setup, sweep: Option<&str>, out: &Path) -> Re
     );
     let Some(sweep) = sweep else {
         let level = setup.run.land.experiment.noise_level.get();
-        let (records, wall_s) = run_level(how, setup, level, unit).await?;
-        return finish(out, setup, level, records, wall_s, None);
+        let run = run_level(how, setup, level, unit).await?;
+        let (wall_s, refused) = (run.wall_s, run.plant_refused);
+        finish(out, setup, level, run.records.clone(), wall_s, refused)?;
+        return run.check(out);
     };
     let mut levels = Vec::new();
     for l in sweep {
-        let (records, _) = run_level(how, setup, l, unit).await?;
+        let run = run_level(how, setup, l, unit).await?;
+        run.check(out)?;
+        let records = run.records;
         let lv = NoiseLevel::of(l, &records);
         println!(
             "noise level {l}: mean distance at τd {:.2} mm (σ {:.2} mm), {} overshoots, mean speed {:.3} mm/tick",

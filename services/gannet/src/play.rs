@@ -39,8 +39,32 @@ pub fn bar(total: u32, quiet: bool, label: &str) -> ProgressBar {
     pb
 }
 
+/// What a run played: the records, its wall time, why it stopped early if it stalled, and what
+/// the plant refused (over the bus).
+#[derive(Debug)]
+pub struct Run<R> {
+    pub records: Vec<R>,
+    pub wall_s: f64,
+    pub stalled: Option<String>,
+    pub plant_refused: Option<gannet_schema::Refused>,
+}
+
+impl<R> Run<R> {
+    /// An error naming the stall, if the run stalled (once its report is written).
+    pub fn check(&self, out: &Path) -> Result<()> {
+        match &self.stalled {
+            Some(why) => bail!(
+                "{why}; the report of the {} goals played is in {}",
+                self.records.len(),
+                out.display()
+            ),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Plays `task` as `how` says, with a bar labelled `label`; `message` says what the bar shows
-/// beside it after each record. Returns the records and the wall time in seconds.
+/// beside it after each record.
 pub async fn play<T: Task>(
     how: &How,
     setup: &Setup,
@@ -48,7 +72,7 @@ pub async fn play<T: Task>(
     task: T,
     label: &str,
     mut message: impl FnMut(&T::Record) -> Option<String>,
-) -> Result<(Vec<T::Record>, f64)> {
+) -> Result<Run<T::Record>> {
     let pb = bar(task.total(), how.quiet, label);
     let t0 = Instant::now();
     let progress = |r: &T::Record| {
@@ -57,13 +81,22 @@ pub async fn play<T: Task>(
             pb.set_message(m);
         }
     };
-    let records = if how.no_bus {
-        lockstep::run(setup, services, task, progress)?
+    let played = if how.no_bus {
+        gannet_experiment::Played {
+            records: lockstep::run(setup, services, task, progress)?,
+            stalled: None,
+            plant_refused: None,
+        }
     } else {
         over_zenoh(setup, services, task, &how.listen, progress).await?
     };
     pb.finish_and_clear();
-    Ok((records, t0.elapsed().as_secs_f64()))
+    Ok(Run {
+        records: played.records,
+        wall_s: t0.elapsed().as_secs_f64(),
+        stalled: played.stalled,
+        plant_refused: played.plant_refused,
+    })
 }
 
 /// Plays `task` over Zenoh: router, five services, each its own session. `listen` adds
@@ -74,7 +107,7 @@ pub async fn over_zenoh<T: Task>(
     task: T,
     listen: &[String],
     mut progress: impl FnMut(&T::Record),
-) -> Result<Vec<T::Record>> {
+) -> Result<gannet_experiment::Played<T::Record>> {
     // Not a port the caller asked the router to listen on as well (a free port handed out
     // just before can come back).
     let port = loop {
@@ -145,11 +178,7 @@ pub async fn over_zenoh<T: Task>(
         _ => {}
     }
     router.close().await.ok();
-    let played = result?;
-    match played.stalled {
-        Some(why) => bail!("{why} ({} goals played)", played.records.len()),
-        None => Ok(played.records),
-    }
+    Ok(result?)
 }
 
 /// Creates the run folder, refusing one that holds a report already.

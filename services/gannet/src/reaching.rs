@@ -10,7 +10,7 @@ use gannet_experiment::report::{figures, mean_errors, summary_table, write_run_f
 use gannet_experiment::{Floor, GoalRecord, Report, Timing};
 
 use crate::config::ControllerArg;
-use crate::play::{play, How};
+use crate::play::{play, How, Run};
 use crate::setup::Setup;
 
 /// What the bar shows: the mean errors after steps 1–3 over the last 50 goals, every 10 goals.
@@ -40,7 +40,7 @@ async fn play_with(
     which: ControllerArg,
     goals: u32,
     out: &Path,
-) -> Result<(Vec<GoalRecord>, f64)> {
+) -> Result<Run<GoalRecord>> {
     let label = label(which);
     let mut services = setup.services(which);
     if which == ControllerArg::Learned && !how.no_bus {
@@ -62,7 +62,8 @@ fn label(which: ControllerArg) -> &'static str {
 pub async fn up(how: &How, setup: &Setup, out: &Path) -> Result<()> {
     let which = setup.run.controller.policy;
     let e = &setup.run.reach.experiment;
-    let (records, wall_s) = play_with(how, setup, which, setup.run.goals(), out).await?;
+    let run = play_with(how, setup, which, setup.run.goals(), out).await?;
+    let records = &run.records;
     let floor = |o: &[GoalRecord]| {
         let refs: Vec<&GoalRecord> = o.iter().collect();
         mean_errors(&refs).map(|e| Floor {
@@ -71,18 +72,28 @@ pub async fn up(how: &How, setup: &Setup, out: &Path) -> Result<()> {
         })
     };
     let oracle = match which {
-        ControllerArg::Learned if e.oracle_goals > 0 => {
+        ControllerArg::Learned if e.oracle_goals > 0 && run.stalled.is_none() => {
             let n = e.oracle_goals.min(e.rotate_camera_at.max(1));
             floor(
                 &play_with(how, setup, ControllerArg::Oracle, n, out)
                     .await?
-                    .0,
+                    .records,
             )
         }
-        ControllerArg::Oracle => floor(&records),
+        ControllerArg::Oracle => floor(records),
         ControllerArg::Learned => None,
     };
-    finish(out, setup, label(which), records, oracle, wall_s, None)
+    let refused = run.plant_refused;
+    finish(
+        out,
+        setup,
+        label(which),
+        run.records.clone(),
+        oracle,
+        run.wall_s,
+        refused,
+    )?;
+    run.check(out)
 }
 
 /// Builds the report of a run, writes the run folder and prints the summary.
