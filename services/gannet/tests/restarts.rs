@@ -351,6 +351,10 @@ async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_r
     let keys = me.keys().clone();
     let mut results = me.subscribe::<GoalResult>(&keys.result()).await.unwrap();
     let mut states = me.subscribe::<JointState>(&keys.state()).await.unwrap();
+    let mut weights = me
+        .subscribe::<gannet_schema::Weights>(&keys.weights())
+        .await
+        .unwrap();
     let model = common::default_setup(gannet::config::SetupArg::Reach, 1).model;
     let forge = |goal, step, v: f64| JointCommand {
         header: gannet_schema::Header::now(0),
@@ -361,10 +365,11 @@ async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_r
     };
     // As each goal starts: a command for a step no goal is at, one beyond any joint's reach,
     // and one that pre-empts the controller's first move (the bus cannot tell it from the
-    // controller's; the plant obeys it, within its envelope).
-    let (mut forged, mut outside) = (0, Vec::new());
+    // controller's; the plant obeys it, within its envelope). Once, weights forged as the
+    // learner's next.
+    let (mut forged, mut outside, mut weights_forged) = (0, Vec::new(), false);
     let deadline = tokio::time::Instant::now() + Duration::from_secs(240);
-    while forged < 10 {
+    while forged < 11 {
         tokio::select! {
             r = results.recv() => {
                 let next = r.unwrap().index + 1;
@@ -372,6 +377,22 @@ async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_r
                     me.session().put(keys.command(), encode(&c).unwrap()).await.unwrap();
                 }
                 forged += 1;
+            }
+            w = weights.recv() => {
+                // The learner's next version and epoch, with its own step limit of 100 rad
+                // and outputs that overflow: the controller caps the steps, holds the arm
+                // still for what is not finite, and the plant stays in its envelope.
+                let mut w = w.unwrap();
+                if w.samples > 0 && forged == 3 && w.net.is_some() {
+                    w.version += 1;
+                    w.step_limit_rad = vec![100.0; w.step_limit_rad.len()];
+                    if let Some(n) = w.net.as_mut() {
+                        n.output_scale.iter_mut().for_each(|s| *s = f64::MAX);
+                    }
+                    me.session().put(keys.weights(), encode(&w).unwrap()).await.unwrap();
+                    forged += 1;
+                    weights_forged = true;
+                }
             }
             s = states.recv() => {
                 let s = s.unwrap();
@@ -387,7 +408,16 @@ async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_r
     let status = wait(&mut launch.0[0], Duration::from_secs(240), "the launch");
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(status.success(), "the run finishes; log:\n{text}");
+    assert!(weights_forged, "the forged weights went out");
     assert!(outside.is_empty(), "joints left their limits: {outside:?}");
+    let held = plain(&text)
+        .split("held_still=")
+        .skip(1)
+        .any(|rest| rest.starts_with(|c: char| c.is_ascii_digit() && c != '0'));
+    assert!(
+        held,
+        "the overflowing network's commands were held still; log:\n{text}"
+    );
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     let refused = &report["plant_refused"];
@@ -399,4 +429,18 @@ async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_r
     eprintln!("plant_refused: {refused}");
     drop(launch);
     std::fs::remove_dir_all(dir).ok();
+}
+
+/// `text` without its terminal colour codes (ESC [ … m).
+fn plain(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut chars = text.chars();
+    while let Some(c) = chars.next() {
+        if c == '\u{1b}' {
+            chars.by_ref().find(|&c| c == 'm');
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
