@@ -358,6 +358,13 @@ impl Controller {
         if self.weights.contains_key(&need) {
             return true;
         }
+        // The newest weights trained within a goal (the network a landing goal learned
+        // within starts on, [`crate::LandPolicy`]): the controller waited for each of them
+        // as that goal flew (a restarted one took them from the learner's cache), so it
+        // holds them all; the goal's whole retrain need not be waited for.
+        if need.is_some_and(|(_, frame)| frame == WHOLE - 1) {
+            return true;
+        }
         let Some((_, after)) = self.weights.range((Excluded(need), Unbounded)).next() else {
             return false;
         };
