@@ -8,7 +8,7 @@ use std::collections::{BTreeMap, VecDeque};
 use crate::lander::LanderConfig;
 use crate::landing::LandPolicy;
 use crate::oracle::OraclePolicy;
-use crate::policy::{Loaded, Policy, Shape, Through, WHOLE};
+use crate::policy::{Loaded, Need, Policy, Shape, Through, WHOLE};
 use crate::reaching::ReachPolicy;
 use gannet_neural::Mlp;
 use gannet_schema::{Goal, JointCommand, Observation, Weights, MAX_FRAMES_AHEAD};
@@ -150,7 +150,7 @@ impl Controller {
         if !self.goals.contains_key(&o.goal) || !matches!(self.ready(o), Readiness::Wait) {
             return None;
         }
-        let (goal, frame) = self.needs(o)??;
+        let (goal, frame) = self.needs(o)?.through?;
         Some((goal, (frame != WHOLE).then_some(frame)))
     }
 
@@ -329,23 +329,28 @@ impl Controller {
             return Readiness::Go;
         }
         match self.needs(o) {
-            Some(need) if !self.covers(need) => Readiness::Wait,
+            Some(need) if need.wait && !self.covers(need.through) => Readiness::Wait,
             _ => Readiness::Go,
         }
+    }
+
+    /// The weights held trained just before and just after `at` (not at it).
+    fn around(&self, at: Through) -> (Option<&Loaded>, Option<&Loaded>) {
+        use std::ops::Bound::{Excluded, Unbounded};
+        let before = self.weights.range(..at).next_back().map(|(_, l)| l);
+        let after = self.weights.range((Excluded(at), Unbounded)).next();
+        (before, after.map(|(_, l)| l))
     }
 
     /// Whether older weights `w` are ones lost on the way and asked for again: not held, and
     /// between the versions held before and after where they were trained through.
     fn fills_gap(&self, w: &Weights) -> bool {
-        use std::ops::Bound::{Excluded, Unbounded};
         let at = through(w);
         if self.weights.contains_key(&at) {
             return false;
         }
-        let before = self.weights.range(..at).next_back();
-        let after = self.weights.range((Excluded(at), Unbounded)).next();
-        before.is_none_or(|(_, b)| b.version < w.version)
-            && after.is_some_and(|(_, a)| a.version > w.version)
+        let (before, after) = self.around(at);
+        before.is_none_or(|b| b.version < w.version) && after.is_some_and(|a| a.version > w.version)
     }
 
     /// Whether the weights taken for `need` are surely those the learner made for it: held
@@ -354,29 +359,19 @@ impl Controller {
     /// Weights lost on the way (a router restart) leave a gap: the observation waits for
     /// them (the controller asks the learner's cache again) rather than fly on older ones.
     fn covers(&self, need: Through) -> bool {
-        use std::ops::Bound::{Excluded, Unbounded};
         if self.weights.contains_key(&need) {
             return true;
         }
-        // The newest weights trained within a goal (the network a landing goal learned
-        // within starts on, [`crate::LandPolicy`]): the controller waited for each of them
-        // as that goal flew (a restarted one took them from the learner's cache), so it
-        // holds them all; the goal's whole retrain need not be waited for.
-        if need.is_some_and(|(_, frame)| frame == WHOLE - 1) {
-            return true;
-        }
-        let Some((_, after)) = self.weights.range((Excluded(need), Unbounded)).next() else {
-            return false;
-        };
-        match self.weights.range(..need).next_back() {
-            Some((_, before)) => after.version == before.version + 1,
+        match self.around(need) {
+            (_, None) => false,
+            (Some(before), Some(after)) => after.version == before.version + 1,
             // Nothing held before: the learner's first weights, or ones long gone.
-            None => after.version <= 1,
+            (None, Some(after)) => after.version <= 1,
         }
     }
 
-    /// The weights an observation waits for, if any (its policy says which).
-    fn needs(&self, o: &Observation) -> Option<Through> {
+    /// The weights an observation flies on, if any (its policy says which).
+    fn needs(&self, o: &Observation) -> Option<Need> {
         let goal = self.goals.get(&o.goal)?;
         self.policy.needs(goal, o, self.weights_lag)
     }
@@ -387,7 +382,12 @@ impl Controller {
         let goal = self.goals.get(&o.goal)?;
         let weights = if self.wait_for_learner {
             let need = self.policy.needs(goal, o, self.weights_lag);
-            need.and_then(|need| self.weights.range(..=need).next_back().map(|(_, l)| l))
+            need.and_then(|need| {
+                self.weights
+                    .range(..=need.through)
+                    .next_back()
+                    .map(|(_, l)| l)
+            })
         } else {
             self.weights.values().next_back()
         };

@@ -6,7 +6,7 @@
 //! trained through that frame.
 
 use crate::lander::{Lander, LanderConfig};
-use crate::policy::{Loaded, Policy, Shape, Through, WHOLE};
+use crate::policy::{Loaded, Need, Policy, Shape, WHOLE};
 use gannet_schema::{Goal, JointCommand, Landing, Observation};
 
 #[derive(Debug)]
@@ -49,15 +49,20 @@ impl Policy for LandPolicy {
         }
     }
 
-    fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Through> {
+    fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Need> {
         if learned_within(goal) {
             if o.frame == 0 {
                 // A goal learned within starts on the network the last one ended on: the
                 // newest trained within the goal before (named here, not left in the
-                // lander, so that a restarted controller starts the goal on it too).
-                return o.goal.checked_sub(1).map(|prev| Some((prev, WHOLE - 1)));
+                // lander, so that a restarted controller starts the goal on it too). The
+                // controller waited for each of those as that goal flew (a restarted one
+                // took them from the learner's cache): nothing to wait for.
+                return o.goal.checked_sub(1).map(|prev| Need {
+                    through: Some((prev, WHOLE - 1)),
+                    wait: false,
+                });
             }
-            return takes_weights(goal, o).then_some(Some((o.goal, o.frame)));
+            return takes_weights(goal, o).then_some(Need::wait(Some((o.goal, o.frame))));
         }
         crate::policy::lagged(o, lag)
     }

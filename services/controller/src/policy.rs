@@ -13,6 +13,25 @@ pub type Through = Option<(u32, u32)>;
 /// The frame of [`Through`] that stands for a whole goal.
 pub const WHOLE: u32 = u32::MAX;
 
+/// The weights an observation flies on: the newest held trained no further than `through`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Need {
+    pub through: Through,
+    /// Whether the observation waits until they are surely held (the learner makes them
+    /// after the goal's start); `false` for weights taken already as an earlier goal flew.
+    pub wait: bool,
+}
+
+impl Need {
+    /// Weights to wait for.
+    pub fn wait(through: Through) -> Self {
+        Self {
+            through,
+            wait: true,
+        }
+    }
+}
+
 /// Weights the controller accepted.
 #[derive(Debug, Clone)]
 pub struct Loaded {
@@ -42,9 +61,9 @@ pub trait Policy: Send + std::fmt::Debug {
     fn waits(&self) -> bool {
         true
     }
-    /// The weights observation `o` of `goal` must wait for, `lag` goals back by default:
-    /// `None` when it waits for none.
-    fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Through> {
+    /// The weights observation `o` of `goal` flies on, `lag` goals back by default: `None`
+    /// when it needs none.
+    fn needs(&self, goal: &Goal, o: &Observation, lag: u32) -> Option<Need> {
         let _ = goal;
         lagged(o, lag)
     }
@@ -61,8 +80,8 @@ pub trait Policy: Send + std::fmt::Debug {
 
 /// The lag rule: goal k flies on the weights trained through the whole of goal k − `lag`
 /// (none before goal `lag`).
-pub fn lagged(o: &Observation, lag: u32) -> Option<Through> {
-    Some(Some((o.goal.checked_sub(lag)?, WHOLE)))
+pub fn lagged(o: &Observation, lag: u32) -> Option<Need> {
+    Some(Need::wait(Some((o.goal.checked_sub(lag)?, WHOLE))))
 }
 
 /// The shape of a Setup I policy's weights.
