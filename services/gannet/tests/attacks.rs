@@ -9,10 +9,9 @@
 
 mod common;
 
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::{root, wait, Kill};
+use common::{report, scratch, spawn_logged, wait, Kill};
 use gannet_bus::{free_port, Bus, ZenohOptions};
 use gannet_schema::{
     encode, CommandKind, Goal, GoalResult, JointCommand, Message, Observation, Weights,
@@ -40,22 +39,25 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
     const GOALS: u32 = 40;
     const SEED: u64 = 5;
     let port = free_port().unwrap();
-    let dir = std::env::temp_dir().join(format!("gannet-attacks-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("attacks");
     let (out, log) = (dir.join("run"), dir.join("up.log"));
-    let logf = std::fs::File::create(&log).unwrap();
-    let mut up = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["up", "--quiet", "--seed", &SEED.to_string()])
-        .args(["--goals", &GOALS.to_string(), "-l"])
-        .arg(format!("tcp/127.0.0.1:{port}"))
-        .arg("--out")
-        .arg(&out)
-        .current_dir(root())
-        .stdout(Stdio::null())
-        .stderr(Stdio::from(logf))
-        .spawn()
-        .unwrap()]);
+    let listen = format!("tcp/127.0.0.1:{port}");
+    let (seed, goals) = (SEED.to_string(), GOALS.to_string());
+    let mut up = Kill(vec![spawn_logged(
+        &[
+            "up".as_ref(),
+            "--quiet".as_ref(),
+            "--seed".as_ref(),
+            seed.as_ref(),
+            "--goals".as_ref(),
+            goals.as_ref(),
+            "-l".as_ref(),
+            listen.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        &log,
+    )]);
 
     let me = Bus::open(&ZenohOptions::loopback_client(port), "oscar6", "attacker")
         .await
@@ -164,8 +166,7 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
     let status = wait(&mut up.0[0], Duration::from_secs(300), "the attacked run");
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(status.success(), "the run finished; log:\n{text}");
-    let got: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let got = report(&out);
     let want = serde_json::to_value(common::reach_lockstep(SEED, GOALS)).unwrap();
     assert!(
         got["goals"] == want,

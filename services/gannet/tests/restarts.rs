@@ -10,10 +10,10 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 use std::time::Duration;
 
-use common::{root, wait, Kill};
+use common::{report, root, scratch, spawn_logged, wait, Kill};
 use gannet_bus::{free_port, Bus, ZenohOptions};
 use gannet_schema::{GoalResult, JointCommand};
 
@@ -92,28 +92,26 @@ async fn killed(
     when: When,
 ) -> (serde_json::Value, PathBuf) {
     let port = free_port().unwrap();
-    let dir = std::env::temp_dir().join(format!(
-        "gannet-restart-{}-{victim}-{when:?}-{}",
-        file.trim_end_matches(".toml"),
-        std::process::id()
+    let dir = scratch(&format!(
+        "restart-{}-{victim}-{when:?}",
+        file.trim_end_matches(".toml")
     ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
     let (out, log) = (dir.join("run"), dir.join("launch.log"));
     let launch_toml = launch_file(file, port, &dir);
-    let logf = std::fs::File::create(&log).unwrap();
-    let mut launch = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["launch", launch_toml.to_str().unwrap(), "--seed"])
-        .arg(seed.to_string())
-        .arg("--goals")
-        .arg(goals.to_string())
-        .arg("--out")
-        .arg(&out)
-        .current_dir(root())
-        .stdout(Stdio::from(logf.try_clone().unwrap()))
-        .stderr(Stdio::from(logf))
-        .spawn()
-        .unwrap()]);
+    let (seed_s, goals_s) = (seed.to_string(), goals.to_string());
+    let mut launch = Kill(vec![spawn_logged(
+        &[
+            "launch".as_ref(),
+            launch_toml.as_os_str(),
+            "--seed".as_ref(),
+            seed_s.as_ref(),
+            "--goals".as_ref(),
+            goals_s.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        &log,
+    )]);
     let launch_pid = launch.0[0].id();
     eprintln!(
         "{file}: killing {victim} ({when:?}) at goal {at} of {goals}, seed {seed}; log {log:?}"
@@ -157,9 +155,7 @@ async fn killed(
         text.contains(&format!("[launch] {victim} exited (signal: 9")),
         "{victim} was killed and restarted; log:\n{text}"
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    (report["goals"].clone(), dir)
+    (report(&out)["goals"].clone(), dir)
 }
 
 /// Kills the launch's child that runs `service`; whether there was one.
@@ -174,7 +170,12 @@ fn kill(launch: u32, service: &str) -> bool {
         .success()
 }
 
-async fn reach(victim: &str, seed: u64, when: When) -> PathBuf {
+/// What a killed Setup I run's learner says it missed: (frames, goals).
+type Missed = (u64, u64);
+
+/// A Setup I launch of 60 goals with `victim` killed at a random goal: its records equal the
+/// undisturbed run's.
+async fn reach(victim: &str, seed: u64, when: When) -> Missed {
     const GOALS: u32 = 60;
     let at = random_goal(5, 50);
     let (got, dir) = killed("local.toml", seed, GOALS, victim, at, when).await;
@@ -183,9 +184,14 @@ async fn reach(victim: &str, seed: u64, when: When) -> PathBuf {
         got == want,
         "Setup I, {victim} killed at goal {at}: the records differ from the undisturbed run's ({dir:?})"
     );
-    dir
+    let (_, s) = gannet_learner::store::load(&dir.join("run/state/learner"))
+        .unwrap()
+        .unwrap();
+    std::fs::remove_dir_all(dir).ok();
+    (s.missed_frames, s.missed_goals)
 }
 
+/// The same for a Setup II launch of 16 goals.
 async fn land(victim: &str, seed: u64, when: When) {
     const GOALS: u32 = 16;
     let at = random_goal(3, 13);
@@ -200,52 +206,41 @@ async fn land(victim: &str, seed: u64, when: When) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_plant_resumes_the_arm_where_it_was() {
-    let dir = reach("plant", 2, When::GoalStart).await;
-    std::fs::remove_dir_all(dir).ok();
+    reach("plant", 2, When::GoalStart).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_plant_killed_between_a_command_and_its_frames_acts_on_it_again() {
-    let dir = reach("plant", 3, When::MidStep).await;
-    std::fs::remove_dir_all(dir).ok();
+    reach("plant", 3, When::MidStep).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_vision_takes_the_frames_it_missed_from_the_plant() {
-    let dir = reach("vision", 4, When::MidStep).await;
-    std::fs::remove_dir_all(dir).ok();
+    reach("vision", 4, When::MidStep).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_controller_takes_its_goal_from_the_start_on_the_same_weights() {
-    let dir = reach("controller", 5, When::MidStep).await;
-    std::fs::remove_dir_all(dir).ok();
+    reach("controller", 5, When::MidStep).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_learner_resumes_from_its_state() {
-    let dir = reach("learner", 6, When::GoalStart).await;
-    std::fs::remove_dir_all(dir).ok();
+    reach("learner", 6, When::GoalStart).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_experiment_goes_on_from_the_goal_under_way() {
-    let dir = reach("experiment", 7, When::MidStep).await;
-    std::fs::remove_dir_all(dir).ok();
+    reach("experiment", 7, When::MidStep).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_killed_router_loses_nothing() {
-    let dir = reach("router", 8, When::MidStep).await;
-    let (_, s) = gannet_learner::store::load(&dir.join("run/state/learner"))
-        .unwrap()
-        .unwrap();
     assert_eq!(
-        (s.missed_frames, s.missed_goals),
+        reach("router", 8, When::MidStep).await,
         (0, 0),
         "the learner lost nothing across the router's restart"
     );
-    std::fs::remove_dir_all(dir).ok();
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -271,9 +266,7 @@ fn signal(launch: u32, service: &str, signal: &str) -> bool {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_stalled_loop_names_its_waiter_writes_the_goals_played_and_fails() {
     let port = free_port().unwrap();
-    let dir = std::env::temp_dir().join(format!("gannet-stall-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("stall");
     let (out, log) = (dir.join("run"), dir.join("launch.log"));
     let file = launch_file_with(
         "local.toml",
@@ -281,15 +274,17 @@ async fn a_stalled_loop_names_its_waiter_writes_the_goals_played_and_fails() {
         &dir,
         r#", "--set", "stall_timeout_s=3""#,
     );
-    let logf = std::fs::File::create(&log).unwrap();
-    let mut launch = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["launch", file.to_str().unwrap(), "--goals", "60", "--out"])
-        .arg(&out)
-        .current_dir(root())
-        .stdout(Stdio::from(logf.try_clone().unwrap()))
-        .stderr(Stdio::from(logf))
-        .spawn()
-        .unwrap()]);
+    let mut launch = Kill(vec![spawn_logged(
+        &[
+            "launch".as_ref(),
+            file.as_os_str(),
+            "--goals".as_ref(),
+            "60".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        &log,
+    )]);
     let pid = launch.0[0].id();
     let me = Bus::open(&ZenohOptions::loopback_client(port), "oscar6", "monitor")
         .await
@@ -316,9 +311,7 @@ async fn a_stalled_loop_names_its_waiter_writes_the_goals_played_and_fails() {
         ),
         "the waiter, its key and goal are named; log:\n{text}"
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    let played = report["goals"].as_array().unwrap().len();
+    let played = report(&out)["goals"].as_array().unwrap().len();
     assert!(
         (10..60).contains(&played),
         "the goals played are reported: {played}"
@@ -331,20 +324,20 @@ async fn a_stalled_loop_names_its_waiter_writes_the_goals_played_and_fails() {
 async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_reported() {
     use gannet_schema::{encode, CommandKind, JointState};
     let port = free_port().unwrap();
-    let dir = std::env::temp_dir().join(format!("gannet-forged-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("forged");
     let (out, log) = (dir.join("run"), dir.join("launch.log"));
     let file = launch_file("local.toml", port, &dir);
-    let logf = std::fs::File::create(&log).unwrap();
-    let mut launch = Kill(vec![Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["launch", file.to_str().unwrap(), "--goals", "30", "--out"])
-        .arg(&out)
-        .current_dir(root())
-        .stdout(Stdio::from(logf.try_clone().unwrap()))
-        .stderr(Stdio::from(logf))
-        .spawn()
-        .unwrap()]);
+    let mut launch = Kill(vec![spawn_logged(
+        &[
+            "launch".as_ref(),
+            file.as_os_str(),
+            "--goals".as_ref(),
+            "30".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        &log,
+    )]);
     let me = Bus::open(&ZenohOptions::loopback_client(port), "oscar6", "monitor")
         .await
         .unwrap();
@@ -418,8 +411,7 @@ async fn commands_forged_for_the_plant_are_refused_or_kept_in_its_envelope_and_r
         held,
         "the overflowing network's commands were held still; log:\n{text}"
     );
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let report = report(&out);
     let refused = &report["plant_refused"];
     let not_next = refused["not_next"].as_u64().unwrap();
     assert!(

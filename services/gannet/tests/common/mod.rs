@@ -41,6 +41,31 @@ pub fn spawn_with(cmd: &mut Command) -> Child {
         .expect("gannet starts")
 }
 
+/// `gannet ARGS` from the checkout, its stdout and stderr both written to `log`.
+pub fn spawn_logged<S: AsRef<std::ffi::OsStr>>(args: &[S], log: &Path) -> Child {
+    let f = std::fs::File::create(log).unwrap();
+    Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(args)
+        .current_dir(root())
+        .stdout(Stdio::from(f.try_clone().unwrap()))
+        .stderr(Stdio::from(f))
+        .spawn()
+        .expect("gannet starts")
+}
+
+/// A new, empty scratch folder `gannet-<name>-<pid>` in the temporary directory.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gannet-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A run folder's report.json.
+pub fn report(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
 /// Waits for `child` to exit, at most `limit`.
 pub fn wait(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
     let t0 = Instant::now();
