@@ -22,10 +22,12 @@
 
 pub mod keys;
 pub mod messages;
+pub mod window;
 pub mod wire;
 
 pub use keys::{topic_of, KeyError, Keys, Topic, SERVICES, TOPICS};
 pub use messages::*;
+pub use window::{Verdict, Window};
 pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message};
 
 /// The version written in every [`Header`]; decoders reject any other.

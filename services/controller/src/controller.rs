@@ -11,7 +11,7 @@ use crate::oracle::OraclePolicy;
 use crate::policy::{Loaded, Need, Policy, Shape, Through, WHOLE};
 use crate::reaching::ReachPolicy;
 use gannet_neural::Mlp;
-use gannet_schema::{Goal, JointCommand, Observation, Weights, MAX_FRAMES_AHEAD};
+use gannet_schema::{Goal, JointCommand, Observation, Verdict, Weights, Window};
 
 /// Which setup's policy commands, with its configuration.
 #[derive(Debug, Clone)]
@@ -99,8 +99,8 @@ pub struct Controller {
     pub refused_ahead: u64,
     /// Commands that were not finite and were sent as holding still instead.
     pub held_still: u64,
-    /// The last observation taken (goal, frame): each is taken once, in order.
-    last_taken: Option<(u32, u32)>,
+    /// The observations taken: each once, in order (goals by the controller's own rule).
+    taken: Window,
     /// Goals and observations dropped as already taken (replays after a restart or a
     /// re-ask): expected, counted, not warned of.
     pub stale: u64,
@@ -120,7 +120,7 @@ impl Controller {
             wait_for_learner: true,
             refused_ahead: 0,
             held_still: 0,
-            last_taken: None,
+            taken: Window::new(None),
             stale: 0,
             epoch: None,
             learner_appeared: false,
@@ -274,20 +274,22 @@ impl Controller {
         }
         // The next goal's first frames may come before the goal does (other keys); a goal
         // beyond that is no goal this loop can be at.
-        if self.last_taken.is_some_and(|l| (o.goal, o.frame) <= l) {
-            self.stale += 1;
-            return Vec::new();
-        }
         let newest = self.newest_goal();
-        let frame_ahead = match self.last_taken {
-            Some((g, f)) if g == o.goal => o.frame - f > MAX_FRAMES_AHEAD,
-            _ => o.frame > MAX_FRAMES_AHEAD,
-        };
-        if frame_ahead || newest.is_some_and(|g| o.goal > g.saturating_add(1)) {
-            self.refused_ahead += 1;
-            return Vec::new();
+        match self.taken.check(o.goal, o.frame) {
+            Verdict::Taken => {
+                self.stale += 1;
+                return Vec::new();
+            }
+            Verdict::Ahead => {
+                self.refused_ahead += 1;
+                return Vec::new();
+            }
+            Verdict::Take if newest.is_some_and(|g| o.goal > g.saturating_add(1)) => {
+                self.refused_ahead += 1;
+                return Vec::new();
+            }
+            Verdict::Take => self.taken.take(o.goal, o.frame),
         }
-        self.last_taken = Some((o.goal, o.frame));
         self.pending.push_back(o);
         self.drain()
     }
@@ -733,7 +735,7 @@ mod tests {
         assert_eq!((c.refused_ahead, c.newest_goal()), (3, Some(1)));
         // A frame of the goal far ahead of the last taken would leave every later one stale.
         let mut far = obs(1, 3);
-        far.frame = 20 + MAX_FRAMES_AHEAD + 1;
+        far.frame = 20 + gannet_schema::MAX_FRAMES_AHEAD + 1;
         assert!(c.on_observation(far).is_empty());
         assert_eq!(c.refused_ahead, 4);
         assert_eq!(c.on_observation(obs(1, 2)).len(), 1);

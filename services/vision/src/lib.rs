@@ -14,33 +14,44 @@ pub use blob::{find_blob, observe, Blob};
 use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{CameraFrame, Observation};
 
+use gannet_schema::Verdict;
+#[cfg(test)]
 use gannet_schema::MAX_FRAMES_AHEAD;
 
 /// Which frames vision takes: each once, in order, the next goal's at most (the loop cannot
-/// run ahead of its vision). Vision keeps no state: a restarted one takes the first frame it
-/// gets, and what it republishes its readers drop as already taken.
-#[derive(Debug, Default)]
+/// run ahead of its vision) — a [`gannet_schema::Window`]. Vision keeps no state: a restarted
+/// one takes the first frame it gets, and what it republishes its readers drop as already
+/// taken.
+#[derive(Debug)]
 pub struct Window {
-    last: Option<(u32, u32)>,
+    window: gannet_schema::Window,
     /// Frames refused as beyond the window.
     pub refused: u64,
+}
+
+impl Default for Window {
+    fn default() -> Self {
+        Self {
+            window: gannet_schema::Window::new(Some(1)),
+            refused: 0,
+        }
+    }
 }
 
 impl Window {
     /// Whether to take frame `frame` of goal `goal` (moving the window if so).
     pub fn take(&mut self, goal: u32, frame: u32) -> bool {
-        let ok = match self.last {
-            None => true,
-            Some(last) if (goal, frame) <= last => return false,
-            Some((g, f)) if goal == g => frame - f <= MAX_FRAMES_AHEAD,
-            Some((g, _)) => goal - g == 1 && frame <= MAX_FRAMES_AHEAD,
-        };
-        if ok {
-            self.last = Some((goal, frame));
-        } else {
-            self.refused += 1;
+        match self.window.check(goal, frame) {
+            Verdict::Take => {
+                self.window.take(goal, frame);
+                true
+            }
+            Verdict::Taken => false,
+            Verdict::Ahead => {
+                self.refused += 1;
+                false
+            }
         }
-        ok
     }
 }
 
@@ -116,6 +127,6 @@ mod tests {
         assert!(!w.take(u32::MAX, 0));
         assert_eq!(w.refused, 3);
         assert!(w.take(4, 0));
-        assert_eq!(w.last, Some((4, 0)));
+        assert_eq!(w.window.last(), Some((4, 0)));
     }
 }
