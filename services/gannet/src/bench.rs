@@ -36,6 +36,9 @@ pub enum BenchCommand {
     /// Loop steps per second: lockstep, one process, five processes, two namespaces, beside
     /// a Zenoh ping-pong between two processes.
     Loop(LoopArgs),
+    /// The compute the loop waits on: a cost-and-gradient of Setup I's network, a retrain,
+    /// an inference and a blob search, each as min and median over repeats.
+    Train(crate::bench_train::TrainArgs),
     /// The far end of the ping-pong: answers every message on gannet/bench/ping with the same
     /// bytes on gannet/bench/pong, until Ctrl-C.
     Pong(ZenohArgs),
@@ -596,6 +599,7 @@ impl From<PingPongJson> for PingPong {
 pub async fn bench(a: BenchArgs) -> Result<()> {
     match a.what {
         BenchCommand::Loop(l) => bench_loop(l).await,
+        BenchCommand::Train(t) => crate::bench_train::bench_train(t),
         BenchCommand::Pong(z) => pong(z).await,
         BenchCommand::Ping {
             zenoh,

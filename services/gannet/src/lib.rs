@@ -9,6 +9,7 @@
 //!   machine for tests and benchmarks; [`noise_unit`]: Setup II's unit of camera noise.
 
 pub mod bench;
+pub mod bench_train;
 pub mod checked;
 pub mod config;
 pub mod landing;

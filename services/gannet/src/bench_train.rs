@@ -1,0 +1,263 @@
+//! `gannet bench train`: the compute the loop waits on, one piece at a time, for regressions.
+//!
+//! - one cost-and-gradient of Setup I's difference network on 4000 samples,
+//! - one retrain with Setup I's settings (the run file's defaults) on 2500 samples,
+//! - one inference of that network (what the controller does per step),
+//! - one blob search per 256² camera frame, over frames that hold nothing, a disc inside the
+//!   image and a disc cut by its border.
+//!
+//! The data are seeded and synthetic (a random teacher network of the same shape gives the
+//! targets), so the figures compare one build with another, not one run with another. Each
+//! figure is the time of one call, from repeated batches: min and median over `--repeats`.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use gannet_neural::{train, Mlp, TrainConfig};
+use gannet_schema::{CameraFrame, Header};
+
+use crate::config::RunFile;
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct TrainArgs {
+    /// Batches timed per figure (each figure's min and median are over these).
+    #[arg(long, default_value_t = 15)]
+    pub repeats: usize,
+    /// Samples of the cost-and-gradient figure.
+    #[arg(long, default_value_t = 4000)]
+    pub samples: usize,
+    /// Samples of the retrain figure (Setup I's `reach.learner.train_samples`).
+    #[arg(long, default_value_t = 2500)]
+    pub train_samples: usize,
+    /// Also write the figures as JSON to this file.
+    #[arg(long)]
+    pub json: Option<std::path::PathBuf>,
+}
+
+/// One figure: the time of one call, over repeated batches.
+#[derive(Debug, Clone, Serialize)]
+pub struct Figure {
+    pub name: String,
+    pub unit: String,
+    pub min: f64,
+    pub median: f64,
+    /// Calls per timed batch.
+    pub calls: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TrainBench {
+    pub figures: Vec<Figure>,
+    /// The retrain's own account: evaluations spent and the cost it reached.
+    pub retrain_evaluations: u64,
+    pub retrain_iterations: u64,
+    pub retrain_cost_before: f64,
+    pub retrain_cost_after: f64,
+}
+
+/// Times `f` (which makes `calls` calls) `repeats` times, after one warm-up batch.
+fn time(
+    name: &str,
+    unit: &str,
+    scale: f64,
+    repeats: usize,
+    calls: usize,
+    mut f: impl FnMut(),
+) -> Figure {
+    f();
+    let mut t: Vec<f64> = (0..repeats.max(1))
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64() * scale / calls as f64
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    Figure {
+        name: name.to_string(),
+        unit: unit.to_string(),
+        min: t[0],
+        median: t[t.len() / 2],
+        calls,
+    }
+}
+
+/// Setup I's network: 8 inputs (ξ, Δξ, two context joints), the run file's hidden units,
+/// 3 outputs, a difference network in Δξ.
+fn reach_net(hidden: usize, seed: u64) -> Result<Mlp> {
+    let mut net = Mlp::new(&[8, hidden, 3], seed)?;
+    net.difference_inputs = vec![3, 4, 5];
+    Ok(net)
+}
+
+/// `n` seeded samples: inputs spread like normalised features, targets from a teacher network
+/// of the same shape.
+fn samples(teacher: &Mlp, n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let ins: Vec<Vec<f64>> = (0..n)
+        .map(|_| (0..teacher.inputs()).map(|_| rng.random_range(-2.0..2.0)).collect())
+        .collect();
+    let outs = ins.iter().map(|x| teacher.eval(x)).collect();
+    (ins, outs)
+}
+
+/// A 256² frame holding a disc of radius `r` pixels at (`cu`, `cv`) (none when `r` ≤ 0).
+pub fn disc_frame(cu: f64, cv: f64, r: f64) -> CameraFrame {
+    let (w, h) = (256u32, 256u32);
+    let mut bits = vec![0u8; CameraFrame::packed_len(w, h)];
+    for v in 0..h {
+        for u in 0..w {
+            let (du, dv) = (f64::from(u) + 0.5 - cu, f64::from(v) + 0.5 - cv);
+            if du * du + dv * dv <= r * r {
+                let i = (v * w + u) as usize;
+                bits[i / 8] |= 1 << (i % 8);
+            }
+        }
+    }
+    CameraFrame {
+        header: Header::now(0),
+        goal: 0,
+        step: 0,
+        frame: 0,
+        settled: true,
+        sim_time_s: 0.0,
+        joints_rad: vec![0.0; 6],
+        width: w,
+        height: h,
+        bits,
+        velocities_rad_s: vec![0.0; 6],
+        accelerations_rad_s2: vec![0.0; 6],
+        land_at_s: None,
+        learn_every: 0,
+    }
+}
+
+/// The frames of the blob figure: empty, small and large discs inside, discs cut by the
+/// border (which the edge-circle fit reads).
+pub fn bench_frames() -> Vec<CameraFrame> {
+    vec![
+        disc_frame(0.0, 0.0, 0.0),
+        disc_frame(128.0, 128.0, 6.0),
+        disc_frame(100.0, 150.0, 20.0),
+        disc_frame(128.0, 128.0, 60.0),
+        disc_frame(10.0, 128.0, 40.0),
+        disc_frame(240.0, 30.0, 70.0),
+    ]
+}
+
+pub fn bench_train(a: TrainArgs) -> Result<()> {
+    let run = RunFile::default();
+    let hidden = run.learner.hidden.get();
+    let teacher = {
+        let mut t = reach_net(hidden, 99)?;
+        t.params.iter_mut().for_each(|p| *p *= 2.0);
+        t
+    };
+    let r = a.repeats;
+    let mut figures = Vec::new();
+
+    let (ins, outs) = samples(&teacher, a.samples, 1);
+    let mut net = reach_net(hidden, 1)?;
+    net.fit_normalisation(&ins, &outs);
+    let (x, t) = (net.normalise_inputs(&ins), net.normalise_outputs(&outs));
+    let calls = 20;
+    figures.push(time(
+        &format!("cost+gradient, 8-{hidden}-3 difference net, {} samples", a.samples),
+        "ms",
+        1e3,
+        r,
+        calls,
+        || {
+            for _ in 0..calls {
+                std::hint::black_box(net.cost_and_gradient(&net.params, &x, &t));
+            }
+        },
+    ));
+
+    let (ins, outs) = samples(&teacher, a.train_samples, 2);
+    let mut start = reach_net(hidden, 2)?;
+    start.fit_normalisation(&ins, &outs);
+    let (x, t): (DMatrix<f64>, DMatrix<f64>) =
+        (start.normalise_inputs(&ins), start.normalise_outputs(&outs));
+    let l = &run.learner;
+    let cfg = TrainConfig {
+        max_iters: l.train_iters,
+        weight_decay: l.weight_decay.get(),
+        decay_samples: l.decay_samples.get(),
+        ..TrainConfig::default()
+    };
+    let mut report = None;
+    figures.push(time(
+        &format!(
+            "retrain, {} samples, {} iterations (Setup I)",
+            a.train_samples, cfg.max_iters
+        ),
+        "ms",
+        1e3,
+        r,
+        1,
+        || {
+            let mut n = start.clone();
+            report = Some(train(&mut n, &x, &t, &cfg));
+        },
+    ));
+    let report = report.expect("timed at least once");
+
+    let inputs: Vec<Vec<f64>> = ins.iter().take(1000).cloned().collect();
+    figures.push(time(
+        "inference, one input",
+        "µs",
+        1e6,
+        r,
+        inputs.len(),
+        || {
+            for i in &inputs {
+                std::hint::black_box(net.eval(i));
+            }
+        },
+    ));
+
+    let frames = bench_frames();
+    let calls = frames.len() * 20;
+    figures.push(time("blob, one 256² frame", "ms", 1e3, r, calls, || {
+        for _ in 0..20 {
+            for f in &frames {
+                std::hint::black_box(gannet_vision::find_blob(f));
+            }
+        }
+    }));
+
+    let b = TrainBench {
+        figures,
+        retrain_evaluations: report.evaluations,
+        retrain_iterations: report.iterations,
+        retrain_cost_before: report.cost_before,
+        retrain_cost_after: report.cost_after,
+    };
+    println!("{}", table(&b));
+    if let Some(p) = &a.json {
+        std::fs::write(p, serde_json::to_string_pretty(&b)? + "\n")
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", p.display()))?;
+    }
+    Ok(())
+}
+
+pub fn table(b: &TrainBench) -> String {
+    let mut s = format!("{:<58} {:>10} {:>10}\n", "figure (one call)", "min", "median");
+    for f in &b.figures {
+        s += &format!(
+            "{:<58} {:>7.4} {:<2} {:>7.4} {}\n",
+            f.name, f.min, f.unit, f.median, f.unit
+        );
+    }
+    s += &format!(
+        "retrain: {} iterations, {} evaluations, cost {:.3e} -> {:.3e}",
+        b.retrain_iterations, b.retrain_evaluations, b.retrain_cost_before, b.retrain_cost_after
+    );
+    s
+}
