@@ -18,6 +18,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use gannet_neural::kernel::{cost_and_gradient_on, Batch, Isa, Workspace};
 use gannet_neural::{train, Mlp, TrainConfig};
 use gannet_schema::{CameraFrame, Header};
 
@@ -100,7 +101,11 @@ fn reach_net(hidden: usize, seed: u64) -> Result<Mlp> {
 fn samples(teacher: &Mlp, n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let ins: Vec<Vec<f64>> = (0..n)
-        .map(|_| (0..teacher.inputs()).map(|_| rng.random_range(-2.0..2.0)).collect())
+        .map(|_| {
+            (0..teacher.inputs())
+                .map(|_| rng.random_range(-2.0..2.0))
+                .collect()
+        })
         .collect();
     let outs = ins.iter().map(|x| teacher.eval(x)).collect();
     (ins, outs)
@@ -166,18 +171,36 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     net.fit_normalisation(&ins, &outs);
     let (x, t) = (net.normalise_inputs(&ins), net.normalise_outputs(&outs));
     let calls = 20;
-    figures.push(time(
-        &format!("cost+gradient, 8-{hidden}-3 difference net, {} samples", a.samples),
-        "ms",
-        1e3,
-        r,
-        calls,
-        || {
-            for _ in 0..calls {
-                std::hint::black_box(net.cost_and_gradient(&net.params, &x, &t));
-            }
-        },
-    ));
+    let batch = Batch::new(&x, &t);
+    let mut ws = Workspace::default();
+    let mut grad = vec![0.0; net.params.len()];
+    let best = Isa::best();
+    for isa in Isa::available() {
+        let used = if isa == best { " (used)" } else { "" };
+        figures.push(time(
+            &format!(
+                "cost+gradient, 8-{hidden}-3 difference net, {} samples, {}{used}",
+                a.samples,
+                isa.name()
+            ),
+            "ms",
+            1e3,
+            r,
+            calls,
+            || {
+                for _ in 0..calls {
+                    std::hint::black_box(cost_and_gradient_on(
+                        isa,
+                        &net,
+                        &net.params,
+                        &batch,
+                        &mut ws,
+                        &mut grad,
+                    ));
+                }
+            },
+        ));
+    }
 
     let (ins, outs) = samples(&teacher, a.train_samples, 2);
     let mut start = reach_net(hidden, 2)?;
@@ -248,10 +271,13 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
 }
 
 pub fn table(b: &TrainBench) -> String {
-    let mut s = format!("{:<58} {:>10} {:>10}\n", "figure (one call)", "min", "median");
+    let mut s = format!(
+        "{:<72} {:>10} {:>10}\n",
+        "figure (one call)", "min", "median"
+    );
     for f in &b.figures {
         s += &format!(
-            "{:<58} {:>7.4} {:<2} {:>7.4} {}\n",
+            "{:<72} {:>7.4} {:<2} {:>7.4} {}\n",
             f.name, f.min, f.unit, f.median, f.unit
         );
     }

@@ -1,7 +1,9 @@
 //! gannet-neural: the learning machinery, pure and deterministic.
 //!
 //! - [`mlp`]: a feed-forward network (tanh hidden layers, linear outputs) with input and
-//!   output normalisation, batched forward pass and backpropagated gradients.
+//!   output normalisation, evaluated one input at a time.
+//! - [`kernel`]: the cost and gradient of a network over a batch of samples, forward and
+//!   backward in one pass, vectorised and allocation-free.
 //! - [`train`]: training by Polak–Ribière conjugate gradient with Powell restarts (argmin's
 //!   `NonlinearConjugateGradient` with a Moré–Thuente line search), warm-started.
 //! - [`bins`]: the hypercube of bins that decides which learning samples are kept.
@@ -17,6 +19,7 @@ pub mod bins;
 pub mod constraint;
 pub mod features;
 pub mod fits;
+pub mod kernel;
 pub mod land;
 pub mod mlp;
 pub mod noise;

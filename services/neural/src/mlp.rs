@@ -1,12 +1,14 @@
 //! A multilayer perceptron: tanh hidden layers, linear outputs, inputs and outputs normalised
 //! (x' = (x − mean) / scale on the way in, y = y' × scale + mean on the way out).
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
 use gannet_schema::NetParams;
+
+use crate::kernel::{self, Batch, Workspace};
 
 #[derive(Debug, Error, PartialEq)]
 pub enum NetError {
@@ -38,7 +40,7 @@ pub struct Mlp {
 
 /// tanh by the rational approximation Eigen uses (about 1e-7 from the true value): libm's
 /// tanh dominated training time.
-#[inline]
+#[inline(always)]
 pub fn tanh(x: f64) -> f64 {
     let x = x.clamp(-7.905_311_107_635_498, 7.905_311_107_635_498);
     let x2 = x * x;
@@ -56,97 +58,6 @@ pub fn tanh(x: f64) -> f64 {
         * x2
         + 4.893_525_185_543_85e-3;
     x * p / q
-}
-
-/// C = A·B for column-major matrices, with either operand optionally transposed
-/// (by strides, no copy), through matrixmultiply's kernels.
-fn gemm(a: &DMatrix<f64>, ta: bool, b: &DMatrix<f64>, tb: bool) -> DMatrix<f64> {
-    let (m, k) = if ta {
-        (a.ncols(), a.nrows())
-    } else {
-        (a.nrows(), a.ncols())
-    };
-    let (k2, n) = if tb {
-        (b.ncols(), b.nrows())
-    } else {
-        (b.nrows(), b.ncols())
-    };
-    assert_eq!(k, k2, "inner dimensions");
-    let mut c = DMatrix::<f64>::zeros(m, n);
-    // Column-major: element (i, j) at i + j * nrows, so row stride 1, column stride nrows.
-    let (rsa, csa) = if ta {
-        (a.nrows() as isize, 1)
-    } else {
-        (1, a.nrows() as isize)
-    };
-    let (rsb, csb) = if tb {
-        (b.nrows() as isize, 1)
-    } else {
-        (1, b.nrows() as isize)
-    };
-    if m > 0 && n > 0 && k > 0 {
-        // SAFETY-free: matrixmultiply's dgemm is unsafe; the strides and sizes above describe
-        // the three buffers exactly.
-        dgemm_checked(
-            m,
-            k,
-            n,
-            a.as_slice(),
-            rsa,
-            csa,
-            b.as_slice(),
-            rsb,
-            csb,
-            c.as_mut_slice(),
-            1,
-            m as isize,
-        );
-    }
-    c
-}
-
-#[allow(clippy::too_many_arguments)]
-fn dgemm_checked(
-    m: usize,
-    k: usize,
-    n: usize,
-    a: &[f64],
-    rsa: isize,
-    csa: isize,
-    b: &[f64],
-    rsb: isize,
-    csb: isize,
-    c: &mut [f64],
-    rsc: isize,
-    csc: isize,
-) {
-    let last = |rows: usize, cols: usize, rs: isize, cs: isize| {
-        (rows as isize - 1) * rs + (cols as isize - 1) * cs
-    };
-    assert!(last(m, k, rsa, csa) < a.len() as isize);
-    assert!(last(k, n, rsb, csb) < b.len() as isize);
-    assert!(last(m, n, rsc, csc) < c.len() as isize);
-    #[allow(unsafe_code)]
-    // SAFETY: the asserts above keep every index the strides reach inside its slice, and
-    // `c` does not alias `a` or `b` (it is borrowed mutably).
-    unsafe {
-        matrixmultiply::dgemm(
-            m,
-            k,
-            n,
-            1.0,
-            a.as_ptr(),
-            rsa,
-            csa,
-            b.as_ptr(),
-            rsb,
-            csb,
-            0.0,
-            c.as_mut_ptr(),
-            rsc,
-            csc,
-        );
-    }
 }
 
 /// Number of weights and biases of a network with these layer sizes.
@@ -312,14 +223,6 @@ impl Mlp {
         self.output_scale = output_scale;
     }
 
-    fn layer(&self, params: &[f64], l: usize) -> (DMatrix<f64>, DVector<f64>) {
-        let off: usize = param_count(&self.sizes[..=l]);
-        let (i, o) = (self.sizes[l], self.sizes[l + 1]);
-        let w = DMatrix::from_row_slice(o, i, &params[off..off + i * o]);
-        let b = DVector::from_column_slice(&params[off + i * o..off + i * o + o]);
-        (w, b)
-    }
-
     /// Normalised input matrix (inputs × samples) of raw rows.
     pub fn normalise_inputs(&self, rows: &[Vec<f64>]) -> DMatrix<f64> {
         let n = self.inputs();
@@ -336,115 +239,84 @@ impl Mlp {
         })
     }
 
-    fn forward_all(&self, params: &[f64], x: &DMatrix<f64>) -> Vec<DMatrix<f64>> {
-        let layers = self.sizes.len() - 1;
-        let mut acts = vec![x.clone()];
-        for l in 0..layers {
-            let (w, b) = self.layer(params, l);
-            let mut z = gemm(&w, false, &acts[l], false);
-            for mut col in z.column_iter_mut() {
-                col += &b;
-            }
-            if l + 1 < layers {
-                z.apply(|v| *v = tanh(*v));
-            }
-            acts.push(z);
-        }
-        acts
-    }
-
-    /// The baseline input of a difference network: `x` (normalised) with the difference
-    /// inputs set to the normalised value of a raw zero.
-    fn baseline(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
-        let mut x0 = x.clone();
-        for &r in &self.difference_inputs {
-            let z = -self.input_mean[r] / self.input_scale[r];
-            x0.row_mut(r).fill(z);
-        }
-        x0
-    }
-
-    /// Normalised outputs of the network on normalised inputs (outputs × samples).
-    fn outputs_of(&self, params: &[f64], x: &DMatrix<f64>) -> DMatrix<f64> {
-        let mut y = self
-            .forward_all(params, x)
-            .pop()
-            .unwrap_or_else(|| x.clone());
-        if !self.difference_inputs.is_empty() {
-            let y0 = self
-                .forward_all(params, &self.baseline(x))
-                .pop()
-                .unwrap_or_else(|| x.clone());
-            y -= y0;
-        }
-        y
-    }
-
-    /// Cost ½·mean‖y − t‖² over normalised samples, and its gradient in `params`.
+    /// Cost ½·mean‖y − t‖² over normalised samples, and its gradient in `params`. Training
+    /// keeps its [`Batch`] and [`Workspace`] and calls [`kernel::cost_and_gradient`] instead.
     pub fn cost_and_gradient(
         &self,
         params: &[f64],
         x: &DMatrix<f64>,
         t: &DMatrix<f64>,
     ) -> (f64, Vec<f64>) {
-        let n = x.ncols().max(1) as f64;
-        let acts = self.forward_all(params, x);
-        let layers = self.sizes.len() - 1;
-        let base = (!self.difference_inputs.is_empty())
-            .then(|| self.forward_all(params, &self.baseline(x)));
-        let mut delta = &acts[layers] - t;
-        if let Some(b) = &base {
-            delta -= &b[layers];
-        }
-        let cost = 0.5 * delta.norm_squared() / n;
-        delta /= n;
-        let mut grad = self.backward(params, &acts, delta.clone());
-        if let Some(b) = &base {
-            let g0 = self.backward(params, b, -delta);
-            for (g, h) in grad.iter_mut().zip(g0) {
-                *g += h;
-            }
-        }
+        let mut grad = vec![0.0; params.len()];
+        let cost = kernel::cost_and_gradient(
+            self,
+            params,
+            &Batch::new(x, t),
+            &mut Workspace::default(),
+            &mut grad,
+        );
         (cost, grad)
     }
 
-    /// Backpropagates output deltas through one forward pass.
-    fn backward(&self, params: &[f64], acts: &[DMatrix<f64>], mut delta: DMatrix<f64>) -> Vec<f64> {
-        let layers = self.sizes.len() - 1;
-        let mut grad = vec![0.0; params.len()];
-        for l in (0..layers).rev() {
-            let off: usize = param_count(&self.sizes[..=l]);
-            let (i, o) = (self.sizes[l], self.sizes[l + 1]);
-            let gw = gemm(&delta, false, &acts[l], true);
-            for r in 0..o {
-                for c in 0..i {
-                    grad[off + r * i + c] = gw[(r, c)];
-                }
-            }
-            for col in delta.column_iter() {
-                for (g, d) in grad[off + i * o..off + i * o + o]
-                    .iter_mut()
-                    .zip(col.iter())
-                {
-                    *g += d;
-                }
-            }
-            if l > 0 {
-                let (w, _) = self.layer(params, l);
-                let mut back = gemm(&w, true, &delta, false);
-                back.zip_apply(&acts[l], |d, a| *d *= 1.0 - a * a);
-                delta = back;
-            }
+    /// Evaluates the network on one raw input.
+    ///
+    /// # Panics
+    /// When `input` holds fewer values than the network has inputs.
+    pub fn eval(&self, input: &[f64]) -> Vec<f64> {
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
         }
-        grad
+        SCRATCH.with_borrow_mut(|buf| self.eval_with(input, buf))
     }
 
-    /// Evaluates the network on one raw input.
-    pub fn eval(&self, input: &[f64]) -> Vec<f64> {
-        let x = self.normalise_inputs(&[input.to_vec()]);
-        let y = self.outputs_of(&self.params, &x);
+    /// [`Mlp::eval`] with its buffers in `buf` (main and baseline activations, in and out).
+    fn eval_with(&self, input: &[f64], buf: &mut Vec<f64>) -> Vec<f64> {
+        let s = &self.sizes;
+        let layers = s.len() - 1;
+        let diff = !self.difference_inputs.is_empty();
+        let width = s.iter().copied().max().unwrap_or(0);
+        buf.clear();
+        buf.resize(4 * width, 0.0);
+        let (a, rest) = buf.split_at_mut(width);
+        let (a0, rest) = rest.split_at_mut(width);
+        let (z, z0) = rest.split_at_mut(width);
+        for i in 0..s[0] {
+            a[i] = (input[i] - self.input_mean[i]) / self.input_scale[i];
+            a0[i] = a[i];
+        }
+        for &r in &self.difference_inputs {
+            a0[r] = -self.input_mean[r] / self.input_scale[r];
+        }
+        let mut off = 0;
+        for l in 0..layers {
+            let (i_n, o_n) = (s[l], s[l + 1]);
+            let (w, b) = self.params[off..off + i_n * o_n + o_n].split_at(i_n * o_n);
+            off += i_n * o_n + o_n;
+            let last = l + 1 == layers;
+            for o in 0..o_n {
+                let row = &w[o * i_n..(o + 1) * i_n];
+                if diff && last {
+                    // y = W (a − a₀): the output bias cancels.
+                    let mut acc = 0.0;
+                    for ((wv, x), x0) in row.iter().zip(&a[..i_n]).zip(&a0[..i_n]) {
+                        acc += wv * (x - x0);
+                    }
+                    z[o] = acc;
+                    continue;
+                }
+                let (mut acc, mut acc0) = (b[o], b[o]);
+                for ((wv, x), x0) in row.iter().zip(&a[..i_n]).zip(&a0[..i_n]) {
+                    acc += wv * x;
+                    acc0 += wv * x0;
+                }
+                z[o] = if last { acc } else { tanh(acc) };
+                z0[o] = tanh(acc0);
+            }
+            a[..o_n].copy_from_slice(&z[..o_n]);
+            a0[..o_n].copy_from_slice(&z0[..o_n]);
+        }
         (0..self.outputs())
-            .map(|r| y[(r, 0)] * self.output_scale[r] + self.output_mean[r])
+            .map(|r| a[r] * self.output_scale[r] + self.output_mean[r])
             .collect()
     }
 
@@ -517,17 +389,6 @@ mod tests {
             let x = k as f64 / 100.0;
             assert!((tanh(x) - x.tanh()).abs() < 1e-6, "{x}");
         }
-    }
-
-    #[test]
-    fn gemm_matches_nalgebra_in_every_layout() {
-        let a = DMatrix::from_fn(3, 5, |r, c| (r * 5 + c) as f64 * 0.1);
-        let b = DMatrix::from_fn(5, 4, |r, c| (r as f64 - c as f64) * 0.3);
-        assert!((gemm(&a, false, &b, false) - &a * &b).norm() < 1e-12);
-        let at = a.transpose();
-        assert!((gemm(&at, true, &b, false) - &a * &b).norm() < 1e-12);
-        let bt = b.transpose();
-        assert!((gemm(&a, false, &bt, true) - &a * &b).norm() < 1e-12);
     }
 
     #[test]

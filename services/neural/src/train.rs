@@ -11,6 +11,7 @@ use argmin::solver::conjugategradient::{beta::PolakRibiere, NonlinearConjugateGr
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use nalgebra::DMatrix;
 
+use crate::kernel::{self, Batch, Workspace};
 use crate::mlp::Mlp;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,8 +56,8 @@ type Evaluated = (Vec<f64>, f64, Vec<f64>);
 
 struct Problem<'a> {
     net: &'a Mlp,
-    x: &'a DMatrix<f64>,
-    t: &'a DMatrix<f64>,
+    batch: Batch,
+    work: RefCell<Workspace>,
     /// The last point evaluated: (parameters, cost, gradient).
     cache: RefCell<Option<Evaluated>>,
     evaluations: RefCell<u64>,
@@ -71,7 +72,14 @@ impl Problem<'_> {
             }
         }
         *self.evaluations.borrow_mut() += 1;
-        let (mut c, mut g) = self.net.cost_and_gradient(p, self.x, self.t);
+        let mut g = vec![0.0; p.len()];
+        let mut c = kernel::cost_and_gradient(
+            self.net,
+            p,
+            &self.batch,
+            &mut self.work.borrow_mut(),
+            &mut g,
+        );
         if self.decay > 0.0 {
             c += 0.5 * self.decay * p.iter().map(|v| v * v).sum::<f64>();
             for (gi, pi) in g.iter_mut().zip(p) {
@@ -105,8 +113,8 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
     let shape = net.clone();
     let problem = Problem {
         net: &shape,
-        x,
-        t,
+        batch: Batch::new(x, t),
+        work: RefCell::new(Workspace::default()),
         cache: RefCell::new(None),
         evaluations: RefCell::new(0),
         decay: cfg.weight_decay * (1.0 + cfg.decay_samples / x.ncols().max(1) as f64),

@@ -1,0 +1,648 @@
+//! The training kernel: the cost ½·mean‖y − t‖² of a network over a batch of samples and its
+//! gradient, forward and backward in one pass over the samples.
+//!
+//! Samples go in chunks of [`LANES`]; inside a chunk every value is a lane array (one per
+//! sample), so each step of the network is a loop over lanes that the compiler turns into
+//! vector instructions. A chunk's activations, deltas and the gradient's lane accumulators are
+//! small and reused across chunks and across evaluations ([`Workspace`]): an evaluation
+//! allocates nothing. A difference network N(x) − N(x₀) shares its two passes where they agree:
+//! the baseline's first layer is the main one less the difference inputs' columns, the output
+//! layer's bias cancels, and the first layer's gradient of the two passes is taken at once.
+//!
+//! The order of every sum is fixed by this code (lanes, then chunks, then the lanes summed
+//! in order), not by the vector width, and no multiply is fused with its add: the result is
+//! the same bit for bit with or without the wider instructions, on any x86-64. The wider
+//! ones (AVX2, AVX-512) are chosen at run time when the CPU has them.
+
+use nalgebra::DMatrix;
+
+use crate::mlp::{param_count, tanh, Mlp};
+
+/// Samples per chunk.
+pub const LANES: usize = 8;
+/// Chunks whose share of the gradient is summed in registers before it joins the
+/// accumulators.
+const BLOCK: usize = 4;
+type Lane = [f64; LANES];
+const ZERO: Lane = [0.0; LANES];
+
+/// Normalised samples laid out for the kernel: chunk by chunk, each input (and target) a lane
+/// array. The last chunk is padded with samples that count for nothing.
+#[derive(Debug, Clone)]
+pub struct Batch {
+    samples: usize,
+    inputs: usize,
+    outputs: usize,
+    x: Vec<Lane>,
+    t: Vec<Lane>,
+    /// 1 for the real samples of the last chunk, 0 for its padding.
+    last_mask: Lane,
+}
+
+impl Batch {
+    /// From normalised inputs (inputs × samples) and targets (outputs × samples).
+    ///
+    /// # Panics
+    /// When `x` and `t` hold different numbers of samples.
+    pub fn new(x: &DMatrix<f64>, t: &DMatrix<f64>) -> Self {
+        assert_eq!(x.ncols(), t.ncols(), "as many targets as inputs");
+        let (n, ni, no) = (x.ncols(), x.nrows(), t.nrows());
+        let chunks = n.div_ceil(LANES);
+        let mut bx = vec![ZERO; chunks * ni];
+        let mut bt = vec![ZERO; chunks * no];
+        for s in 0..n {
+            let (c, l) = (s / LANES, s % LANES);
+            for i in 0..ni {
+                bx[c * ni + i][l] = x[(i, s)];
+            }
+            for k in 0..no {
+                bt[c * no + k][l] = t[(k, s)];
+            }
+        }
+        let mut last_mask = ZERO;
+        let real = n - chunks.saturating_sub(1) * LANES;
+        last_mask[..real].fill(1.0);
+        Self {
+            samples: n,
+            inputs: ni,
+            outputs: no,
+            x: bx,
+            t: bt,
+            last_mask,
+        }
+    }
+
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    fn chunks(&self) -> usize {
+        self.samples.div_ceil(LANES)
+    }
+}
+
+/// The kernel's buffers, kept between evaluations.
+#[derive(Debug, Default, Clone)]
+pub struct Workspace {
+    /// Where each layer's weights start in the params.
+    param_off: Vec<usize>,
+    /// Each layer's outputs for the chunk being passed (hidden activations, then the
+    /// network's output), and the same for a difference network's baseline pass.
+    acts: Vec<Vec<Lane>>,
+    base: Vec<Vec<Lane>>,
+    /// The baseline's first input: a chunk of x₀.
+    x0: Vec<Lane>,
+    /// Each input's baseline value: `Some(c)` for a difference input (x₀ = c), else `None`.
+    baseline: Vec<Option<f64>>,
+    /// Per layer, for each chunk of the block: its input (for a difference network's output
+    /// layer, main less baseline), its baseline input, and the deltas of its outputs in the
+    /// main and the baseline pass.
+    block_in: Vec<Vec<Lane>>,
+    block_in0: Vec<Vec<Lane>>,
+    block_delta: Vec<Vec<Lane>>,
+    block_delta0: Vec<Vec<Lane>>,
+    /// The gradient's and the cost's lane accumulators.
+    grad: Vec<Lane>,
+    cost: Lane,
+}
+
+impl Workspace {
+    fn prepare(&mut self, net: &Mlp) {
+        let s = &net.sizes;
+        let layers = s.len() - 1;
+        let sized = |v: &mut Vec<Vec<Lane>>, len: &dyn Fn(usize) -> usize| {
+            v.resize_with(layers, Vec::new);
+            for (l, b) in v.iter_mut().enumerate() {
+                b.resize(len(l), ZERO);
+            }
+        };
+        sized(&mut self.acts, &|l| s[l + 1]);
+        sized(&mut self.base, &|l| s[l + 1]);
+        sized(&mut self.block_in, &|l| BLOCK * s[l]);
+        sized(&mut self.block_in0, &|l| BLOCK * s[l]);
+        sized(&mut self.block_delta, &|l| BLOCK * s[l + 1]);
+        sized(&mut self.block_delta0, &|l| BLOCK * s[l + 1]);
+        self.param_off.clear();
+        let mut p = 0;
+        for l in 0..layers {
+            self.param_off.push(p);
+            p += s[l] * s[l + 1] + s[l + 1];
+        }
+        self.x0.resize(s[0], ZERO);
+        self.grad.clear();
+        self.grad.resize(param_count(s), ZERO);
+        self.baseline.clear();
+        self.baseline.resize(s[0], None);
+        for &r in &net.difference_inputs {
+            self.baseline[r] = Some(-net.input_mean[r] / net.input_scale[r]);
+        }
+        self.cost = ZERO;
+    }
+}
+
+/// The instruction sets the kernel is built for; each gives the same result.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    /// What every x86-64 (or other target) has.
+    Baseline,
+    Avx2,
+    Avx512,
+}
+
+impl Isa {
+    /// The widest this CPU has.
+    pub fn best() -> Self {
+        Self::available().last().copied().unwrap_or(Self::Baseline)
+    }
+
+    /// Those this CPU has, narrowest first.
+    pub fn available() -> Vec<Self> {
+        let mut v = vec![Self::Baseline];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                v.push(Self::Avx2);
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                v.push(Self::Avx512);
+            }
+        }
+        v
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Baseline => "baseline",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+}
+
+/// Cost ½·mean‖y − t‖² of `net` with weights `params` over `batch`; writes the gradient into
+/// `grad`. Uses the widest instruction set the CPU has.
+///
+/// # Panics
+/// When the batch, the params or `grad` do not fit the network's shape.
+pub fn cost_and_gradient(
+    net: &Mlp,
+    params: &[f64],
+    batch: &Batch,
+    ws: &mut Workspace,
+    grad: &mut [f64],
+) -> f64 {
+    cost_and_gradient_on(Isa::best(), net, params, batch, ws, grad)
+}
+
+/// [`cost_and_gradient`] on the given instruction set; one this CPU lacks falls back to the
+/// baseline.
+pub fn cost_and_gradient_on(
+    isa: Isa,
+    net: &Mlp,
+    params: &[f64],
+    batch: &Batch,
+    ws: &mut Workspace,
+    grad: &mut [f64],
+) -> f64 {
+    assert_eq!(batch.inputs, net.inputs(), "batch inputs");
+    assert_eq!(batch.outputs, net.outputs(), "batch outputs");
+    assert_eq!(params.len(), param_count(&net.sizes), "params");
+    assert_eq!(grad.len(), params.len(), "gradient");
+    ws.prepare(net);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
+            #[allow(unsafe_code)]
+            // SAFETY: the CPU has AVX-512F, checked just above.
+            return unsafe { run_avx512(net, params, batch, ws, grad) };
+        }
+        if isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
+            #[allow(unsafe_code)]
+            // SAFETY: the CPU has AVX2, checked just above.
+            return unsafe { run_avx2(net, params, batch, ws, grad) };
+        }
+    }
+    run(net, params, batch, ws, grad)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn run_avx512(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64]) -> f64 {
+    run(net, params, b, ws, grad)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_avx2(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64]) -> f64 {
+    run(net, params, b, ws, grad)
+}
+
+/// The whole evaluation, for the instruction set of the caller.
+#[inline(always)]
+fn run(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64]) -> f64 {
+    let inv_n = 1.0 / b.samples.max(1) as f64;
+    let all = [1.0; LANES];
+    let chunks = b.chunks();
+    let mut first = 0;
+    while first < chunks {
+        let count = (chunks - first).min(BLOCK);
+        for j in 0..count {
+            let c = first + j;
+            let mask = if c + 1 == chunks { &b.last_mask } else { &all };
+            pass(net, params, b, c, j, mask, inv_n, ws);
+        }
+        accumulate(net, ws, count);
+        first += count;
+    }
+    for (g, acc) in grad.iter_mut().zip(&ws.grad) {
+        *g = sum(acc);
+    }
+    0.5 * sum(&ws.cost) * inv_n
+}
+
+#[inline(always)]
+fn sum(l: &Lane) -> f64 {
+    l.iter().sum()
+}
+
+/// Chunk `c` forward and backward, as the block's chunk `j`: its inputs and deltas go to the
+/// block's buffers, its cost to the cost's accumulator.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pass(
+    net: &Mlp,
+    params: &[f64],
+    b: &Batch,
+    c: usize,
+    j: usize,
+    mask: &Lane,
+    inv_n: f64,
+    ws: &mut Workspace,
+) {
+    let s = &net.sizes;
+    let layers = s.len() - 1;
+    let top = layers - 1;
+    let diff = !net.difference_inputs.is_empty();
+    let x = &b.x[c * s[0]..(c + 1) * s[0]];
+    let t = &b.t[c * b.outputs..(c + 1) * b.outputs];
+    if diff {
+        for ((x0, xi), base) in ws.x0.iter_mut().zip(x).zip(&ws.baseline) {
+            *x0 = base.map_or(*xi, |v| [v; LANES]);
+        }
+    }
+
+    // Forward.
+    for l in 0..layers {
+        let (i_n, o_n) = (s[l], s[l + 1]);
+        let (w, bias) = layer(params, ws.param_off[l], i_n, o_n);
+        let (done, rest) = ws.acts.split_at_mut(l);
+        let (done0, rest0) = ws.base.split_at_mut(l);
+        let (out, out0) = (&mut rest[0][..], &mut rest0[0][..]);
+        let (input, input0) = match l {
+            0 => (x, &ws.x0[..]),
+            _ => (&done[l - 1][..], &done0[l - 1][..]),
+        };
+        let slot = j * i_n..(j + 1) * i_n;
+        if diff && l == top {
+            // y = W (a − a₀): the output bias cancels.
+            let u = &mut ws.block_in[l][slot];
+            for ((u, a), a0) in u.iter_mut().zip(input).zip(input0) {
+                *u = sub(*a, *a0);
+            }
+            dense(w, None, u, out, false);
+            continue;
+        }
+        ws.block_in[l][slot.clone()].copy_from_slice(input);
+        if diff && l == 0 {
+            // x₀ differs from x in the difference inputs only.
+            for (o, (z, z0)) in out.iter_mut().zip(out0.iter_mut()).enumerate() {
+                let row = &w[o * i_n..(o + 1) * i_n];
+                let mut acc = [bias[o]; LANES];
+                for (wv, xi) in row.iter().zip(input) {
+                    acc = add(acc, scale(*wv, *xi));
+                }
+                let mut acc0 = acc;
+                for ((wv, xi), base) in row.iter().zip(input).zip(&ws.baseline) {
+                    if let Some(v) = base {
+                        acc0 = sub(acc0, scale(*wv, sub(*xi, [*v; LANES])));
+                    }
+                }
+                *z = tanh_lane(acc);
+                *z0 = tanh_lane(acc0);
+            }
+            continue;
+        }
+        let hidden = l < top;
+        dense(w, Some(bias), input, out, hidden);
+        if diff {
+            ws.block_in0[l][slot].copy_from_slice(input0);
+            dense(w, Some(bias), input0, out0, hidden);
+        }
+    }
+
+    // Output deltas and cost.
+    let o_n = s[layers];
+    let delta = &mut ws.block_delta[top][j * o_n..(j + 1) * o_n];
+    for ((d, y), t) in delta.iter_mut().zip(&ws.acts[top]).zip(t) {
+        let e = mul(sub(*y, *t), *mask);
+        ws.cost = madd(ws.cost, e, e);
+        *d = scale(inv_n, e);
+    }
+
+    // Backward: each layer's deltas into its input's, through the weights and tanh's slope.
+    for l in (1..layers).rev() {
+        let (i_n, o_n) = (s[l], s[l + 1]);
+        let (w, _) = layer(params, ws.param_off[l], i_n, o_n);
+        let (below, here) = ws.block_delta.split_at_mut(l);
+        let (below0, here0) = ws.block_delta0.split_at_mut(l);
+        let delta = &here[0][j * o_n..(j + 1) * o_n];
+        let delta0 = &here0[0][j * o_n..(j + 1) * o_n];
+        let into = &mut below[l - 1][j * i_n..(j + 1) * i_n];
+        let into0 = &mut below0[l - 1][j * i_n..(j + 1) * i_n];
+        let (a, a0) = (&ws.acts[l - 1], &ws.base[l - 1]);
+        for i in 0..i_n {
+            let back = column_times(w, i, i_n, delta);
+            into[i] = mul(back, one_less_square(a[i]));
+            if diff {
+                // At the output, the baseline's delta is minus the main one.
+                let back0 = if l == top {
+                    scale(-1.0, back)
+                } else {
+                    column_times(w, i, i_n, delta0)
+                };
+                let d0 = mul(back0, one_less_square(a0[i]));
+                // The first layer keeps the sum of both passes' deltas instead (see
+                // `accumulate`).
+                into0[i] = if l == 1 { add(into[i], d0) } else { d0 };
+            }
+        }
+    }
+}
+
+/// The block's `count` chunks' share of the gradient, summed over the chunks in registers,
+/// into the accumulators.
+#[inline(always)]
+fn accumulate(net: &Mlp, ws: &mut Workspace, count: usize) {
+    let s = &net.sizes;
+    let layers = s.len() - 1;
+    let top = layers - 1;
+    let diff = !net.difference_inputs.is_empty();
+    for l in 0..layers {
+        let (i_n, o_n) = (s[l], s[l + 1]);
+        let off = ws.param_off[l];
+        let (gw, gb) = ws.grad[off..off + i_n * o_n + o_n].split_at_mut(i_n * o_n);
+        let (input, input0) = (&ws.block_in[l], &ws.block_in0[l]);
+        let (delta, delta0) = (&ws.block_delta[l], &ws.block_delta0[l]);
+        let d = |j: usize, o: usize| delta[j * o_n + o];
+        let d0 = |j: usize, o: usize| delta0[j * o_n + o];
+        let x = |j: usize, i: usize| input[j * i_n + i];
+        let x0 = |j: usize, i: usize| input0[j * i_n + i];
+        for o in 0..o_n {
+            for i in 0..i_n {
+                let mut acc = ZERO;
+                if diff && l == top {
+                    for j in 0..count {
+                        acc = madd(acc, d(j, o), x(j, i));
+                    }
+                } else if diff && l == 0 {
+                    // Both passes at once: x₀ = x outside the difference inputs, and
+                    // `delta0` holds the sum e = δ + δ₀ of the two passes' deltas.
+                    match ws.baseline[i] {
+                        Some(v) => {
+                            let (mut sd, mut se) = (ZERO, ZERO);
+                            for j in 0..count {
+                                acc = madd(acc, d(j, o), x(j, i));
+                                sd = add(sd, d(j, o));
+                                se = add(se, d0(j, o));
+                            }
+                            acc = add(acc, scale(v, sub(se, sd)));
+                        }
+                        None => {
+                            for j in 0..count {
+                                acc = madd(acc, d0(j, o), x(j, i));
+                            }
+                        }
+                    }
+                } else {
+                    for j in 0..count {
+                        acc = madd(acc, d(j, o), x(j, i));
+                        if diff {
+                            acc = madd(acc, d0(j, o), x0(j, i));
+                        }
+                    }
+                }
+                gw[o * i_n + i] = add(gw[o * i_n + i], acc);
+            }
+            if !(diff && l == top) {
+                let mut acc = ZERO;
+                for j in 0..count {
+                    if diff && l == 0 {
+                        acc = add(acc, d0(j, o));
+                    } else {
+                        acc = add(acc, d(j, o));
+                        if diff {
+                            acc = add(acc, d0(j, o));
+                        }
+                    }
+                }
+                gb[o] = add(gb[o], acc);
+            }
+        }
+    }
+}
+
+/// Layer `l`'s weights (rows of `o` outputs by `i` inputs) and biases.
+#[inline(always)]
+fn layer(params: &[f64], off: usize, i: usize, o: usize) -> (&[f64], &[f64]) {
+    params[off..off + i * o + o].split_at(i * o)
+}
+
+/// out = W·input (+ bias), through tanh when `hidden`.
+#[inline(always)]
+fn dense(w: &[f64], bias: Option<&[f64]>, input: &[Lane], out: &mut [Lane], hidden: bool) {
+    let i_n = input.len();
+    for (o, z) in out.iter_mut().enumerate() {
+        let mut acc = [bias.map_or(0.0, |b| b[o]); LANES];
+        for (wv, a) in w[o * i_n..(o + 1) * i_n].iter().zip(input) {
+            acc = add(acc, scale(*wv, *a));
+        }
+        *z = if hidden { tanh_lane(acc) } else { acc };
+    }
+}
+
+/// Column `i` of W (rows of `i_n`) times `delta`: (Wᵀ·delta)ᵢ.
+#[inline(always)]
+fn column_times(w: &[f64], i: usize, i_n: usize, delta: &[Lane]) -> Lane {
+    let mut acc = ZERO;
+    for (o, d) in delta.iter().enumerate() {
+        acc = add(acc, scale(w[o * i_n + i], *d));
+    }
+    acc
+}
+
+// Lane arithmetic, by value: the compiler keeps each lane array in vector registers.
+
+#[inline(always)]
+fn add(a: Lane, b: Lane) -> Lane {
+    std::array::from_fn(|k| a[k] + b[k])
+}
+
+#[inline(always)]
+fn sub(a: Lane, b: Lane) -> Lane {
+    std::array::from_fn(|k| a[k] - b[k])
+}
+
+#[inline(always)]
+fn mul(a: Lane, b: Lane) -> Lane {
+    std::array::from_fn(|k| a[k] * b[k])
+}
+
+#[inline(always)]
+fn scale(s: f64, a: Lane) -> Lane {
+    std::array::from_fn(|k| s * a[k])
+}
+
+/// acc + a·b (rounded twice: not a fused multiply-add).
+#[inline(always)]
+fn madd(acc: Lane, a: Lane, b: Lane) -> Lane {
+    std::array::from_fn(|k| acc[k] + a[k] * b[k])
+}
+
+#[inline(always)]
+fn one_less_square(a: Lane) -> Lane {
+    std::array::from_fn(|k| 1.0 - a[k] * a[k])
+}
+
+#[inline(always)]
+fn tanh_lane(z: Lane) -> Lane {
+    std::array::from_fn(|k| tanh(z[k]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A network with weights large enough to bend its tanh units, and a batch of `n`
+    /// samples for it.
+    fn case(sizes: &[usize], diff: &[usize], n: usize) -> (Mlp, DMatrix<f64>, DMatrix<f64>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(n as u64);
+        let mut net = Mlp::new(sizes, 5).unwrap();
+        net.difference_inputs = diff.to_vec();
+        for p in net.params.iter_mut() {
+            *p += rng.random_range(-0.5..0.5);
+        }
+        let x = DMatrix::from_fn(sizes[0], n, |_, _| rng.random_range(-2.0..2.0));
+        let t = DMatrix::from_fn(net.outputs(), n, |_, _| rng.random_range(-1.0..1.0));
+        (net, x, t)
+    }
+
+    /// The cost by the plain definition: the network evaluated one sample at a time.
+    fn plain_cost(net: &Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>) -> f64 {
+        let n = x.ncols();
+        let mut c = 0.0;
+        for s in 0..n {
+            let y = net.eval(x.column(s).as_slice());
+            for (k, y) in y.iter().enumerate() {
+                c += (y - t[(k, s)]).powi(2);
+            }
+        }
+        0.5 * c / n as f64
+    }
+
+    #[test]
+    fn the_cost_is_the_plain_one_over_whole_and_partial_blocks() {
+        // Identity normalisation: the batch's inputs are the raw ones.
+        for (sizes, diff) in [
+            (&[8, 40, 3][..], &[3, 4, 5][..]),
+            (&[8, 40, 3], &[]),
+            (&[4, 6, 5, 3], &[1, 2]),
+            (&[3, 2], &[0]),
+        ] {
+            for n in [1, 7, 8, 33, 100] {
+                let (net, x, t) = case(sizes, diff, n);
+                let mut g = vec![0.0; net.params.len()];
+                let c = cost_and_gradient(
+                    &net,
+                    &net.params,
+                    &Batch::new(&x, &t),
+                    &mut Workspace::default(),
+                    &mut g,
+                );
+                let want = plain_cost(&net, &x, &t);
+                assert!(
+                    (c - want).abs() < 1e-12 * (1.0 + want),
+                    "{sizes:?} {diff:?} n={n}: {c} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_gradient_matches_finite_differences_over_many_blocks() {
+        for (sizes, diff) in [
+            (&[8, 12, 3][..], &[3, 4, 5][..]),
+            (&[4, 6, 5, 3], &[1, 2]),
+            (&[4, 6, 5, 3], &[]),
+            (&[3, 2], &[0]),
+        ] {
+            let (net, x, t) = case(sizes, diff, 77);
+            let b = Batch::new(&x, &t);
+            let mut ws = Workspace::default();
+            let mut g = vec![0.0; net.params.len()];
+            cost_and_gradient(&net, &net.params, &b, &mut ws, &mut g);
+            let mut scratch = vec![0.0; g.len()];
+            let h = 1e-6;
+            for k in 0..net.params.len() {
+                let mut p = net.params.clone();
+                p[k] += h;
+                let cp = cost_and_gradient(&net, &p, &b, &mut ws, &mut scratch);
+                p[k] -= 2.0 * h;
+                let cm = cost_and_gradient(&net, &p, &b, &mut ws, &mut scratch);
+                let fd = (cp - cm) / (2.0 * h);
+                assert!(
+                    (fd - g[k]).abs() < 1e-7 * (1.0 + fd.abs()),
+                    "{sizes:?} {diff:?} param {k}: {fd} vs {}",
+                    g[k]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let (net, x, t) = case(&[8, 40, 3], &[3, 4, 5], 1001);
+        let b = Batch::new(&x, &t);
+        let mut ws = Workspace::default();
+        let mut want = vec![0.0; net.params.len()];
+        let c = cost_and_gradient_on(Isa::Baseline, &net, &net.params, &b, &mut ws, &mut want);
+        let available = Isa::available();
+        if available.len() == 1 {
+            eprintln!("skipped: this CPU has no wider instruction set than the baseline");
+        }
+        for isa in available {
+            let mut g = vec![0.0; net.params.len()];
+            let ci = cost_and_gradient_on(isa, &net, &net.params, &b, &mut ws, &mut g);
+            assert_eq!(ci.to_bits(), c.to_bits(), "{isa:?} cost");
+            assert!(
+                g.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{isa:?} gradient"
+            );
+        }
+    }
+
+    #[test]
+    fn a_difference_networks_output_bias_has_no_gradient() {
+        let (net, x, t) = case(&[8, 12, 3], &[3, 4, 5], 50);
+        let mut g = vec![0.0; net.params.len()];
+        cost_and_gradient(
+            &net,
+            &net.params,
+            &Batch::new(&x, &t),
+            &mut Workspace::default(),
+            &mut g,
+        );
+        assert_eq!(&g[g.len() - 3..], &[0.0; 3]);
+    }
+}
