@@ -1,7 +1,8 @@
 //! `gannet bench train`: the compute the loop waits on, one piece at a time, for regressions.
 //!
 //! - one cost-and-gradient of Setup I's difference network on 4000 samples,
-//! - one retrain with Setup I's settings (the run file's defaults) on 2500 samples,
+//! - one retrain with Setup I's settings (the run file's defaults) on 2500 samples, warm as
+//!   in the loop, beside the other optimisers and line searches,
 //! - one inference of that network (what the controller does per step),
 //! - one blob search per 256² camera frame, over frames that hold nothing, a disc inside the
 //!   image and a disc cut by its border.
@@ -13,16 +14,16 @@
 use std::time::Instant;
 
 use anyhow::Result;
-use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use gannet_neural::kernel::{cost_and_gradient_on, Batch, Isa, Workspace};
-use gannet_neural::{train, Mlp, TrainConfig};
+use gannet_neural::{train, Method, Mlp, TrainConfig};
 use gannet_schema::{CameraFrame, Header};
 
 use crate::config::RunFile;
+use crate::setup::train_config;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct TrainArgs {
@@ -51,14 +52,20 @@ pub struct Figure {
     pub calls: usize,
 }
 
+/// A retrain's own account: the evaluations it spent and the cost it reached.
+#[derive(Debug, Clone, Serialize)]
+pub struct Retrain {
+    pub name: String,
+    pub iterations: u64,
+    pub evaluations: u64,
+    pub cost_before: f64,
+    pub cost_after: f64,
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct TrainBench {
     pub figures: Vec<Figure>,
-    /// The retrain's own account: evaluations spent and the cost it reached.
-    pub retrain_evaluations: u64,
-    pub retrain_iterations: u64,
-    pub retrain_cost_before: f64,
-    pub retrain_cost_after: f64,
+    pub retrains: Vec<Retrain>,
 }
 
 /// Times `f` (which makes `calls` calls) `repeats` times, after one warm-up batch.
@@ -202,34 +209,90 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
         ));
     }
 
+    // A retrain as the loop makes them: warm, from the network trained on the samples before,
+    // a tenth of which have been replaced by new ones.
     let (ins, outs) = samples(&teacher, a.train_samples, 2);
     let mut start = reach_net(hidden, 2)?;
     start.fit_normalisation(&ins, &outs);
-    let (x, t): (DMatrix<f64>, DMatrix<f64>) =
-        (start.normalise_inputs(&ins), start.normalise_outputs(&outs));
-    let l = &run.learner;
-    let cfg = TrainConfig {
-        max_iters: l.train_iters,
-        weight_decay: l.weight_decay.get(),
-        decay_samples: l.decay_samples.get(),
-        ..TrainConfig::default()
-    };
-    let mut report = None;
-    figures.push(time(
-        &format!(
-            "retrain, {} samples, {} iterations (Setup I)",
-            a.train_samples, cfg.max_iters
-        ),
-        "ms",
-        1e3,
-        r,
-        1,
-        || {
-            let mut n = start.clone();
-            report = Some(train(&mut n, &x, &t, &cfg));
+    let (x, t) = (start.normalise_inputs(&ins), start.normalise_outputs(&outs));
+    let settings = train_config(&run);
+    train(
+        &mut start,
+        &x,
+        &t,
+        &TrainConfig {
+            max_iters: 300,
+            ..settings
         },
-    ));
-    let report = report.expect("timed at least once");
+    );
+    let (mut ins, mut outs) = (ins, outs);
+    let (new_ins, new_outs) = samples(&teacher, a.train_samples / 10, 3);
+    for (k, (i, o)) in new_ins.into_iter().zip(new_outs).enumerate() {
+        ins[k * 10] = i;
+        outs[k * 10] = o;
+    }
+    start.fit_normalisation(&ins, &outs);
+    let (x, t) = (start.normalise_inputs(&ins), start.normalise_outputs(&outs));
+    let mut retrains = Vec::new();
+    for (name, cfg) in [
+        ("the run file's", settings),
+        (
+            "CG, curvature 0.1",
+            TrainConfig {
+                method: Method::ConjugateGradient,
+                line_curvature: 0.1,
+                ..settings
+            },
+        ),
+        (
+            "CG, curvature 0.4",
+            TrainConfig {
+                method: Method::ConjugateGradient,
+                line_curvature: 0.4,
+                ..settings
+            },
+        ),
+        (
+            "L-BFGS 7, curvature 0.9",
+            TrainConfig {
+                method: Method::Lbfgs { memory: 7 },
+                line_curvature: 0.9,
+                ..settings
+            },
+        ),
+        (
+            "L-BFGS 7, curvature 0.4",
+            TrainConfig {
+                method: Method::Lbfgs { memory: 7 },
+                line_curvature: 0.4,
+                ..settings
+            },
+        ),
+    ] {
+        let mut report = None;
+        figures.push(time(
+            &format!(
+                "retrain, {} samples, {} iterations, {name}",
+                a.train_samples, cfg.max_iters
+            ),
+            "ms",
+            1e3,
+            r,
+            1,
+            || {
+                let mut n = start.clone();
+                report = Some(train(&mut n, &x, &t, &cfg));
+            },
+        ));
+        let report = report.expect("timed at least once");
+        retrains.push(Retrain {
+            name: name.to_string(),
+            iterations: report.iterations,
+            evaluations: report.evaluations,
+            cost_before: report.cost_before,
+            cost_after: report.cost_after,
+        });
+    }
 
     let inputs: Vec<Vec<f64>> = ins.iter().take(1000).cloned().collect();
     figures.push(time(
@@ -255,13 +318,7 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
         }
     }));
 
-    let b = TrainBench {
-        figures,
-        retrain_evaluations: report.evaluations,
-        retrain_iterations: report.iterations,
-        retrain_cost_before: report.cost_before,
-        retrain_cost_after: report.cost_after,
-    };
+    let b = TrainBench { figures, retrains };
     println!("{}", table(&b));
     if let Some(p) = &a.json {
         std::fs::write(p, serde_json::to_string_pretty(&b)? + "\n")
@@ -281,9 +338,11 @@ pub fn table(b: &TrainBench) -> String {
             f.name, f.min, f.unit, f.median, f.unit
         );
     }
-    s += &format!(
-        "retrain: {} iterations, {} evaluations, cost {:.3e} -> {:.3e}",
-        b.retrain_iterations, b.retrain_evaluations, b.retrain_cost_before, b.retrain_cost_after
-    );
-    s
+    for r in &b.retrains {
+        s += &format!(
+            "retrain, {:<26} {:>3} iterations, {:>3} evaluations, cost {:.4e} -> {:.4e}\n",
+            r.name, r.iterations, r.evaluations, r.cost_before, r.cost_after
+        );
+    }
+    s.trim_end().to_string()
 }

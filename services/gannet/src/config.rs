@@ -63,6 +63,17 @@ pub enum AreaArg {
     InvSqrt,
 }
 
+/// How a retrain optimises the network.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OptimizerArg {
+    /// Polak–Ribière conjugate gradient with Powell restarts (the paper).
+    #[default]
+    Cg,
+    /// L-BFGS.
+    Lbfgs,
+}
+
 /// A whole run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -146,6 +157,9 @@ pub struct LearnerSection {
     pub weight_decay: NonNegative,
     pub decay_samples: NonNegative,
     pub train_iters: u64,
+    pub optimizer: OptimizerArg,
+    pub lbfgs_memory: Count,
+    pub line_curvature: Fraction,
 }
 
 impl Default for LearnerSection {
@@ -155,6 +169,9 @@ impl Default for LearnerSection {
             weight_decay: nn(1e-4),
             decay_samples: nn(1000.0),
             train_iters: 25,
+            optimizer: OptimizerArg::Cg,
+            lbfgs_memory: Count::new(7).unwrap_or_else(|_| unreachable!()),
+            line_curvature: Fraction::new(0.1).unwrap_or_else(|_| unreachable!()),
         }
     }
 }

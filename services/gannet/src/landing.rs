@@ -63,9 +63,49 @@ async fn run_level(
     .await
 }
 
+/// A noise sweep: the levels `FROM:TO`, so many played at once.
+#[derive(Debug, Clone, Copy)]
+pub struct Sweep<'a> {
+    pub levels: &'a str,
+    pub jobs: usize,
+}
+
+/// Plays every level, `jobs` at a time, each its own run (over Zenoh, its own router on its
+/// own port); the records in the order of the levels, each the same as played alone.
+async fn play_levels(
+    how: &How,
+    setup: &Setup,
+    levels: &[f64],
+    unit: (f64, f64),
+    jobs: usize,
+) -> Result<Vec<Run<LandRecord>>> {
+    let permits = std::sync::Arc::new(tokio::sync::Semaphore::new(jobs.max(1)));
+    let mut how = how.clone();
+    if !how.quiet && jobs > 1 {
+        how.multi = Some(indicatif::MultiProgress::new());
+    }
+    let mut runs = Vec::new();
+    for &level in levels {
+        let (how, setup, permits) = (how.clone(), setup.clone(), permits.clone());
+        let rt = tokio::runtime::Handle::current();
+        runs.push(tokio::task::spawn_blocking(move || {
+            rt.block_on(async {
+                let _permit = permits.acquire().await?;
+                run_level(&how, &setup, level, unit).await
+            })
+        }));
+    }
+    let mut played = Vec::new();
+    for (r, level) in runs.into_iter().zip(levels) {
+        played.push(r.await.with_context(|| format!("noise level {level}"))??);
+    }
+    Ok(played)
+}
+
 /// `gannet up` for Setup II: one run at the run file's noise level, or a sweep of levels.
-pub async fn up(how: &How, setup: &Setup, sweep: Option<&str>, out: &Path) -> Result<()> {
-    let sweep = sweep.map(parse_sweep).transpose()?;
+pub async fn up(how: &How, setup: &Setup, sweep: Option<Sweep<'_>>, out: &Path) -> Result<()> {
+    let jobs = sweep.map_or(1, |s| s.jobs);
+    let sweep = sweep.map(|s| parse_sweep(s.levels)).transpose()?;
     let unit = quantisation_unit(setup, UNIT_SAMPLES)?;
     println!(
         "noise unit (quantisation at mid-range): centroid {:.4} px, area {:.4} %",
@@ -80,8 +120,11 @@ pub async fn up(how: &How, setup: &Setup, sweep: Option<&str>, out: &Path) -> Re
         return run.check(out);
     };
     let mut levels = Vec::new();
-    for l in sweep {
-        let run = run_level(how, setup, l, unit).await?;
+    for (l, run) in sweep
+        .iter()
+        .copied()
+        .zip(play_levels(how, setup, &sweep, unit, jobs).await?)
+    {
         run.check(out)?;
         let records = run.records;
         let lv = NoiseLevel::of(l, &records);

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
 use gannet_bus::{free_port, shutdown, Bus, ZenohOptions};
 use gannet_experiment::Task;
@@ -21,6 +21,8 @@ pub struct How {
     pub no_bus: bool,
     pub listen: Vec<String>,
     pub quiet: bool,
+    /// Where the bar goes when several runs play at once.
+    pub multi: Option<MultiProgress>,
 }
 
 /// A progress bar over `total` goals, `label` before it; hidden when `quiet`.
@@ -73,7 +75,10 @@ pub async fn play<T: Task>(
     label: &str,
     mut message: impl FnMut(&T::Record) -> Option<String>,
 ) -> Result<Run<T::Record>> {
-    let pb = bar(task.total(), how.quiet, label);
+    let mut pb = bar(task.total(), how.quiet, label);
+    if let Some(m) = &how.multi {
+        pb = m.add(pb);
+    }
     let t0 = Instant::now();
     let progress = |r: &T::Record| {
         pb.inc(1);

@@ -161,6 +161,7 @@ fn up_args(a: &ServiceArgs) -> UpArgs {
         rotate_camera_at: None,
         noise_level: None,
         noise_sweep: None,
+        jobs: None,
         out: None,
         listen: Vec::new(),
         no_bus: false,

@@ -7,12 +7,12 @@ use anyhow::{Context, Result};
 use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit};
-use gannet_neural::{AreaFeature, BinAxis, Reach, TrainConfig};
+use gannet_neural::{AreaFeature, BinAxis, Method, Reach, TrainConfig};
 use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;
 use gannet_sim::{Profile, RobotModel, RobotSource, Simulator};
 
-pub use crate::config::{AreaArg, ControllerArg, RunFile, SetupArg};
+pub use crate::config::{AreaArg, ControllerArg, OptimizerArg, RunFile, SetupArg};
 
 /// How the controller and learner of a run are configured.
 #[derive(Debug)]
@@ -207,14 +207,8 @@ impl Setup {
     }
 
     /// Training as the run file says (both setups).
-    fn train(&self) -> TrainConfig {
-        let l = &self.run.learner;
-        TrainConfig {
-            max_iters: l.train_iters,
-            weight_decay: l.weight_decay.get(),
-            decay_samples: l.decay_samples.get(),
-            ..TrainConfig::default()
-        }
+    pub fn train(&self) -> TrainConfig {
+        train_config(&self.run)
     }
 
     /// Setup II's network layout: the same hand and context joints as Setup I, n = 2, local
@@ -340,5 +334,23 @@ impl Setup {
                 rotate_camera_deg: rotate_deg,
             },
         )
+    }
+}
+
+/// Training as the run file says (both setups).
+pub fn train_config(run: &RunFile) -> TrainConfig {
+    let l = &run.learner;
+    TrainConfig {
+        method: match l.optimizer {
+            OptimizerArg::Cg => Method::ConjugateGradient,
+            OptimizerArg::Lbfgs => Method::Lbfgs {
+                memory: l.lbfgs_memory.get() as usize,
+            },
+        },
+        line_curvature: l.line_curvature.get(),
+        max_iters: l.train_iters,
+        weight_decay: l.weight_decay.get(),
+        decay_samples: l.decay_samples.get(),
+        ..TrainConfig::default()
     }
 }

@@ -33,6 +33,10 @@ pub struct UpArgs {
     /// noise.json and fig12.svg.
     #[arg(long, value_name = "FROM:TO")]
     pub noise_sweep: Option<String>,
+    /// Setup II's noise sweep: levels played at once (default: one per core; 1 with
+    /// --listen, whose endpoint one router at a time can hold).
+    #[arg(long, value_name = "N")]
+    pub jobs: Option<std::num::NonZeroUsize>,
     /// Run folder (default runs/<UTC date-time>/).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -85,6 +89,7 @@ impl UpArgs {
             no_bus: self.no_bus,
             listen: self.listen.clone(),
             quiet: self.quiet,
+            multi: None,
         }
     }
 }
@@ -96,6 +101,16 @@ pub async fn up(a: UpArgs) -> Result<()> {
     prepare_run_folder(&out)?;
     match run.setup {
         SetupArg::Reach => reaching::up(&a.how(), &setup, &out).await,
-        SetupArg::Land => landing::up(&a.how(), &setup, a.noise_sweep.as_deref(), &out).await,
+        SetupArg::Land => {
+            let sweep = a.noise_sweep.as_deref().map(|levels| landing::Sweep {
+                levels,
+                jobs: match (a.jobs, a.listen.is_empty()) {
+                    (_, false) => 1,
+                    (Some(j), true) => j.get(),
+                    (None, true) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+                },
+            });
+            landing::up(&a.how(), &setup, sweep, &out).await
+        }
     }
 }

@@ -1,4 +1,5 @@
-//! Training: Polak–Ribière conjugate gradient with Powell restarts, from argmin.
+//! Training, by argmin: Polak–Ribière conjugate gradient with Powell restarts (the paper's
+//! method), or L-BFGS, each with a Moré–Thuente line search.
 //!
 //! argmin's `NonlinearConjugateGradient` asks for the cost and the gradient separately, and
 //! asks again at the point its line search just evaluated; one backward pass gives both, so
@@ -6,17 +7,31 @@
 
 use std::cell::RefCell;
 
-use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, State};
+use argmin::core::{CostFunction, Error as ArgminError, Executor, Gradient, IterState, State};
 use argmin::solver::conjugategradient::{beta::PolakRibiere, NonlinearConjugateGradient};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
+use argmin::solver::quasinewton::LBFGS;
 use nalgebra::DMatrix;
 
 use crate::kernel::{self, Batch, Workspace};
 use crate::mlp::Mlp;
 
+/// The optimiser of a retrain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Polak–Ribière conjugate gradient with Powell restarts, as the paper trains.
+    ConjugateGradient,
+    /// L-BFGS keeping this many past steps.
+    Lbfgs { memory: usize },
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainConfig {
-    /// Conjugate-gradient iterations per call.
+    pub method: Method,
+    /// The line search's curvature condition (strong Wolfe): |g·d| at the step at most this
+    /// times |g·d| at its start. Smaller is a more exact line search, at more evaluations.
+    pub line_curvature: f64,
+    /// Iterations per call.
     pub max_iters: u64,
     /// Powell's restart: restart when |g_k+1 · g_k| ≥ this × |g_k+1|².
     pub restart_orthogonality: f64,
@@ -34,6 +49,8 @@ pub struct TrainConfig {
 impl Default for TrainConfig {
     fn default() -> Self {
         Self {
+            method: Method::ConjugateGradient,
+            line_curvature: 0.1,
             max_iters: 40,
             restart_orthogonality: 0.2,
             restart_iters: 100,
@@ -123,19 +140,34 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
     let mut best = (cost_before, net.params.clone());
     let mut iterations = 0;
     while iterations < cfg.max_iters && best.0 > cfg.target_cost {
-        let chunk = (cfg.max_iters - iterations).min(cfg.restart_iters.max(1));
-        let Ok(ls) = MoreThuenteLineSearch::new().with_c(1e-4, 0.1) else {
+        let chunk = match cfg.method {
+            Method::ConjugateGradient => (cfg.max_iters - iterations).min(cfg.restart_iters.max(1)),
+            Method::Lbfgs { .. } => cfg.max_iters - iterations,
+        };
+        let Ok(ls) = MoreThuenteLineSearch::new().with_c(1e-4, cfg.line_curvature) else {
             break;
         };
-        let solver = NonlinearConjugateGradient::new(ls, PolakRibiere::new())
-            .restart_orthogonality(cfg.restart_orthogonality);
         let start = best.1.clone();
-        let res = Executor::new(&problem, solver)
-            .configure(|s| s.param(start).max_iters(chunk).target_cost(cfg.target_cost))
-            .timer(false)
-            .run();
-        let Ok(res) = res else { break };
-        let st = res.state();
+        let configure = |s: IterState<Vec<f64>, Vec<f64>, (), (), (), f64>| {
+            s.param(start).max_iters(chunk).target_cost(cfg.target_cost)
+        };
+        let run = match cfg.method {
+            Method::ConjugateGradient => {
+                let solver = NonlinearConjugateGradient::new(ls, PolakRibiere::new())
+                    .restart_orthogonality(cfg.restart_orthogonality);
+                Executor::new(&problem, solver)
+                    .configure(configure)
+                    .timer(false)
+                    .run()
+                    .map(|r| r.state().clone())
+            }
+            Method::Lbfgs { memory } => Executor::new(&problem, LBFGS::new(ls, memory.max(1)))
+                .configure(configure)
+                .timer(false)
+                .run()
+                .map(|r| r.state().clone()),
+        };
+        let Ok(st) = run else { break };
         iterations += st.get_iter().max(1);
         let improved = match (st.get_best_param(), st.get_best_cost()) {
             (Some(p), c) if c < best.0 => {
@@ -198,6 +230,30 @@ mod tests {
         };
         let r = train(&mut net, &x, &t, &cfg);
         assert!(r.cost_after < r.cost_before * 1e-3, "{r:?}");
+        let y = net.eval(&[0.5, -0.5])[0];
+        assert!((y - (0.5f64.sin() + 0.25)).abs() < 0.02, "{y}");
+    }
+
+    #[test]
+    fn lbfgs_fits_the_same_function_in_fewer_evaluations_per_iteration() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let ins: Vec<Vec<f64>> = (0..300)
+            .map(|_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)])
+            .collect();
+        let outs: Vec<Vec<f64>> = ins.iter().map(|v| vec![v[0].sin() + v[1] * v[1]]).collect();
+        let mut net = Mlp::new(&[2, 12, 1], 1).unwrap();
+        net.fit_normalisation(&ins, &outs);
+        let x = net.normalise_inputs(&ins);
+        let t = net.normalise_outputs(&outs);
+        let cfg = TrainConfig {
+            method: Method::Lbfgs { memory: 7 },
+            line_curvature: 0.9,
+            max_iters: 400,
+            ..TrainConfig::default()
+        };
+        let r = train(&mut net, &x, &t, &cfg);
+        assert!(r.cost_after < r.cost_before * 1e-3, "{r:?}");
+        assert!(r.evaluations < 2 * r.iterations, "{r:?}");
         let y = net.eval(&[0.5, -0.5])[0];
         assert!((y - (0.5f64.sin() + 0.25)).abs() < 0.02, "{y}");
     }
