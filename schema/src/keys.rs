@@ -54,7 +54,16 @@ pub const OBSERVATION: Topic = Topic {
     publisher: "vision",
     name: "observation",
     ty: "Observation",
+    // The controller and the experiment read it in stream mode (Setup II) only.
     readers: &["controller", "learner", "experiment"],
+};
+/// The settled observations again, for those that act on a step's settled frame only (step
+/// mode, Setup I): one message a step instead of one a frame.
+pub const SETTLED: Topic = Topic {
+    publisher: "vision",
+    name: "settled",
+    ty: "Observation",
+    readers: &["controller", "experiment"],
 };
 pub const COMMAND: Topic = Topic {
     publisher: "controller",
@@ -70,13 +79,14 @@ pub const WEIGHTS: Topic = Topic {
 };
 
 /// Every data topic of the loop.
-pub const TOPICS: [Topic; 8] = [
+pub const TOPICS: [Topic; 9] = [
     GOAL,
     RESULT,
     STATE,
     FRAME,
     TRUTH,
     OBSERVATION,
+    SETTLED,
     COMMAND,
     WEIGHTS,
 ];
@@ -161,6 +171,19 @@ impl Keys {
     /// Observation: vision → controller, learner, experiment.
     pub fn observation(&self) -> String {
         self.of(&OBSERVATION)
+    }
+    /// Observation, the settled ones: vision → controller, experiment (step mode).
+    pub fn settled(&self) -> String {
+        self.of(&SETTLED)
+    }
+    /// The observations a reader that acts on a goal's steps reads: every one in stream mode
+    /// (Setup II acts on each tick), the settled ones in step mode.
+    pub fn acted_on(&self, stream: bool) -> String {
+        if stream {
+            self.observation()
+        } else {
+            self.settled()
+        }
     }
     /// JointCommand: controller → plant.
     pub fn command(&self) -> String {

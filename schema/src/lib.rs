@@ -45,7 +45,9 @@ pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message}
 ///   `learn_every`, and so do [`CameraFrame`] and [`Observation`].
 /// - 6: [`Weights`] end with `epoch`, the learner incarnation that made them.
 /// - 7: [`JointState`] ends with `refused`, what the plant has refused by reason.
-pub const SCHEMA_VERSION: u16 = 7;
+/// - 8: vision also puts each settled [`Observation`] on `vision/settled`, which the
+///   controller and the experiment read in step mode instead of every observation.
+pub const SCHEMA_VERSION: u16 = 8;
 
 /// Frames a message may lie ahead of the last one of its goal a reader took (a goal has tens
 /// to hundreds of frames, and a reader that missed some skips them): further than this is no

@@ -300,7 +300,7 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = enc(&command());
         let want: Vec<u8> = [
-            vec![7, 0xac, 0x02, 5], // header: version 7, seq 300 (varint), stamp 5
+            vec![8, 0xac, 0x02, 5], // header: version 8, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
             vec![2],                // two values
             0.5f64.to_le_bytes().to_vec(),
@@ -381,7 +381,7 @@ mod tests {
     fn golden_bytes_of_an_observation() {
         let obs = observation();
         let want: Vec<u8> = [
-            vec![7, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![8, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),

@@ -70,7 +70,7 @@ pub fn first_observation(
 }
 
 /// A test's seat on the bus in the experiment's place: it hears the controller's commands
-/// and puts goals and observations.
+/// and puts goals and settled observations (vision's, as a step-mode controller reads them).
 #[allow(missing_debug_implementations)] // the bus's publishers and subscribers are not Debug
 pub struct Experimenter {
     pub bus: gannet_bus::Bus,
@@ -88,7 +88,7 @@ impl Experimenter {
         Self {
             cmds: bus.subscribe(&keys.command()).await.expect("subscribes"),
             goals: bus.publisher(&keys.goal()).await.expect("publishes"),
-            obs: bus.publisher(&keys.observation()).await.expect("publishes"),
+            obs: bus.publisher(&keys.settled()).await.expect("publishes"),
             bus,
         }
     }

@@ -26,6 +26,12 @@ pub enum PolicyConfig {
 }
 
 impl PolicyConfig {
+    /// Whether the policy acts on every frame (stream mode, Setup II) rather than on each
+    /// step's settled one.
+    pub fn stream(&self) -> bool {
+        matches!(self, Self::Land(_))
+    }
+
     /// The policy this configuration describes.
     pub fn policy(self) -> Box<dyn Policy> {
         match self {
@@ -85,6 +91,8 @@ pub const MAX_VERSION_JUMP: u64 = 100_000;
 #[derive(Debug)]
 pub struct Controller {
     weights_lag: u32,
+    /// Its policy acts on every frame (stream mode), not a step's settled one.
+    stream: bool,
     policy: Box<dyn Policy>,
     goals: BTreeMap<u32, Goal>,
     /// Accepted weights by where they were trained through.
@@ -125,8 +133,14 @@ impl Controller {
             epoch: None,
             learner_appeared: false,
             weights_lag: cfg.weights_lag,
+            stream: cfg.policy.stream(),
             policy: cfg.policy.policy(),
         }
+    }
+
+    /// Whether its policy acts on every frame (stream mode), not on a step's settled one.
+    pub fn stream(&self) -> bool {
+        self.stream
     }
 
     /// Whether a learner is there to wait for. Without one, every goal runs on the newest

@@ -47,9 +47,8 @@ pub async fn run(bus: Bus, cfg: ControllerConfig, mut shutdown: Shutdown) -> Res
     let keys = bus.keys().clone();
     let mut goals = bus.subscribe_ordered::<Goal>(&keys.goal()).await?;
     let mut weights = bus.subscribe_ordered::<Weights>(&keys.weights()).await?;
-    let mut obs = bus
-        .subscribe_ordered::<Observation>(&keys.observation())
-        .await?;
+    let acted_on = keys.acted_on(cfg.policy.stream());
+    let mut obs = bus.subscribe_ordered::<Observation>(&acted_on).await?;
     let out = bus
         .cached_publisher::<JointCommand>(&keys.command(), COMMAND_CACHE)
         .await?;
@@ -187,7 +186,7 @@ async fn recover(
         }
     }
     let mut os = bus
-        .history::<Observation>(&keys.observation(), Some(recent), Reask::TIMEOUT)
+        .history::<Observation>(&keys.acted_on(ctl.stream()), Some(recent), Reask::TIMEOUT)
         .await?;
     os.sort_by_key(|o| (o.goal, o.frame));
     for o in os {

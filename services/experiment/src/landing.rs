@@ -148,6 +148,7 @@ pub struct LandTask {
 impl Part for LandTask {
     type Record = LandRecord;
     type Scoring = LandScoring;
+    const STREAM: bool = true;
 
     fn goal(&mut self, index: u32) -> Result<(Goal, LandScoring), TaskError> {
         let g = self.maker.next(index)?;

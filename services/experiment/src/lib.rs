@@ -177,7 +177,7 @@ pub async fn run<T: Task>(
 ) -> Result<Played<T::Record>, ExperimentError> {
     let keys = bus.keys().clone();
     let mut obs = bus
-        .subscribe_ordered::<Observation>(&keys.observation())
+        .subscribe_ordered::<Observation>(&keys.acted_on(exp.stream()))
         .await?;
     let mut truth = bus.subscribe_ordered::<GroundTruth>(&keys.truth()).await?;
     let mut cmds = bus.subscribe::<JointCommand>(&keys.command()).await?;
@@ -222,7 +222,7 @@ pub async fn run<T: Task>(
     let mut watch = stall::Watch::default();
     let mut stall_at = tokio::time::Instant::now() + opts.stall_timeout;
     // What a restarted experiment missed of its goal comes before the live messages.
-    let mut inputs = history(&bus, RESUME_HISTORY).await?;
+    let mut inputs = history(&bus, RESUME_HISTORY, exp.stream()).await?;
     loop {
         for input in inputs {
             let p = match input {
@@ -278,7 +278,7 @@ pub async fn run<T: Task>(
             },
             _ = reask.due() => {
                 reask.asked();
-                history(&bus, REASK_HISTORY).await?
+                history(&bus, REASK_HISTORY, exp.stream()).await?
             }
             _ = tokio::time::sleep_until(stall_at) => {
                 let why = format!(
@@ -303,10 +303,10 @@ enum Seen {
 }
 
 /// The `recent` newest observations and truths of the caches, each stream in order.
-async fn history(bus: &Bus, recent: u32) -> Result<Vec<Seen>, BusError> {
+async fn history(bus: &Bus, recent: u32, stream: bool) -> Result<Vec<Seen>, BusError> {
     let keys = bus.keys();
     let mut os = bus
-        .history::<Observation>(&keys.observation(), Some(recent), Reask::TIMEOUT)
+        .history::<Observation>(&keys.acted_on(stream), Some(recent), Reask::TIMEOUT)
         .await?;
     os.sort_by_key(|o| (o.goal, o.frame));
     let mut ts = bus

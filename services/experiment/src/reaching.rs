@@ -20,6 +20,7 @@ pub struct ReachTask {
 impl Part for ReachTask {
     type Record = GoalRecord;
     type Scoring = Scoring;
+    const STREAM: bool = false;
 
     fn goal(&mut self, index: u32) -> Result<(Goal, Scoring), TaskError> {
         let rot = if index >= self.rotate_camera_at {

@@ -18,13 +18,16 @@ pub struct Watch {
     truth: Option<(u32, u32)>,
     /// The last command: (goal, step).
     command: Option<(u32, u32)>,
+    /// The observations came in stream mode (each acted on, on `vision/observation`).
+    stream: bool,
     alive: BTreeSet<String>,
 }
 
 impl Watch {
     pub fn on_observation(&mut self, o: &Observation) {
         // Stream mode's frames are all acted on, and none is settled.
-        let acted_on = o.settled || o.land_at_s.is_some();
+        self.stream = o.land_at_s.is_some();
+        let acted_on = o.settled || self.stream;
         if acted_on {
             self.settled = self.settled.max(Some((o.goal, o.step)));
         }
@@ -72,7 +75,7 @@ impl Watch {
             (s, Some(t), _) if s.is_none_or(|s| t > s) => format!(
                 "waiting on vision ({}) for the observation of goal {goal} step {t}, whose \
                  truth came",
-                keys.observation()
+                keys.acted_on(self.stream)
             ),
             (Some(s), _, _) => format!(
                 "waiting on the controller ({}) for the command of goal {goal} step {} after \

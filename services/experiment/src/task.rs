@@ -31,6 +31,9 @@ pub trait Task {
     /// What monitors see of a record, on the result key (header filled in by the caller).
     fn result(&self, rec: &Self::Record) -> GoalResult;
     fn records(&self) -> &[Self::Record];
+    /// Whether its goals are scored on every frame (stream mode) rather than on each step's
+    /// settled one.
+    fn stream(&self) -> bool;
 }
 
 /// A goal's score as it is made: the record once the goal is over.
@@ -48,6 +51,8 @@ pub trait Indexed {
 pub trait Part {
     type Record: Clone + Indexed + Serialize + DeserializeOwned;
     type Scoring: Score<Self::Record>;
+    /// Scored on every frame (stream mode), not on each step's settled one.
+    const STREAM: bool;
     /// Goal `index` and its scoring.
     fn goal(&mut self, index: u32) -> Result<(Goal, Self::Scoring), TaskError>;
     /// What monitors see of a record.
@@ -123,5 +128,8 @@ impl<P: Part> Task for Experiment<P> {
     }
     fn records(&self) -> &[P::Record] {
         &self.records
+    }
+    fn stream(&self) -> bool {
+        P::STREAM
     }
 }

@@ -95,6 +95,7 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
         keys.frame(),
         keys.truth(),
         keys.observation(),
+        keys.settled(),
         keys.command(),
         keys.weights(),
     ] {
@@ -108,6 +109,7 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
     }
     spoiled(&me, &keys.goal(), &goal).await;
     spoiled(&me, &keys.observation(), &o).await;
+    spoiled(&me, &keys.settled(), &o).await;
     spoiled(&me, &keys.weights(), &w).await;
 
     // Out of every window: a goal far ahead, observations of a goal or frame far ahead,
@@ -119,12 +121,14 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
     let mut far_goal = goal.clone();
     far_goal.index = 1_000_000_000;
     put(keys.goal(), encode(&far_goal).unwrap()).await;
-    let mut far = o.clone();
-    far.goal = 4_000_000_000;
-    put(keys.observation(), encode(&far).unwrap()).await;
-    let mut far = o.clone();
-    far.frame += 5_000_000;
-    put(keys.observation(), encode(&far).unwrap()).await;
+    for key in [keys.observation(), keys.settled()] {
+        let mut far = o.clone();
+        far.goal = 4_000_000_000;
+        put(key.clone(), encode(&far).unwrap()).await;
+        let mut far = o.clone();
+        far.frame += 5_000_000;
+        put(key, encode(&far).unwrap()).await;
+    }
     let current = goal.index;
     for step in 1..=30 {
         let c = JointCommand {
@@ -158,9 +162,14 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
     x.step_limit_rad = vec![100.0; x.step_limit_rad.len()];
     put(keys.weights(), encode(&x).unwrap()).await;
 
-    // A flood of garbage on the key every reader of the loop reads.
+    // A flood of garbage on the keys every reader of the loop reads.
     for i in 0..20_000u32 {
-        raw(&me, &keys.observation(), i.to_le_bytes().to_vec()).await;
+        let key = if i % 2 == 0 {
+            keys.observation()
+        } else {
+            keys.settled()
+        };
+        raw(&me, &key, i.to_le_bytes().to_vec()).await;
     }
 
     let status = wait(&mut up.0[0], Duration::from_secs(300), "the attacked run");

@@ -81,7 +81,7 @@ fn echo_json_names_the_right_types() {
         "state" => "JointState",
         "frame" => "CameraFrame",
         "truth" => "GroundTruth",
-        "observation" => "Observation",
+        "observation" | "settled" => "Observation",
         "command" => "JointCommand",
         "weights" => "Weights",
         "result" => "GoalResult",

@@ -4,8 +4,9 @@
 //! relative to the image centre and its area, both in pixels, and whether it touches the
 //! border. The service ([`run`]) subscribes to `plant/frame` and publishes
 //! `vision/observation` through a cached publisher, so that a learner that restarts or loses
-//! the network for a moment gets the observations it missed (the last `cache` of them); it
-//! knows nothing about robots.
+//! the network for a moment gets the observations it missed (the last `cache` of them); each
+//! settled observation goes on `vision/settled` too, for the readers that act on a step's
+//! settled frame only. It knows nothing about robots.
 
 pub mod blob;
 
@@ -15,6 +16,10 @@ use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{CameraFrame, Observation};
 
 use gannet_schema::Verdict;
+
+/// Settled observations kept for a controller or an experiment that restarts: as many as
+/// they ask for.
+pub const SETTLED_CACHE: usize = 4096;
 #[cfg(test)]
 use gannet_schema::MAX_FRAMES_AHEAD;
 
@@ -63,6 +68,9 @@ pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), B
     let out = bus
         .cached_publisher::<Observation>(&keys.observation(), cache)
         .await?;
+    let settled = bus
+        .cached_publisher::<Observation>(&keys.settled(), SETTLED_CACHE.min(cache))
+        .await?;
     let _alive = bus.alive().await?;
     let mut window = Window::default();
     let mut reask = Reask::new();
@@ -75,6 +83,9 @@ pub async fn run(bus: Bus, cache: usize, mut shutdown: Shutdown) -> Result<(), B
                 reask.progressed();
                 let obs = observe(&frame, bus.header());
                 out.put(&obs).await?;
+                if obs.settled {
+                    settled.put(&obs).await?;
+                }
             } else if window.refused != before {
                 if let Some(held) = refusals.check(std::time::Instant::now()) {
                     tracing::warn!(
