@@ -558,6 +558,70 @@ mod tests {
         }
     }
 
+    /// Goal `goal`'s frames in a world where the image moves with the joints by `turn`
+    /// (radians of camera turn): a seeded wander of the hand joints.
+    fn world(goal: u32, turn: f64) -> Vec<Observation> {
+        let mut q = [
+            0.3 * (f64::from(goal) * 1.7).sin(),
+            0.5 + 0.3 * (f64::from(goal) * 0.9).cos(),
+            1.0 + 0.2 * (f64::from(goal) * 2.3).sin(),
+        ];
+        (0..10)
+            .map(|f| {
+                let k = f64::from(goal * 10 + f);
+                q[0] += 0.05 * (k * 0.77).sin();
+                q[1] += 0.05 * (k * 1.31).cos();
+                q[2] += 0.03 * (k * 0.53).sin();
+                let (x, y) = (40.0 * q[0] - 10.0 * q[2], 30.0 * q[1] + 5.0 * q[0]);
+                let (c, s) = (turn.cos(), turn.sin());
+                let mut o = obs(goal, f);
+                o.touches_border = false;
+                o.joints_rad = vec![q[0], q[1], q[2], 0.0, 0.0, 0.0];
+                o.xi = Xi {
+                    x_px: c * x - s * y,
+                    y_px: s * x + c * y,
+                    area_px: 400.0 * (1.0 + 0.5 * q[2]),
+                };
+                o
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_surprising_goal_waits_out_of_the_bins_until_the_next_says_the_world_changed() {
+        let mut c = reach_cfg();
+        c.train.max_iters = 60;
+        let mut l = Learner::new(LearnerConfig::Reach(c), None).unwrap();
+        for g in 0..60 {
+            let (_, r) = l.learn(g, &world(g, 0.0));
+            assert!(!r.changed, "goal {g}: {r:?}");
+        }
+        let kept = |l: &Learner| l.state.kept.bins.samples().count();
+        // The camera turns by 45°: the first goal surprises, and its samples are held back.
+        let before = kept(&l);
+        let (_, r) = l.learn(60, &world(60, 0.8));
+        assert!(r.surprise > 30.0 && !r.changed, "{r:?}");
+        assert_eq!(kept(&l), before, "the surprising goal's samples wait");
+        // The second surprises too (judged by a network that has not learnt from the first):
+        // the world changed, the old samples go and both goals' samples are kept.
+        let (_, r) = l.learn(61, &world(61, 0.8));
+        assert!(r.surprise > 30.0 && r.changed, "{r:?}");
+        let goals: std::collections::BTreeSet<u32> =
+            l.state.kept.bins.samples().map(|s| s.goal).collect();
+        assert_eq!(goals, [60, 61].into());
+        // An outlier in a world that stays: held for a goal, then kept with the others.
+        for g in 62..120 {
+            l.learn(g, &world(g, 0.8));
+        }
+        let before = kept(&l);
+        let (_, r) = l.learn(120, &world(120, -0.8));
+        assert!(r.surprise > 30.0 && !r.changed, "{r:?}");
+        assert_eq!(kept(&l), before);
+        let (_, r) = l.learn(121, &world(121, 0.8));
+        assert!(!r.changed, "{r:?}");
+        assert!(l.state.kept.bins.samples().any(|s| s.goal == 120));
+    }
+
     #[test]
     fn a_resumed_learner_skips_goals_it_already_learned() {
         let mut l = Learner::new(cfg(), None).unwrap();

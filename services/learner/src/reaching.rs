@@ -74,6 +74,11 @@ pub struct ReachMemory {
     /// The network's data cost on its training set after the last retrain.
     pub last_fit: f64,
     pub change: ChangeDetector,
+    /// The samples of a goal that surprised the network, held out of the bins until the next
+    /// goal tells a changed world (they are then its first samples) from an outlier (they
+    /// join the others): so the next goal is judged by a network that has not yet learnt
+    /// from the first surprise.
+    pub held: Vec<(Vec<f64>, Sample)>,
 }
 
 #[derive(Debug)]
@@ -103,6 +108,7 @@ impl ReachLearner {
                 feature_span: [0.0; 3],
                 last_fit: f64::NAN,
                 change: ChangeDetector::default(),
+                held: Vec::new(),
             },
             end_bins,
         }
@@ -222,7 +228,14 @@ impl Retrainer for ReachLearner {
             kept.bins.retain_goals_from(from);
         }
         let pairs = fresh.len();
-        for (key, sample) in fresh {
+        let held = std::mem::take(&mut self.memory.held);
+        let surprised = self.memory.change.surprised_in_a_row > 0;
+        for (key, sample) in held.into_iter().chain(if surprised {
+            self.memory.held = fresh;
+            Vec::new()
+        } else {
+            fresh
+        }) {
             // Inputs 3..6 hold the change of the observation features.
             for (m, d) in self.memory.feature_span.iter_mut().zip(&sample.input[3..6]) {
                 *m = m.max(d.abs());
