@@ -90,8 +90,10 @@ pub struct Workspace {
     /// network's output), and the same for a difference network's baseline pass.
     acts: Vec<Vec<Lane>>,
     base: Vec<Vec<Lane>>,
-    /// The baseline's first input: a chunk of x₀.
+    /// The baseline's first input: a chunk of x₀, and x − x₀ (zero but in the difference
+    /// inputs).
     x0: Vec<Lane>,
+    shift: Vec<Lane>,
     /// Each input's baseline value: `Some(c)` for a difference input (x₀ = c), else `None`.
     baseline: Vec<Option<f64>>,
     /// Per layer, for each chunk of the block: its input (for a difference network's output
@@ -129,6 +131,7 @@ impl Workspace {
             p += s[l] * s[l + 1] + s[l + 1];
         }
         self.x0.resize(s[0], ZERO);
+        self.shift.resize(s[0], ZERO);
         self.grad.clear();
         self.grad.resize(param_count(s), ZERO);
         self.baseline.clear();
@@ -289,6 +292,9 @@ fn pass(
         for ((x0, xi), base) in ws.x0.iter_mut().zip(x).zip(&ws.baseline) {
             *x0 = base.map_or(*xi, |v| [v; LANES]);
         }
+        for &d in &net.difference_inputs {
+            ws.shift[d] = sub(x[d], ws.x0[d]);
+        }
     }
 
     // Forward.
@@ -322,10 +328,8 @@ fn pass(
                     acc = add(acc, scale(*wv, *xi));
                 }
                 let mut acc0 = acc;
-                for ((wv, xi), base) in row.iter().zip(input).zip(&ws.baseline) {
-                    if let Some(v) = base {
-                        acc0 = sub(acc0, scale(*wv, sub(*xi, [*v; LANES])));
-                    }
+                for &d in &net.difference_inputs {
+                    acc0 = sub(acc0, scale(row[d], ws.shift[d]));
                 }
                 *z = tanh_lane(acc);
                 *z0 = tanh_lane(acc0);
@@ -398,6 +402,14 @@ fn accumulate(net: &Mlp, ws: &mut Workspace, count: usize) {
         let x = |j: usize, i: usize| input[j * i_n + i];
         let x0 = |j: usize, i: usize| input0[j * i_n + i];
         for o in 0..o_n {
+            // A difference network's first layer: the block's sums of δ and of e = δ + δ₀.
+            let (mut sd, mut se) = (ZERO, ZERO);
+            if diff && l == 0 {
+                for j in 0..count {
+                    sd = add(sd, d(j, o));
+                    se = add(se, d0(j, o));
+                }
+            }
             for i in 0..i_n {
                 let mut acc = ZERO;
                 if diff && l == top {
@@ -409,11 +421,8 @@ fn accumulate(net: &Mlp, ws: &mut Workspace, count: usize) {
                     // `delta0` holds the sum e = δ + δ₀ of the two passes' deltas.
                     match ws.baseline[i] {
                         Some(v) => {
-                            let (mut sd, mut se) = (ZERO, ZERO);
                             for j in 0..count {
                                 acc = madd(acc, d(j, o), x(j, i));
-                                sd = add(sd, d(j, o));
-                                se = add(se, d0(j, o));
                             }
                             acc = add(acc, scale(v, sub(se, sd)));
                         }
@@ -433,16 +442,14 @@ fn accumulate(net: &Mlp, ws: &mut Workspace, count: usize) {
                 }
                 gw[o * i_n + i] = add(gw[o * i_n + i], acc);
             }
-            if !(diff && l == top) {
+            if diff && l == 0 {
+                gb[o] = add(gb[o], se);
+            } else if !(diff && l == top) {
                 let mut acc = ZERO;
                 for j in 0..count {
-                    if diff && l == 0 {
+                    acc = add(acc, d(j, o));
+                    if diff {
                         acc = add(acc, d0(j, o));
-                    } else {
-                        acc = add(acc, d(j, o));
-                        if diff {
-                            acc = add(acc, d0(j, o));
-                        }
                     }
                 }
                 gb[o] = add(gb[o], acc);
