@@ -70,6 +70,7 @@ pub struct TrainBench {
 
 /// Times `f` (which makes `calls` calls) `repeats` times, after one warm-up batch.
 fn time(
+    pb: &indicatif::ProgressBar,
     name: &str,
     unit: &str,
     scale: f64,
@@ -77,6 +78,8 @@ fn time(
     calls: usize,
     mut f: impl FnMut(),
 ) -> Figure {
+    pb.set_message(name.to_string());
+    pb.tick();
     f();
     let mut t: Vec<f64> = (0..repeats.max(1))
         .map(|_| {
@@ -172,6 +175,12 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     };
     let r = a.repeats;
     let mut figures = Vec::new();
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] timing {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_spinner()),
+    );
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
 
     let (ins, outs) = samples(&teacher, a.samples, 1);
     let mut net = reach_net(hidden, 1)?;
@@ -185,6 +194,7 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     for isa in Isa::available() {
         let used = if isa == best { " (used)" } else { "" };
         figures.push(time(
+            &pb,
             &format!(
                 "cost+gradient, 8-{hidden}-3 difference net, {} samples, {}{used}",
                 a.samples,
@@ -271,6 +281,7 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     ] {
         let mut report = None;
         figures.push(time(
+            &pb,
             &format!(
                 "retrain, {} samples, {} iterations, {name}",
                 a.train_samples, cfg.max_iters
@@ -296,6 +307,7 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
 
     let inputs: Vec<Vec<f64>> = ins.iter().take(1000).cloned().collect();
     figures.push(time(
+        &pb,
         "inference, one input",
         "µs",
         1e6,
@@ -310,14 +322,23 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
 
     let frames = bench_frames();
     let calls = frames.len() * 20;
-    figures.push(time("blob, one 256² frame", "ms", 1e3, r, calls, || {
-        for _ in 0..20 {
-            for f in &frames {
-                std::hint::black_box(gannet_vision::find_blob(f));
+    figures.push(time(
+        &pb,
+        "blob, one 256² frame",
+        "ms",
+        1e3,
+        r,
+        calls,
+        || {
+            for _ in 0..20 {
+                for f in &frames {
+                    std::hint::black_box(gannet_vision::find_blob(f));
+                }
             }
-        }
-    }));
+        },
+    ));
 
+    pb.finish_and_clear();
     let b = TrainBench { figures, retrains };
     println!("{}", table(&b));
     if let Some(p) = &a.json {
