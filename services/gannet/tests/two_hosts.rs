@@ -62,8 +62,17 @@ fn the_learner_on_another_host_teaches_the_controller() {
         .arg("--out")
         .arg(&out);
     let mut exp = Kill(vec![spawn_with(&mut exp)]);
-    // Mid-run, the link goes down for two seconds.
-    std::thread::sleep(Duration::from_secs(4));
+    // Mid-run (a tenth of the goals learned), the link goes down for two seconds.
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&weights_log).map_or(0, |t| t.lines().count())
+        < GOALS as usize / 10
+    {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "no weights reached host A in 120 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let flapped = exp.0[0].try_wait().unwrap().is_none();
     hosts.set_link_b(false).unwrap();
     std::thread::sleep(Duration::from_secs(2));
