@@ -1,6 +1,7 @@
 //! `gannet bench train`: the compute the loop waits on, one piece at a time, for regressions.
 //!
-//! - one cost-and-gradient of Setup I's difference network on 4000 samples,
+//! - one cost-and-gradient of Setup I's difference network on 4000 samples (on each
+//!   instruction set the CPU has), and of Setup II's plain network on 5000,
 //! - one retrain with Setup I's settings (the run file's defaults) on 2500 samples, warm as
 //!   in the loop, beside the other optimisers and line searches,
 //! - one inference of that network (what the controller does per step),
@@ -218,6 +219,34 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
             },
         ));
     }
+
+    // Setup II's network: 15 inputs, plain (no difference inputs), on its 5000 samples.
+    let land_teacher = Mlp::new(&[15, hidden, 3], 98)?;
+    let (ins, outs) = samples(&land_teacher, 5000, 4);
+    let mut land = Mlp::new(&[15, hidden, 3], 4)?;
+    land.fit_normalisation(&ins, &outs);
+    let land_batch = Batch::new(&land.normalise_inputs(&ins), &land.normalise_outputs(&outs));
+    let mut land_grad = vec![0.0; land.params.len()];
+    figures.push(time(
+        &pb,
+        &format!("cost+gradient, 15-{hidden}-3 plain net (Setup II), 5000 samples"),
+        "ms",
+        1e3,
+        r,
+        calls,
+        || {
+            for _ in 0..calls {
+                std::hint::black_box(cost_and_gradient_on(
+                    best,
+                    &land,
+                    &land.params,
+                    &land_batch,
+                    &mut ws,
+                    &mut land_grad,
+                ));
+            }
+        },
+    ));
 
     // A retrain as the loop makes them: warm, from the network trained on the samples before,
     // a tenth of which have been replaced by new ones.
