@@ -183,3 +183,39 @@ fn a_short_run_writes_the_run_folder() {
     ]);
     assert!(!ok && text.contains("report.json"), "{text}");
 }
+
+#[test]
+fn bench_train_prints_and_writes_its_figures() {
+    let dir = tmp("bench-train");
+    let json = dir.join("train.json");
+    let (ok, text) = gannet_in(
+        &dir,
+        &[
+            "bench",
+            "train",
+            "--repeats",
+            "1",
+            "--samples",
+            "100",
+            "--train-samples",
+            "100",
+            "--json",
+            json.to_str().unwrap(),
+        ],
+    );
+    assert!(ok, "{text}");
+    assert!(text.contains("blob, one 256² frame"), "{text}");
+    let b: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let figures = b["figures"].as_array().unwrap();
+    assert!(figures.len() >= 9, "{b}");
+    for f in figures {
+        let (min, median) = (f["min"].as_f64().unwrap(), f["median"].as_f64().unwrap());
+        assert!(min > 0.0 && min <= median, "{f}");
+    }
+    // Every retrain took a step down from where it started.
+    for r in b["retrains"].as_array().unwrap() {
+        assert!(r["cost_after"].as_f64() <= r["cost_before"].as_f64(), "{r}");
+        assert!(r["evaluations"].as_u64().unwrap() > 0, "{r}");
+    }
+}
