@@ -439,18 +439,8 @@ mod reference {
         }
     }
 
-    /// The disc a border-cut blob is part of, from the circle through its visible edge.
-    ///
-    /// The edge points are the midpoints between the blob's pixels and their black 4-neighbours
-    /// inside the image (the image's own border is not an edge of the object). A circle is
-    /// fitted to them by least squares on x² + y² + Dx + Ey + F (Kåsa's algebraic fit). The
-    /// fit is refused when fewer than `MIN_EDGE` points show, when they stray from the circle by
-    /// more than a pixel (RMS: the blob is not one disc seen in part), or when they cover less
-    /// than half of the circle (`MIN_SECTORS` of 36 sectors). A shorter arc still gives a
-    /// circle, but its radius, hence the area, is poorly determined, and those last views of an
-    /// approach spoiled the time to contact the blind finish starts from: with a half circle
-    /// required, the mean distance at τd over goals 101–200 of seeds 1–6 fell from 26.9 mm (any
-    /// arc) to 8.1 mm.
+    /// The old scan's edge points (pixel by pixel over the labels), fitted by the same circle
+    /// fit as the run-based search: what the two must agree on is the points and their order.
     fn edge_circle(
         label: &[u32],
         id: u32,
@@ -458,8 +448,6 @@ mod reference {
         h: usize,
         on: &dyn Fn(usize) -> bool,
     ) -> Option<Xi> {
-        const MIN_EDGE: usize = 12;
-        const MIN_SECTORS: usize = 18;
         let mut pts: Vec<(f64, f64)> = Vec::new();
         for (i, _) in label.iter().enumerate().filter(|(_, &l)| l == id) {
             let (u, v) = ((i % w) as i64, (i / w) as i64);
@@ -476,49 +464,7 @@ mod reference {
                 }
             }
         }
-        if pts.len() < MIN_EDGE {
-            return None;
-        }
-        let k = pts.len() as f64;
-        let (mx, my) = pts
-            .iter()
-            .fold((0.0, 0.0), |(a, b), (x, y)| (a + x / k, b + y / k));
-        let mut ata = nalgebra::Matrix3::<f64>::zeros();
-        let mut atb = nalgebra::Vector3::<f64>::zeros();
-        for &(x, y) in &pts {
-            let (x, y) = (x - mx, y - my);
-            let row = nalgebra::Vector3::new(x, y, 1.0);
-            ata += row * row.transpose();
-            atb -= row * (x * x + y * y);
-        }
-        let s = ata.lu().solve(&atb)?;
-        let (cx, cy) = (-s[0] / 2.0, -s[1] / 2.0);
-        let r2 = cx * cx + cy * cy - s[2];
-        if !(r2 > 0.0) {
-            return None;
-        }
-        let r = r2.sqrt();
-        let rms = (pts
-            .iter()
-            .map(|&(x, y)| ((x - mx - cx).hypot(y - my - cy) - r).powi(2))
-            .sum::<f64>()
-            / k)
-            .sqrt();
-        // How much of the circle the edge covers, in 10° sectors around the fitted centre.
-        let mut sectors = [false; 36];
-        for &(x, y) in &pts {
-            let a = (y - my - cy).atan2(x - mx - cx) + std::f64::consts::PI;
-            sectors[((a / std::f64::consts::TAU * 36.0) as usize).min(35)] = true;
-        }
-        let covered = sectors.iter().filter(|&&s| s).count();
-        if rms > 1.0 || covered < MIN_SECTORS {
-            return None;
-        }
-        Some(Xi {
-            x_px: cx + mx - w as f64 / 2.0,
-            y_px: cy + my - h as f64 / 2.0,
-            area_px: std::f64::consts::PI * r2,
-        })
+        super::edge_circle(&pts, w, h)
     }
 }
 
