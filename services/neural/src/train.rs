@@ -212,9 +212,9 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    #[test]
-    fn cg_fits_a_known_function() {
-        // y = sin(x0) + x1², on [-1, 1]²: a 2-12-1 network fits it closely.
+    /// y = sin(x0) + x1² on [-1, 1]², trained by `cfg` into a 2-12-1 network; the report and
+    /// the network's value at (0.5, -0.5) less the true one.
+    fn fit_known_function(cfg: &TrainConfig) -> (TrainReport, f64) {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let ins: Vec<Vec<f64>> = (0..300)
             .map(|_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)])
@@ -224,38 +224,32 @@ mod tests {
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
-        let cfg = TrainConfig {
+        let r = train(&mut net, &x, &t, cfg);
+        (r, net.eval(&[0.5, -0.5])[0] - (0.5f64.sin() + 0.25))
+    }
+
+    #[test]
+    fn cg_fits_a_known_function() {
+        // A 2-12-1 network fits it closely.
+        let (r, miss) = fit_known_function(&TrainConfig {
             max_iters: 400,
             ..TrainConfig::default()
-        };
-        let r = train(&mut net, &x, &t, &cfg);
+        });
         assert!(r.cost_after < r.cost_before * 1e-3, "{r:?}");
-        let y = net.eval(&[0.5, -0.5])[0];
-        assert!((y - (0.5f64.sin() + 0.25)).abs() < 0.02, "{y}");
+        assert!(miss.abs() < 0.02, "{miss}");
     }
 
     #[test]
     fn lbfgs_fits_the_same_function_in_fewer_evaluations_per_iteration() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let ins: Vec<Vec<f64>> = (0..300)
-            .map(|_| vec![rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0)])
-            .collect();
-        let outs: Vec<Vec<f64>> = ins.iter().map(|v| vec![v[0].sin() + v[1] * v[1]]).collect();
-        let mut net = Mlp::new(&[2, 12, 1], 1).unwrap();
-        net.fit_normalisation(&ins, &outs);
-        let x = net.normalise_inputs(&ins);
-        let t = net.normalise_outputs(&outs);
-        let cfg = TrainConfig {
+        let (r, miss) = fit_known_function(&TrainConfig {
             method: Method::Lbfgs { memory: 7 },
             line_curvature: 0.9,
             max_iters: 400,
             ..TrainConfig::default()
-        };
-        let r = train(&mut net, &x, &t, &cfg);
+        });
         assert!(r.cost_after < r.cost_before * 1e-3, "{r:?}");
         assert!(r.evaluations < 2 * r.iterations, "{r:?}");
-        let y = net.eval(&[0.5, -0.5])[0];
-        assert!((y - (0.5f64.sin() + 0.25)).abs() < 0.02, "{y}");
+        assert!(miss.abs() < 0.02, "{miss}");
     }
 
     #[test]
