@@ -99,6 +99,32 @@ fn time(
     }
 }
 
+/// One cost-and-gradient of `net` over `batch` on `isa`, timed in batches of 20.
+fn gradient_figure(
+    pb: &indicatif::ProgressBar,
+    name: &str,
+    repeats: usize,
+    isa: Isa,
+    net: &Mlp,
+    batch: &Batch,
+    ws: &mut Workspace,
+) -> Figure {
+    const CALLS: usize = 20;
+    let mut grad = vec![0.0; net.params.len()];
+    time(pb, name, "ms", 1e3, repeats, CALLS, || {
+        for _ in 0..CALLS {
+            std::hint::black_box(cost_and_gradient_on(
+                isa,
+                net,
+                &net.params,
+                batch,
+                ws,
+                &mut grad,
+            ));
+        }
+    })
+}
+
 /// Setup I's network: 8 inputs (ξ, Δξ, two context joints), the run file's hidden units,
 /// 3 outputs, a difference network in Δξ.
 fn reach_net(hidden: usize, seed: u64) -> Result<Mlp> {
@@ -187,37 +213,17 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     let mut net = reach_net(hidden, 1)?;
     net.fit_normalisation(&ins, &outs);
     let (x, t) = (net.normalise_inputs(&ins), net.normalise_outputs(&outs));
-    let calls = 20;
     let batch = Batch::new(&x, &t);
     let mut ws = Workspace::default();
-    let mut grad = vec![0.0; net.params.len()];
     let best = Isa::best();
     for isa in Isa::available() {
         let used = if isa == best { " (used)" } else { "" };
-        figures.push(time(
-            &pb,
-            &format!(
-                "cost+gradient, 8-{hidden}-3 difference net, {} samples, {}{used}",
-                a.samples,
-                isa.name()
-            ),
-            "ms",
-            1e3,
-            r,
-            calls,
-            || {
-                for _ in 0..calls {
-                    std::hint::black_box(cost_and_gradient_on(
-                        isa,
-                        &net,
-                        &net.params,
-                        &batch,
-                        &mut ws,
-                        &mut grad,
-                    ));
-                }
-            },
-        ));
+        let name = format!(
+            "cost+gradient, 8-{hidden}-3 difference net, {} samples, {}{used}",
+            a.samples,
+            isa.name()
+        );
+        figures.push(gradient_figure(&pb, &name, r, isa, &net, &batch, &mut ws));
     }
 
     // Setup II's network: 15 inputs, plain (no difference inputs), on its 5000 samples.
@@ -226,26 +232,15 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     let mut land = Mlp::new(&[15, hidden, 3], 4)?;
     land.fit_normalisation(&ins, &outs);
     let land_batch = Batch::new(&land.normalise_inputs(&ins), &land.normalise_outputs(&outs));
-    let mut land_grad = vec![0.0; land.params.len()];
-    figures.push(time(
+    let name = format!("cost+gradient, 15-{hidden}-3 plain net (Setup II), 5000 samples");
+    figures.push(gradient_figure(
         &pb,
-        &format!("cost+gradient, 15-{hidden}-3 plain net (Setup II), 5000 samples"),
-        "ms",
-        1e3,
+        &name,
         r,
-        calls,
-        || {
-            for _ in 0..calls {
-                std::hint::black_box(cost_and_gradient_on(
-                    best,
-                    &land,
-                    &land.params,
-                    &land_batch,
-                    &mut ws,
-                    &mut land_grad,
-                ));
-            }
-        },
+        best,
+        &land,
+        &land_batch,
+        &mut ws,
     ));
 
     // A retrain as the loop makes them: warm, from the network trained on the samples before,
