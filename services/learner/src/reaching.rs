@@ -228,14 +228,16 @@ impl Retrainer for ReachLearner {
             kept.bins.retain_goals_from(from);
         }
         let pairs = fresh.len();
+        // This goal surprised the network and the next decides: it waits. Samples that
+        // waited go in now (a change was found, or the goal before was an outlier).
         let held = std::mem::take(&mut self.memory.held);
-        let surprised = self.memory.change.surprised_in_a_row > 0;
-        for (key, sample) in held.into_iter().chain(if surprised {
+        let fresh = if self.memory.change.surprised_in_a_row > 0 {
             self.memory.held = fresh;
             Vec::new()
         } else {
             fresh
-        }) {
+        };
+        for (key, sample) in held.into_iter().chain(fresh) {
             // Inputs 3..6 hold the change of the observation features.
             for (m, d) in self.memory.feature_span.iter_mut().zip(&sample.input[3..6]) {
                 *m = m.max(d.abs());

@@ -155,7 +155,8 @@ pub enum Isa {
 impl Isa {
     /// The widest this CPU has.
     pub fn best() -> Self {
-        Self::available().last().copied().unwrap_or(Self::Baseline)
+        static BEST: std::sync::OnceLock<Isa> = std::sync::OnceLock::new();
+        *BEST.get_or_init(|| Self::available().last().copied().unwrap_or(Self::Baseline))
     }
 
     /// Those this CPU has, narrowest first.

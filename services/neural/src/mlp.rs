@@ -304,13 +304,18 @@ impl Mlp {
                     z[o] = acc;
                     continue;
                 }
-                let (mut acc, mut acc0) = (b[o], b[o]);
-                for ((wv, x), x0) in row.iter().zip(&a[..i_n]).zip(&a0[..i_n]) {
+                let mut acc = b[o];
+                for (wv, x) in row.iter().zip(&a[..i_n]) {
                     acc += wv * x;
-                    acc0 += wv * x0;
                 }
                 z[o] = if last { acc } else { tanh(acc) };
-                z0[o] = tanh(acc0);
+                if diff {
+                    let mut acc0 = b[o];
+                    for (wv, x0) in row.iter().zip(&a0[..i_n]) {
+                        acc0 += wv * x0;
+                    }
+                    z0[o] = tanh(acc0);
+                }
             }
             a[..o_n].copy_from_slice(&z[..o_n]);
             a0[..o_n].copy_from_slice(&z0[..o_n]);
