@@ -19,7 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use gannet_neural::kernel::{cost_and_gradient_on, Batch, Isa, Workspace};
+use gannet_neural::kernel::{cost_and_gradient_with, with_helper, Batch, Helper, Isa, Workspace};
 use gannet_neural::{train, Method, Mlp, TrainConfig};
 use gannet_schema::{CameraFrame, Header};
 
@@ -99,30 +99,41 @@ fn time(
     }
 }
 
-/// One cost-and-gradient of `net` over `batch` on `isa`, timed in batches of 20.
+/// One cost-and-gradient of `net` over `batch` on `isa` and `threads` threads (1 or 2),
+/// timed in batches of 20.
+#[allow(clippy::too_many_arguments)]
 fn gradient_figure(
     pb: &indicatif::ProgressBar,
     name: &str,
     repeats: usize,
     isa: Isa,
+    threads: usize,
     net: &Mlp,
     batch: &Batch,
     ws: &mut Workspace,
 ) -> Figure {
     const CALLS: usize = 20;
     let mut grad = vec![0.0; net.params.len()];
-    time(pb, name, "ms", 1e3, repeats, CALLS, || {
-        for _ in 0..CALLS {
-            std::hint::black_box(cost_and_gradient_on(
-                isa,
-                net,
-                &net.params,
-                batch,
-                ws,
-                &mut grad,
-            ));
-        }
-    })
+    let mut timed = |mut helper: Option<&mut Helper>| {
+        time(pb, name, "ms", 1e3, repeats, CALLS, || {
+            for _ in 0..CALLS {
+                std::hint::black_box(cost_and_gradient_with(
+                    isa,
+                    net,
+                    &net.params,
+                    batch,
+                    ws,
+                    &mut grad,
+                    helper.as_deref_mut(),
+                ));
+            }
+        })
+    };
+    if threads > 1 {
+        with_helper(isa, net, batch, |h| timed(Some(h)))
+    } else {
+        timed(None)
+    }
 }
 
 /// Setup I's network: 8 inputs (ξ, Δξ, two context joints), the run file's hidden units,
@@ -223,8 +234,17 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
             a.samples,
             isa.name()
         );
-        figures.push(gradient_figure(&pb, &name, r, isa, &net, &batch, &mut ws));
+        figures.push(gradient_figure(
+            &pb, &name, r, isa, 1, &net, &batch, &mut ws,
+        ));
     }
+    let name = format!(
+        "cost+gradient, 8-{hidden}-3 difference net, {} samples, two threads",
+        a.samples
+    );
+    figures.push(gradient_figure(
+        &pb, &name, r, best, 2, &net, &batch, &mut ws,
+    ));
 
     // Setup II's network: 15 inputs, plain (no difference inputs), on its 5000 samples.
     let land_teacher = Mlp::new(&[15, hidden, 3], 98)?;
@@ -232,16 +252,22 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     let mut land = Mlp::new(&[15, hidden, 3], 4)?;
     land.fit_normalisation(&ins, &outs);
     let land_batch = Batch::new(&land.normalise_inputs(&ins), &land.normalise_outputs(&outs));
-    let name = format!("cost+gradient, 15-{hidden}-3 plain net (Setup II), 5000 samples");
-    figures.push(gradient_figure(
-        &pb,
-        &name,
-        r,
-        best,
-        &land,
-        &land_batch,
-        &mut ws,
-    ));
+    for threads in [1, 2] {
+        let name = format!(
+            "cost+gradient, 15-{hidden}-3 plain net (Setup II), 5000 samples, {}",
+            ["one thread", "two threads"][threads - 1]
+        );
+        figures.push(gradient_figure(
+            &pb,
+            &name,
+            r,
+            best,
+            threads,
+            &land,
+            &land_batch,
+            &mut ws,
+        ));
+    }
 
     // A retrain as the loop makes them: warm, from the network trained on the samples before,
     // a tenth of which have been replaced by new ones.
@@ -271,10 +297,11 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     for (name, cfg) in [
         ("the run file's", settings),
         (
-            "CG, curvature 0.1",
+            "CG, curvature 0.1, one thread",
             TrainConfig {
                 method: Method::ConjugateGradient,
                 line_curvature: 0.1,
+                threads: 1,
                 ..settings
             },
         ),
@@ -385,7 +412,7 @@ pub fn table(b: &TrainBench) -> String {
     }
     for r in &b.retrains {
         s += &format!(
-            "retrain, {:<26} {:>3} iterations, {:>3} evaluations, cost {:.4e} -> {:.4e}\n",
+            "retrain, {:<31} {:>3} iterations, {:>3} evaluations, cost {:.4e} -> {:.4e}\n",
             r.name, r.iterations, r.evaluations, r.cost_before, r.cost_after
         );
     }

@@ -82,6 +82,10 @@ checked!(
     Hidden(usize, "usize"), |v| (1..=10_000).contains(&v), "1 to 10000"
 );
 checked!(
+    /// Threads one evaluation of a network's cost runs on: 1 or 2.
+    Threads(usize, "usize"), |v| (1..=2).contains(&v), "1 or 2"
+);
+checked!(
     /// How many samples or messages a store keeps: at least one, at most ten million.
     Capacity(usize, "usize"), |v| (1..=10_000_000).contains(&v), "1 to 10000000"
 );

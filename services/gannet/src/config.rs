@@ -14,7 +14,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::checked::{
-    Capacity, Count, Fraction, Hidden, NonNegative, Number, Patience, Positive, Size,
+    Capacity, Count, Fraction, Hidden, NonNegative, Number, Patience, Positive, Size, Threads,
 };
 
 /// The commented run file with every default (what `gannet config print` prints).
@@ -160,6 +160,7 @@ pub struct LearnerSection {
     pub optimizer: OptimizerArg,
     pub lbfgs_memory: Count,
     pub line_curvature: Fraction,
+    pub threads: Threads,
 }
 
 impl Default for LearnerSection {
@@ -172,6 +173,7 @@ impl Default for LearnerSection {
             optimizer: OptimizerArg::Cg,
             lbfgs_memory: Count::new(7).unwrap_or_else(|_| unreachable!()),
             line_curvature: Fraction::new(0.1).unwrap_or_else(|_| unreachable!()),
+            threads: Threads::new(2).unwrap_or_else(|_| unreachable!()),
         }
     }
 }
@@ -337,6 +339,7 @@ pub struct LandLearner {
     pub smooth_clean: usize,
     pub clean_above: Number,
     pub train_iters_clean: u64,
+    pub train_iters_within: u64,
     pub relabel: NonNegative,
 }
 
@@ -347,6 +350,7 @@ impl Default for LandLearner {
             smooth_clean: 2,
             clean_above: Number::new(1.75).unwrap_or_else(|_| unreachable!()),
             train_iters_clean: 80,
+            train_iters_within: 0,
             relabel: nn(2.0),
         }
     }

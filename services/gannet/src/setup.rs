@@ -294,6 +294,7 @@ impl Setup {
             max_samples: 5000,
             train: self.train(),
             train_clean_iters: t.train_iters_clean,
+            within_iters: t.train_iters_within,
             smooth: t.smooth,
             smooth_clean: t.smooth_clean,
             clean_above: t.clean_above.get(),
@@ -349,6 +350,7 @@ pub fn train_config(run: &RunFile) -> TrainConfig {
         },
         line_curvature: l.line_curvature.get(),
         max_iters: l.train_iters,
+        threads: l.threads.get(),
         weight_decay: l.weight_decay.get(),
         decay_samples: l.decay_samples.get(),
         ..TrainConfig::default()

@@ -35,6 +35,9 @@ pub struct LandLearnerConfig {
     /// [`LandLearnerConfig::clean_above`]); `train.max_iters` otherwise. Without noise to
     /// fit, longer training lands closer; with noise it fits the noise.
     pub train_clean_iters: u64,
+    /// Iterations of a retrain within a goal, at most (0: as many as a retrain after a goal).
+    /// The retrains within a goal go on from each other, so each has less to learn.
+    pub within_iters: u64,
     /// The constraint a tick achieved (the sample's r[i]) comes from a fit centred on its
     /// frame, over this many views either side: the learner has the frames after it too,
     /// and a centred fit sees through noise that the controller's fit at the newest frame
@@ -210,7 +213,7 @@ impl LandLearner {
             _ => self.net.clone(),
         };
         let whole = std::mem::replace(&mut self.net, start);
-        self.fit_goal(&mut bins, &mut camera, goal, frames, tau_d);
+        self.fit_goal(&mut bins, &mut camera, goal, frames, tau_d, true);
         let net = std::mem::replace(&mut self.net, whole)?;
         self.within_net = Some((goal, net.clone()));
         Some(net)
@@ -218,7 +221,8 @@ impl LandLearner {
 
     /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
     /// new network and its training cost. `camera` is the latest goals' depth
-    /// signal-to-noise (see [`LandLearner::smoothing`]).
+    /// signal-to-noise (see [`LandLearner::smoothing`]). `within`: the goal is still being
+    /// flown, and the retrain takes at most [`LandLearnerConfig::within_iters`] iterations.
     pub fn fit_goal(
         &mut self,
         bins: &mut Bins,
@@ -226,6 +230,7 @@ impl LandLearner {
         goal: u32,
         frames: &[Observation],
         tau_d: f64,
+        within: bool,
     ) -> Option<(&Mlp, f64)> {
         let clean = self.reads_clean(camera, frames);
         let smooth = self.smoothing(clean);
@@ -263,6 +268,9 @@ impl LandLearner {
         if clean {
             cfg.max_iters = self.cfg.train_clean_iters;
         }
+        if within && self.cfg.within_iters > 0 {
+            cfg.max_iters = cfg.max_iters.min(self.cfg.within_iters);
+        }
         let r = train(&mut net, &x, &t, &cfg);
         self.retrains += 1;
         self.net = Some(net);
@@ -298,8 +306,15 @@ impl Retrainer for LandLearner {
     fn learn(&mut self, kept: &mut Kept, goal: u32, frames: &[Observation]) -> Retrain {
         let mut camera = std::mem::take(&mut self.camera_snr);
         let fitted = frames.last().and_then(|o| {
-            self.fit_goal(&mut kept.bins, &mut camera, goal, frames, o.sim_time_s)
-                .map(|(n, cost)| (n.to_wire(), cost))
+            self.fit_goal(
+                &mut kept.bins,
+                &mut camera,
+                goal,
+                frames,
+                o.sim_time_s,
+                false,
+            )
+            .map(|(n, cost)| (n.to_wire(), cost))
         });
         self.camera_snr = camera;
         if let Some((net, cost)) = fitted {
@@ -390,6 +405,7 @@ mod tests {
             max_samples: 100,
             train: TrainConfig::default(),
             train_clean_iters: TrainConfig::default().max_iters,
+            within_iters: 0,
             smooth: 3,
             smooth_clean: 1,
             clean_above: 2.0,
@@ -502,38 +518,72 @@ mod tests {
         assert_eq!(camera.len(), CAMERA_GOALS);
     }
 
+    /// A learner that trains 5 iterations, `clean` while the camera reads clean, at most
+    /// `within` within a goal; a bin per tick, by the time left.
+    fn iterating(clean: u64, within: u64) -> LandLearner {
+        let mut l = learner();
+        l.cfg.train.max_iters = 5;
+        l.cfg.train_clean_iters = clean;
+        l.cfg.within_iters = within;
+        l.cfg.bins = vec![BinAxis {
+            input: 6,
+            lo: 0.0,
+            hi: 1.6,
+            parts: 40,
+            log: false,
+        }];
+        l
+    }
+
+    /// An approach whose commands vary, so that the samples have something to teach.
+    fn varied(mut frames: Vec<Observation>) -> Vec<Observation> {
+        for (k, o) in frames.iter_mut().enumerate() {
+            o.accelerations_rad_s2 = vec![(0.7 * k as f64).sin()];
+            o.velocities_rad_s = vec![1.0 + 0.1 * (0.3 * k as f64).cos()];
+        }
+        frames
+    }
+
+    /// The network `l` trains on `frames` after the goal (or, `within`, during it).
+    fn trained_on(mut l: LandLearner, frames: &[Observation], within: bool) -> Vec<f64> {
+        let (mut bins, mut camera) = (l.empty_bins(), vec![]);
+        if within {
+            return l.fit_within(&bins, &camera, 0, frames, 1.6).unwrap().params;
+        }
+        l.fit_goal(&mut bins, &mut camera, 0, frames, 1.6, false)
+            .map(|(n, _)| n.params.clone())
+            .unwrap()
+    }
+
     #[test]
     fn a_clean_camera_trains_longer_and_a_noisy_one_as_configured() {
         // The same goal learned by a learner that trains a clean camera's retrains 30
         // iterations longer and by one that does not: the networks differ exactly when the
         // camera reads clean.
-        let net_of = |extra: u64, frames: &[Observation]| {
-            let mut l = learner();
-            l.cfg.train.max_iters = 5;
-            l.cfg.train_clean_iters = 5 + extra;
-            // A bin per tick, by the time left.
-            l.cfg.bins = vec![BinAxis {
-                input: 6,
-                lo: 0.0,
-                hi: 1.6,
-                parts: 40,
-                log: false,
-            }];
-            let (mut bins, mut camera) = (l.empty_bins(), vec![]);
-            l.fit_goal(&mut bins, &mut camera, 0, frames, 1.6)
-                .map(|(n, _)| n.clone())
-                .unwrap()
-        };
-        let varied = |mut frames: Vec<Observation>| {
-            for (k, o) in frames.iter_mut().enumerate() {
-                o.accelerations_rad_s2 = vec![(0.7 * k as f64).sin()];
-                o.velocities_rad_s = vec![1.0 + 0.1 * (0.3 * k as f64).cos()];
-            }
-            frames
-        };
         let (clean, noisy) = (varied(approach(0.0)), varied(approach(0.01)));
-        assert_ne!(net_of(0, &clean).params, net_of(30, &clean).params);
-        assert_eq!(net_of(0, &noisy).params, net_of(30, &noisy).params);
+        let net_of =
+            |extra: u64, frames: &[Observation]| trained_on(iterating(5 + extra, 0), frames, false);
+        assert_ne!(net_of(0, &clean), net_of(30, &clean));
+        assert_eq!(net_of(0, &noisy), net_of(30, &noisy));
+    }
+
+    #[test]
+    fn a_retrain_within_a_goal_stops_at_its_own_iterations_and_one_after_it_does_not() {
+        let clean = varied(approach(0.0));
+        let short = trained_on(iterating(5, 0), &clean, true);
+        let long = trained_on(iterating(35, 0), &clean, true);
+        assert_ne!(short, long);
+        // Limited to 5 within the goal, the long learner trains as the short one there...
+        assert_eq!(trained_on(iterating(35, 5), &clean, true), short);
+        // ...and as itself after the goal.
+        assert_eq!(
+            trained_on(iterating(35, 5), &clean, false),
+            trained_on(iterating(35, 0), &clean, false)
+        );
+        assert_ne!(
+            trained_on(iterating(35, 5), &clean, false),
+            trained_on(iterating(5, 0), &clean, false)
+        );
     }
 
     #[test]

@@ -419,6 +419,7 @@ mod tests {
                 ..TrainConfig::default()
             },
             train_clean_iters: 3,
+            within_iters: 0,
             smooth: 0,
             smooth_clean: 0,
             clean_above: 2.0,

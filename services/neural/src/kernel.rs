@@ -14,6 +14,8 @@
 //! the same bit for bit with or without the wider instructions, on any x86-64. The wider
 //! ones (AVX2, AVX-512) are chosen at run time when the CPU has them.
 
+use std::sync::mpsc;
+
 use nalgebra::DMatrix;
 
 use crate::mlp::{param_count, tanh, Mlp};
@@ -79,7 +81,22 @@ impl Batch {
     fn chunks(&self) -> usize {
         self.samples.div_ceil(LANES)
     }
+
+    /// Where the second half of the chunks starts, and how many there are.
+    fn halves(&self) -> (usize, usize) {
+        let chunks = self.chunks();
+        (chunks.div_ceil(2), chunks)
+    }
+
+    /// Whether handing half of an evaluation to another thread pays: with fewer samples the
+    /// hand-over costs more than the half.
+    pub fn worth_splitting(&self) -> bool {
+        self.samples >= MIN_SPLIT
+    }
 }
+
+/// Samples below which an evaluation stays on one thread.
+const MIN_SPLIT: usize = 512;
 
 /// The kernel's buffers, kept between evaluations.
 #[derive(Debug, Default, Clone)]
@@ -106,6 +123,8 @@ pub struct Workspace {
     /// The gradient's and the cost's lane accumulators.
     grad: Vec<Lane>,
     cost: Lane,
+    /// The buffers of the batch's second half, when this thread evaluates it too.
+    other: Option<Box<Workspace>>,
 }
 
 impl Workspace {
@@ -184,7 +203,7 @@ impl Isa {
 }
 
 /// Cost ½·mean‖y − t‖² of `net` with weights `params` over `batch`; writes the gradient into
-/// `grad`. Uses the widest instruction set the CPU has.
+/// `grad`. Uses the widest instruction set the CPU has, on this thread.
 ///
 /// # Panics
 /// When the batch, the params or `grad` do not fit the network's shape.
@@ -195,61 +214,192 @@ pub fn cost_and_gradient(
     ws: &mut Workspace,
     grad: &mut [f64],
 ) -> f64 {
-    cost_and_gradient_on(Isa::best(), net, params, batch, ws, grad)
+    cost_and_gradient_with(Isa::best(), net, params, batch, ws, grad, None)
 }
 
-/// [`cost_and_gradient`] on the given instruction set; one this CPU lacks falls back to the
-/// baseline.
-pub fn cost_and_gradient_on(
+/// [`cost_and_gradient`] on the given instruction set (one this CPU lacks falls back to the
+/// baseline), the batch's second half on `helper`'s thread if there is one (and the batch is
+/// large enough to pay for the hand-over).
+///
+/// The batch is summed as two halves either way, each in its own accumulators, and the
+/// halves added in order: one thread or two give the same bits.
+pub fn cost_and_gradient_with(
     isa: Isa,
     net: &Mlp,
     params: &[f64],
     batch: &Batch,
     ws: &mut Workspace,
     grad: &mut [f64],
+    helper: Option<&mut Helper>,
 ) -> f64 {
     assert_eq!(batch.inputs, net.inputs(), "batch inputs");
     assert_eq!(batch.outputs, net.outputs(), "batch outputs");
     assert_eq!(params.len(), param_count(&net.sizes), "params");
     assert_eq!(grad.len(), params.len(), "gradient");
+    let (half, chunks) = batch.halves();
     ws.prepare(net);
+    let handed = match helper {
+        Some(h) if batch.worth_splitting() => h.start(params),
+        _ => None,
+    };
+    dispatch(isa, net, params, batch, ws, 0, half);
+    let second = match handed {
+        Some(h) => h.finish(),
+        None => None,
+    };
+    let cost0 = sum(&ws.cost);
+    match second {
+        Some((cost1, g1)) => {
+            for ((g, a), b) in grad.iter_mut().zip(&ws.grad).zip(g1) {
+                *g = sum(a) + b;
+            }
+            0.5 * (cost0 + cost1) / batch.samples.max(1) as f64
+        }
+        None => {
+            let mut other = ws.other.take().unwrap_or_default();
+            other.prepare(net);
+            dispatch(isa, net, params, batch, &mut other, half, chunks);
+            for ((g, a), b) in grad.iter_mut().zip(&ws.grad).zip(&other.grad) {
+                *g = sum(a) + sum(b);
+            }
+            let cost = 0.5 * (cost0 + sum(&other.cost)) / batch.samples.max(1) as f64;
+            ws.other = Some(other);
+            cost
+        }
+    }
+}
+
+/// The cores this process may run on (read once).
+pub fn cores() -> usize {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// A second thread that evaluates the second half of one batch for one network (see
+/// [`with_helper`]).
+#[derive(Debug)]
+pub struct Helper {
+    to: mpsc::Sender<Job>,
+    from: mpsc::Receiver<Job>,
+    /// The job's buffers while no evaluation is under way.
+    job: Option<Job>,
+}
+
+/// One evaluation's hand-over: the weights, and back the second half's gradient (each
+/// parameter's lanes summed) and cost (the lanes' sum of squares).
+#[derive(Debug)]
+struct Job {
+    params: Vec<f64>,
+    grad: Vec<f64>,
+    cost: f64,
+}
+
+/// The hand-over of one evaluation to the helper, until its half comes back.
+#[derive(Debug)]
+struct Handed<'h>(&'h mut Helper);
+
+impl Helper {
+    /// Hands the second half of an evaluation at `params` to the thread; `None` if the thread
+    /// is gone (the caller evaluates both halves itself).
+    fn start(&mut self, params: &[f64]) -> Option<Handed<'_>> {
+        let mut job = self.job.take()?;
+        job.params.clear();
+        job.params.extend_from_slice(params);
+        self.to.send(job).ok()?;
+        Some(Handed(self))
+    }
+}
+
+impl<'h> Handed<'h> {
+    /// The second half's cost and gradient, once the thread has them.
+    fn finish(self) -> Option<(f64, &'h [f64])> {
+        let helper = self.0;
+        let job = helper.from.recv().ok()?;
+        let job = helper.job.insert(job);
+        Some((job.cost, &job.grad))
+    }
+}
+
+/// Runs `f` with a [`Helper`]: a thread, alive for the call, that evaluates the second half of
+/// `batch` for `net`'s shape (with whatever weights each evaluation brings) on `isa`.
+pub fn with_helper<R>(isa: Isa, net: &Mlp, batch: &Batch, f: impl FnOnce(&mut Helper) -> R) -> R {
+    let (to, jobs) = mpsc::channel::<Job>();
+    let (done, from) = mpsc::channel::<Job>();
+    std::thread::scope(|sc| {
+        sc.spawn(move || {
+            let (half, chunks) = batch.halves();
+            let mut ws = Workspace::default();
+            for mut job in jobs {
+                ws.prepare(net);
+                dispatch(isa, net, &job.params, batch, &mut ws, half, chunks);
+                job.grad.clear();
+                job.grad.extend(ws.grad.iter().map(sum));
+                job.cost = sum(&ws.cost);
+                if done.send(job).is_err() {
+                    break;
+                }
+            }
+        });
+        let mut helper = Helper {
+            to,
+            from,
+            job: Some(Job {
+                params: Vec::new(),
+                grad: Vec::new(),
+                cost: 0.0,
+            }),
+        };
+        // Dropping the helper closes its channel, and the thread ends with the scope.
+        f(&mut helper)
+    })
+}
+
+fn dispatch(
+    isa: Isa,
+    net: &Mlp,
+    params: &[f64],
+    batch: &Batch,
+    ws: &mut Workspace,
+    lo: usize,
+    hi: usize,
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if isa == Isa::Avx512 && std::arch::is_x86_feature_detected!("avx512f") {
             #[allow(unsafe_code)]
             // SAFETY: the CPU has AVX-512F, checked just above.
-            return unsafe { run_avx512(net, params, batch, ws, grad) };
+            return unsafe { run_avx512(net, params, batch, ws, lo, hi) };
         }
         if isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
             #[allow(unsafe_code)]
             // SAFETY: the CPU has AVX2, checked just above.
-            return unsafe { run_avx2(net, params, batch, ws, grad) };
+            return unsafe { run_avx2(net, params, batch, ws, lo, hi) };
         }
     }
-    run(net, params, batch, ws, grad)
+    run(net, params, batch, ws, lo, hi)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn run_avx512(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64]) -> f64 {
-    run(net, params, b, ws, grad)
+fn run_avx512(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usize, hi: usize) {
+    run(net, params, b, ws, lo, hi)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn run_avx2(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64]) -> f64 {
-    run(net, params, b, ws, grad)
+fn run_avx2(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usize, hi: usize) {
+    run(net, params, b, ws, lo, hi)
 }
 
 /// The whole evaluation, for the instruction set of the caller.
 #[inline(always)]
-fn run(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64]) -> f64 {
+fn run(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usize, hi: usize) {
     let inv_n = 1.0 / b.samples.max(1) as f64;
     let all = [1.0; LANES];
     let chunks = b.chunks();
-    let mut first = 0;
-    while first < chunks {
-        let count = (chunks - first).min(BLOCK);
+    let mut first = lo;
+    while first < hi {
+        let count = (hi - first).min(BLOCK);
         for j in 0..count {
             let c = first + j;
             let mask = if c + 1 == chunks { &b.last_mask } else { &all };
@@ -258,10 +408,6 @@ fn run(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, grad: &mut [f64
         accumulate(net, ws, count);
         first += count;
     }
-    for (g, acc) in grad.iter_mut().zip(&ws.grad) {
-        *g = sum(acc);
-    }
-    0.5 * sum(&ws.cost) * inv_n
 }
 
 #[inline(always)]
@@ -624,19 +770,80 @@ mod tests {
         let b = Batch::new(&x, &t);
         let mut ws = Workspace::default();
         let mut want = vec![0.0; net.params.len()];
-        let c = cost_and_gradient_on(Isa::Baseline, &net, &net.params, &b, &mut ws, &mut want);
+        let c = cost_and_gradient_with(
+            Isa::Baseline,
+            &net,
+            &net.params,
+            &b,
+            &mut ws,
+            &mut want,
+            None,
+        );
         let available = Isa::available();
         if available.len() == 1 {
             eprintln!("skipped: this CPU has no wider instruction set than the baseline");
         }
         for isa in available {
             let mut g = vec![0.0; net.params.len()];
-            let ci = cost_and_gradient_on(isa, &net, &net.params, &b, &mut ws, &mut g);
+            let ci = cost_and_gradient_with(isa, &net, &net.params, &b, &mut ws, &mut g, None);
             assert_eq!(ci.to_bits(), c.to_bits(), "{isa:?} cost");
             assert!(
                 g.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits()),
                 "{isa:?} gradient"
             );
+        }
+    }
+
+    #[test]
+    fn a_helper_thread_gives_the_same_bits_as_one_thread() {
+        // Above and below the size that is worth splitting, for both kinds of network, with
+        // weights that change between evaluations.
+        for (sizes, diff, n) in [
+            (&[8, 40, 3][..], &[3, 4, 5][..], 2001),
+            (&[15, 40, 3][..], &[][..], 3000),
+            (&[8, 40, 3][..], &[3, 4, 5][..], MIN_SPLIT - 1),
+        ] {
+            let (net, x, t) = case(sizes, diff, n);
+            let b = Batch::new(&x, &t);
+            let weights: Vec<Vec<f64>> = (0..3)
+                .map(|k| {
+                    net.params
+                        .iter()
+                        .map(|p| p * (1.0 + 0.1 * k as f64))
+                        .collect()
+                })
+                .collect();
+            let alone: Vec<(u64, Vec<u64>)> = weights
+                .iter()
+                .map(|w| {
+                    let mut g = vec![0.0; w.len()];
+                    let c = cost_and_gradient(&net, w, &b, &mut Workspace::default(), &mut g);
+                    (c.to_bits(), g.iter().map(|v| v.to_bits()).collect())
+                })
+                .collect();
+            let helped: Vec<(u64, Vec<u64>)> = with_helper(Isa::best(), &net, &b, |h| {
+                let mut ws = Workspace::default();
+                weights
+                    .iter()
+                    .map(|w| {
+                        let mut g = vec![0.0; w.len()];
+                        let c = cost_and_gradient_with(
+                            Isa::best(),
+                            &net,
+                            w,
+                            &b,
+                            &mut ws,
+                            &mut g,
+                            Some(&mut *h),
+                        );
+                        (c.to_bits(), g.iter().map(|v| v.to_bits()).collect())
+                    })
+                    .collect()
+            });
+            assert_eq!(helped, alone, "{sizes:?} on {n} samples");
+            // And the two halves add up to the cost by its definition.
+            let c = f64::from_bits(alone[0].0);
+            assert!((c - plain_cost(&net, &x, &t)).abs() < 1e-12 * c.max(1.0));
         }
     }
 

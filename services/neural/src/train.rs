@@ -13,7 +13,7 @@ use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 use nalgebra::DMatrix;
 
-use crate::kernel::{self, Batch, Workspace};
+use crate::kernel::{self, Batch, Helper, Isa, Workspace};
 use crate::mlp::Mlp;
 
 /// The optimiser of a retrain.
@@ -33,6 +33,10 @@ pub struct TrainConfig {
     pub line_curvature: f64,
     /// Iterations per call.
     pub max_iters: u64,
+    /// Threads an evaluation runs on (1 or 2): with 2, and a CPU with more than one core, the
+    /// second half of a large batch goes to a helper thread. The result is the same bit for
+    /// bit.
+    pub threads: usize,
     /// Powell's restart: restart when |g_k+1 · g_k| ≥ this × |g_k+1|².
     pub restart_orthogonality: f64,
     /// Restart at least every this many iterations.
@@ -52,6 +56,7 @@ impl Default for TrainConfig {
             method: Method::ConjugateGradient,
             line_curvature: 0.1,
             max_iters: 40,
+            threads: 1,
             restart_orthogonality: 0.2,
             restart_iters: 100,
             target_cost: 0.0,
@@ -73,8 +78,9 @@ type Evaluated = (Vec<f64>, f64, Vec<f64>);
 
 struct Problem<'a> {
     net: &'a Mlp,
-    batch: Batch,
+    batch: &'a Batch,
     work: RefCell<Workspace>,
+    helper: RefCell<Option<&'a mut Helper>>,
     /// The last point evaluated: (parameters, cost, gradient).
     cache: RefCell<Option<Evaluated>>,
     evaluations: RefCell<u64>,
@@ -90,12 +96,14 @@ impl Problem<'_> {
         }
         *self.evaluations.borrow_mut() += 1;
         let mut g = vec![0.0; p.len()];
-        let mut c = kernel::cost_and_gradient(
+        let mut c = kernel::cost_and_gradient_with(
+            Isa::best(),
             self.net,
             p,
-            &self.batch,
+            self.batch,
             &mut self.work.borrow_mut(),
             &mut g,
+            self.helper.borrow_mut().as_deref_mut(),
         );
         if self.decay > 0.0 {
             c += 0.5 * self.decay * p.iter().map(|v| v * v).sum::<f64>();
@@ -128,16 +136,32 @@ impl Gradient for Problem<'_> {
 /// current weights. A failed line search ends training early with the best weights so far.
 pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfig) -> TrainReport {
     let shape = net.clone();
-    let problem = Problem {
-        net: &shape,
-        batch: Batch::new(x, t),
-        work: RefCell::new(Workspace::default()),
-        cache: RefCell::new(None),
-        evaluations: RefCell::new(0),
-        decay: cfg.weight_decay * (1.0 + cfg.decay_samples / x.ncols().max(1) as f64),
+    let batch = Batch::new(x, t);
+    let on = |helper: Option<&mut Helper>| {
+        let problem = Problem {
+            net: &shape,
+            batch: &batch,
+            work: RefCell::new(Workspace::default()),
+            helper: RefCell::new(helper),
+            cache: RefCell::new(None),
+            evaluations: RefCell::new(0),
+            decay: cfg.weight_decay * (1.0 + cfg.decay_samples / x.ncols().max(1) as f64),
+        };
+        minimise(&problem, &net.params, cfg)
     };
-    let (cost_before, _) = problem.eval(&net.params);
-    let mut best = (cost_before, net.params.clone());
+    let (params, report) = if cfg.threads > 1 && batch.worth_splitting() && kernel::cores() > 1 {
+        kernel::with_helper(Isa::best(), &shape, &batch, |h| on(Some(h)))
+    } else {
+        on(None)
+    };
+    net.params = params;
+    report
+}
+
+/// Minimises `problem` from `start`: the best weights found, and the report.
+fn minimise(problem: &Problem<'_>, start: &[f64], cfg: &TrainConfig) -> (Vec<f64>, TrainReport) {
+    let (cost_before, _) = problem.eval(start);
+    let mut best = (cost_before, start.to_vec());
     let mut iterations = 0;
     while iterations < cfg.max_iters && best.0 > cfg.target_cost {
         let chunk = match cfg.method {
@@ -155,13 +179,13 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
             Method::ConjugateGradient => {
                 let solver = NonlinearConjugateGradient::new(ls, PolakRibiere::new())
                     .restart_orthogonality(cfg.restart_orthogonality);
-                Executor::new(&problem, solver)
+                Executor::new(problem, solver)
                     .configure(configure)
                     .timer(false)
                     .run()
                     .map(|r| r.state().clone())
             }
-            Method::Lbfgs { memory } => Executor::new(&problem, LBFGS::new(ls, memory.max(1)))
+            Method::Lbfgs { memory } => Executor::new(problem, LBFGS::new(ls, memory.max(1)))
                 .configure(configure)
                 .timer(false)
                 .run()
@@ -180,14 +204,14 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
             break;
         }
     }
-    net.params = best.1;
     let evaluations = *problem.evaluations.borrow();
-    TrainReport {
+    let report = TrainReport {
         cost_before,
         cost_after: best.0,
         iterations,
         evaluations,
-    }
+    };
+    (best.1, report)
 }
 
 impl<'a> CostFunction for &Problem<'a> {
@@ -250,6 +274,39 @@ mod tests {
         assert!(r.cost_after < r.cost_before * 1e-3, "{r:?}");
         assert!(r.evaluations < 2 * r.iterations, "{r:?}");
         assert!(miss.abs() < 0.02, "{miss}");
+    }
+
+    #[test]
+    fn two_threads_train_to_the_same_bits_as_one() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let ins: Vec<Vec<f64>> = (0..1500)
+            .map(|_| (0..4).map(|_| rng.random_range(-1.0..1.0)).collect())
+            .collect();
+        let outs: Vec<Vec<f64>> = ins
+            .iter()
+            .map(|v| vec![(v[0] * v[1]).sin() + v[2], v[3] * v[3]])
+            .collect();
+        let trained = |threads: usize| {
+            let mut net = Mlp::new(&[4, 10, 2], 2).unwrap();
+            net.fit_normalisation(&ins, &outs);
+            let x = net.normalise_inputs(&ins);
+            let t = net.normalise_outputs(&outs);
+            let cfg = TrainConfig {
+                max_iters: 30,
+                threads,
+                ..TrainConfig::default()
+            };
+            let r = train(&mut net, &x, &t, &cfg);
+            (r, net.params)
+        };
+        let (one, two) = (trained(1), trained(2));
+        assert!(one.0.cost_after < one.0.cost_before * 0.5, "{:?}", one.0);
+        assert_eq!(one.0, two.0);
+        assert!(one
+            .1
+            .iter()
+            .zip(&two.1)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
     }
 
     #[test]
