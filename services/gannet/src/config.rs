@@ -339,7 +339,7 @@ pub struct LandLearner {
     pub smooth_clean: usize,
     pub clean_above: Number,
     pub train_iters_clean: u64,
-    pub train_iters_within: u64,
+    pub within_work: u64,
     pub relabel: NonNegative,
 }
 
@@ -350,7 +350,7 @@ impl Default for LandLearner {
             smooth_clean: 2,
             clean_above: Number::new(1.75).unwrap_or_else(|_| unreachable!()),
             train_iters_clean: 80,
-            train_iters_within: 0,
+            within_work: 10_000,
             relabel: nn(2.0),
         }
     }

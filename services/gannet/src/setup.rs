@@ -294,7 +294,7 @@ impl Setup {
             max_samples: 5000,
             train: self.train(),
             train_clean_iters: t.train_iters_clean,
-            within_iters: t.train_iters_within,
+            within_work: t.within_work,
             smooth: t.smooth,
             smooth_clean: t.smooth_clean,
             clean_above: t.clean_above.get(),

@@ -35,9 +35,12 @@ pub struct LandLearnerConfig {
     /// [`LandLearnerConfig::clean_above`]); `train.max_iters` otherwise. Without noise to
     /// fit, longer training lands closer; with noise it fits the noise.
     pub train_clean_iters: u64,
-    /// Iterations of a retrain within a goal, at most (0: as many as a retrain after a goal).
-    /// The retrains within a goal go on from each other, so each has less to learn.
-    pub within_iters: u64,
+    /// The work of a retrain within a goal, at most, as samples × iterations (0: no limit):
+    /// the first goals, on few samples, learn within as long as a retrain after a goal does,
+    /// later ones, on many, for fewer iterations, so that a retrain within a goal (which the
+    /// loop waits for) costs about the same however many samples there are. The retrains
+    /// within a goal go on from each other, so each has less to learn.
+    pub within_work: u64,
     /// The constraint a tick achieved (the sample's r[i]) comes from a fit centred on its
     /// frame, over this many views either side: the learner has the frames after it too,
     /// and a centred fit sees through noise that the controller's fit at the newest frame
@@ -222,7 +225,7 @@ impl LandLearner {
     /// Puts a finished goal's samples into `bins` and retrains on all they hold; returns the
     /// new network and its training cost. `camera` is the latest goals' depth
     /// signal-to-noise (see [`LandLearner::smoothing`]). `within`: the goal is still being
-    /// flown, and the retrain takes at most [`LandLearnerConfig::within_iters`] iterations.
+    /// flown, and the retrain does at most [`LandLearnerConfig::within_work`] work.
     pub fn fit_goal(
         &mut self,
         bins: &mut Bins,
@@ -268,8 +271,10 @@ impl LandLearner {
         if clean {
             cfg.max_iters = self.cfg.train_clean_iters;
         }
-        if within && self.cfg.within_iters > 0 {
-            cfg.max_iters = cfg.max_iters.min(self.cfg.within_iters);
+        if within && self.cfg.within_work > 0 {
+            cfg.max_iters = cfg
+                .max_iters
+                .min(within_iters(self.cfg.within_work, ins.len()));
         }
         let r = train(&mut net, &x, &t, &cfg);
         self.retrains += 1;
@@ -370,6 +375,12 @@ impl Retrainer for LandLearner {
     }
 }
 
+/// Iterations of a retrain within a goal on `samples` for `work` samples × iterations, at
+/// least one.
+fn within_iters(work: u64, samples: usize) -> u64 {
+    work.div_ceil(samples.max(1) as u64).max(1)
+}
+
 /// A goal's frames as the landing loop sees them: the index, time and ξ of each frame with a
 /// view.
 fn seen_of(frames: &[Observation]) -> Vec<(usize, (f64, Xi))> {
@@ -405,7 +416,7 @@ mod tests {
             max_samples: 100,
             train: TrainConfig::default(),
             train_clean_iters: TrainConfig::default().max_iters,
-            within_iters: 0,
+            within_work: 0,
             smooth: 3,
             smooth_clean: 1,
             clean_above: 2.0,
@@ -518,13 +529,13 @@ mod tests {
         assert_eq!(camera.len(), CAMERA_GOALS);
     }
 
-    /// A learner that trains 5 iterations, `clean` while the camera reads clean, at most
-    /// `within` within a goal; a bin per tick, by the time left.
+    /// A learner that trains 5 iterations, `clean` while the camera reads clean, and within a
+    /// goal at most `within` samples × iterations; a bin per tick, by the time left.
     fn iterating(clean: u64, within: u64) -> LandLearner {
         let mut l = learner();
         l.cfg.train.max_iters = 5;
         l.cfg.train_clean_iters = clean;
-        l.cfg.within_iters = within;
+        l.cfg.within_work = within;
         l.cfg.bins = vec![BinAxis {
             input: 6,
             lo: 0.0,
@@ -568,21 +579,39 @@ mod tests {
     }
 
     #[test]
+    fn a_retrain_within_a_goal_on_fewer_samples_takes_more_iterations_for_the_same_work() {
+        assert_eq!(within_iters(10_000, 1000), 10);
+        assert_eq!(within_iters(10_000, 500), 20);
+        assert_eq!(within_iters(10_000, 3000), 4);
+        assert_eq!(within_iters(10_000, 0), 10_000);
+        assert_eq!(within_iters(10, 5000), 1);
+        assert_eq!(within_iters(u64::MAX, 1), u64::MAX);
+    }
+
+    #[test]
     fn a_retrain_within_a_goal_stops_at_its_own_iterations_and_one_after_it_does_not() {
         let clean = varied(approach(0.0));
-        let short = trained_on(iterating(5, 0), &clean, true);
-        let long = trained_on(iterating(35, 0), &clean, true);
-        assert_ne!(short, long);
-        // Limited to 5 within the goal, the long learner trains as the short one there...
-        assert_eq!(trained_on(iterating(35, 5), &clean, true), short);
+        // The goal's samples, as many as a retrain within it trains on.
+        let n = {
+            let mut l = iterating(35, 0);
+            let (mut bins, mut camera) = (l.empty_bins(), vec![]);
+            l.fit_goal(&mut bins, &mut camera, 0, &clean, 1.6, false);
+            bins.len()
+        };
+        let work = 7 * n as u64;
+        let short = trained_on(iterating(7, 0), &clean, true);
+        assert_ne!(short, trained_on(iterating(35, 0), &clean, true));
+        // Limited within the goal to 7 iterations' work, the long learner trains there as
+        // the short one...
+        assert_eq!(trained_on(iterating(35, work), &clean, true), short);
         // ...and as itself after the goal.
         assert_eq!(
-            trained_on(iterating(35, 5), &clean, false),
+            trained_on(iterating(35, work), &clean, false),
             trained_on(iterating(35, 0), &clean, false)
         );
         assert_ne!(
-            trained_on(iterating(35, 5), &clean, false),
-            trained_on(iterating(5, 0), &clean, false)
+            trained_on(iterating(35, work), &clean, false),
+            trained_on(iterating(7, 0), &clean, false)
         );
     }
 

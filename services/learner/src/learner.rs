@@ -419,7 +419,7 @@ mod tests {
                 ..TrainConfig::default()
             },
             train_clean_iters: 3,
-            within_iters: 0,
+            within_work: 0,
             smooth: 0,
             smooth_clean: 0,
             clean_above: 2.0,
