@@ -239,7 +239,7 @@ pub fn cost_and_gradient_with(
     let (half, chunks) = batch.halves();
     ws.prepare(net);
     let handed = match helper {
-        Some(h) if batch.worth_splitting() => h.start(params),
+        Some(h) if batch.worth_splitting() && h.serves(net, batch) => h.start(params),
         _ => None,
     };
     dispatch(isa, net, params, batch, ws, 0, half);
@@ -283,6 +283,9 @@ pub struct Helper {
     from: mpsc::Receiver<Job>,
     /// The job's buffers while no evaluation is under way.
     job: Option<Job>,
+    /// The addresses of the network and batch the thread evaluates: another pair is
+    /// evaluated on the caller's thread.
+    serves: (usize, usize),
 }
 
 /// One evaluation's hand-over: the weights, and back the second half's gradient (each
@@ -299,6 +302,14 @@ struct Job {
 struct Handed<'h>(&'h mut Helper);
 
 impl Helper {
+    fn serves(&self, net: &Mlp, batch: &Batch) -> bool {
+        self.serves
+            == (
+                std::ptr::from_ref(net) as usize,
+                std::ptr::from_ref(batch) as usize,
+            )
+    }
+
     /// Hands the second half of an evaluation at `params` to the thread; `None` if the thread
     /// is gone (the caller evaluates both halves itself).
     fn start(&mut self, params: &[f64]) -> Option<Handed<'_>> {
@@ -348,6 +359,10 @@ pub fn with_helper<R>(isa: Isa, net: &Mlp, batch: &Batch, f: impl FnOnce(&mut He
                 grad: Vec::new(),
                 cost: 0.0,
             }),
+            serves: (
+                std::ptr::from_ref(net) as usize,
+                std::ptr::from_ref(batch) as usize,
+            ),
         };
         // Dropping the helper closes its channel, and the thread ends with the scope.
         f(&mut helper)
@@ -841,6 +856,25 @@ mod tests {
                     .collect()
             });
             assert_eq!(helped, alone, "{sizes:?} on {n} samples");
+            // A helper made for another batch is not used, and the result is still right.
+            let other = Batch::new(&x, &(&t * 2.0));
+            let elsewhere = with_helper(Isa::best(), &net, &other, |h| {
+                let mut g = vec![0.0; net.params.len()];
+                let c = cost_and_gradient_with(
+                    Isa::best(),
+                    &net,
+                    &weights[0],
+                    &b,
+                    &mut Workspace::default(),
+                    &mut g,
+                    Some(h),
+                );
+                (
+                    c.to_bits(),
+                    g.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                )
+            });
+            assert_eq!(elsewhere, alone[0]);
             // And the two halves add up to the cost by its definition.
             let c = f64::from_bits(alone[0].0);
             assert!((c - plain_cost(&net, &x, &t)).abs() < 1e-12 * c.max(1.0));
