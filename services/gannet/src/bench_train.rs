@@ -1,9 +1,10 @@
 //! `gannet bench train`: the compute the loop waits on, one piece at a time, for regressions.
 //!
 //! - one cost-and-gradient of Setup I's difference network on 4000 samples (on each
-//!   instruction set the CPU has), and of Setup II's plain network on 5000,
+//!   instruction set the CPU has, and on two threads), and of Setup II's plain network on
+//!   5000 (one thread and two),
 //! - one retrain with Setup I's settings (the run file's defaults) on 2500 samples, warm as
-//!   in the loop, beside the other optimisers and line searches,
+//!   in the loop, beside one thread and the other optimisers and line searches,
 //! - one inference of that network (what the controller does per step),
 //! - one blob search per 256² camera frame, over frames that hold nothing, a disc inside the
 //!   image and a disc cut by its border.
