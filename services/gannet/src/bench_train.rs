@@ -25,7 +25,7 @@ use gannet_neural::{train, Method, Mlp, TrainConfig};
 use gannet_schema::{CameraFrame, Header};
 
 use crate::config::RunFile;
-use crate::setup::train_config;
+use crate::setup::reach_train_config;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct TrainArgs {
@@ -276,7 +276,7 @@ pub fn bench_train(a: TrainArgs) -> Result<()> {
     let mut start = reach_net(hidden, 2)?;
     start.fit_normalisation(&ins, &outs);
     let (x, t) = (start.normalise_inputs(&ins), start.normalise_outputs(&outs));
-    let settings = train_config(&run);
+    let settings = reach_train_config(&run);
     train(
         &mut start,
         &x,

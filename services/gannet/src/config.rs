@@ -159,7 +159,6 @@ pub struct LearnerSection {
     pub train_iters: u64,
     pub optimizer: OptimizerArg,
     pub lbfgs_memory: Count,
-    pub line_curvature: Fraction,
     pub threads: Threads,
 }
 
@@ -172,7 +171,6 @@ impl Default for LearnerSection {
             train_iters: 25,
             optimizer: OptimizerArg::Cg,
             lbfgs_memory: Count::new(7).unwrap_or_else(|_| unreachable!()),
-            line_curvature: Fraction::new(0.1).unwrap_or_else(|_| unreachable!()),
             threads: Threads::new(2).unwrap_or_else(|_| unreachable!()),
         }
     }
@@ -219,6 +217,7 @@ impl Default for ReachController {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ReachLearner {
+    pub line_curvature: Fraction,
     pub plain_network: bool,
     pub step_min_rad: Positive,
     pub step_growth: Positive,
@@ -237,6 +236,7 @@ pub struct ReachLearner {
 impl Default for ReachLearner {
     fn default() -> Self {
         Self {
+            line_curvature: Fraction::new(0.4).unwrap_or_else(|_| unreachable!()),
             plain_network: false,
             step_min_rad: pos(0.05),
             step_growth: pos(1.5),
@@ -340,6 +340,7 @@ pub struct LandLearner {
     pub clean_above: Number,
     pub train_iters_clean: u64,
     pub within_work: u64,
+    pub line_curvature: Fraction,
     pub relabel: NonNegative,
 }
 
@@ -351,6 +352,7 @@ impl Default for LandLearner {
             clean_above: Number::new(1.75).unwrap_or_else(|_| unreachable!()),
             train_iters_clean: 80,
             within_work: 10_000,
+            line_curvature: Fraction::new(0.1).unwrap_or_else(|_| unreachable!()),
             relabel: nn(2.0),
         }
     }

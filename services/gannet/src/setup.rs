@@ -192,7 +192,7 @@ impl Setup {
             pairs_per_goal: t.pairs_per_goal.get(),
             train_samples: t.train_samples.get(),
             surprise: t.surprise.get(),
-            train: self.train(),
+            train: reach_train_config(&self.run),
             step_limit: StepLimit {
                 min_rad: t.step_min_rad.get(),
                 growth: t.step_growth.get(),
@@ -204,11 +204,6 @@ impl Setup {
             },
             seed: self.seed,
         }
-    }
-
-    /// Training as the run file says (both setups).
-    pub fn train(&self) -> TrainConfig {
-        train_config(&self.run)
     }
 
     /// Setup II's network layout: the same hand and context joints as Setup I, n = 2, local
@@ -292,7 +287,7 @@ impl Setup {
             bins,
             hidden: self.run.learner.hidden.get(),
             max_samples: 5000,
-            train: self.train(),
+            train: land_train_config(&self.run),
             train_clean_iters: t.train_iters_clean,
             within_work: t.within_work,
             smooth: t.smooth,
@@ -338,8 +333,24 @@ impl Setup {
     }
 }
 
-/// Training as the run file says (both setups).
-pub fn train_config(run: &RunFile) -> TrainConfig {
+/// Setup I's training as the run file says.
+pub fn reach_train_config(run: &RunFile) -> TrainConfig {
+    TrainConfig {
+        line_curvature: run.reach.learner.line_curvature.get(),
+        ..train_config(run)
+    }
+}
+
+/// Setup II's training as the run file says.
+pub fn land_train_config(run: &RunFile) -> TrainConfig {
+    TrainConfig {
+        line_curvature: run.land.learner.line_curvature.get(),
+        ..train_config(run)
+    }
+}
+
+/// The training both setups share (`[learner]`).
+fn train_config(run: &RunFile) -> TrainConfig {
     let l = &run.learner;
     TrainConfig {
         method: match l.optimizer {
@@ -348,7 +359,6 @@ pub fn train_config(run: &RunFile) -> TrainConfig {
                 memory: l.lbfgs_memory.get() as usize,
             },
         },
-        line_curvature: l.line_curvature.get(),
         max_iters: l.train_iters,
         threads: l.threads.get(),
         weight_decay: l.weight_decay.get(),
