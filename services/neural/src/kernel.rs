@@ -125,6 +125,8 @@ pub struct Workspace {
     cost: Lane,
     /// The buffers of the batch's second half, when this thread evaluates it too.
     other: Option<Box<Workspace>>,
+    /// A second half's gradient, each parameter's lanes summed ([`second_half`]).
+    sums: Vec<f64>,
 }
 
 impl Workspace {
@@ -243,30 +245,39 @@ pub fn cost_and_gradient_with(
         _ => None,
     };
     dispatch(isa, net, params, batch, ws, 0, half);
-    let second = match handed {
-        Some(h) => h.finish(),
-        None => None,
+    let mut other = ws.other.take().unwrap_or_default();
+    let (cost1, g1) = match handed.and_then(Handed::finish) {
+        Some(done) => done,
+        None => (
+            second_half(isa, net, params, batch, &mut other, half, chunks),
+            &other.sums[..],
+        ),
     };
-    let cost0 = sum(&ws.cost);
-    match second {
-        Some((cost1, g1)) => {
-            for ((g, a), b) in grad.iter_mut().zip(&ws.grad).zip(g1) {
-                *g = sum(a) + b;
-            }
-            0.5 * (cost0 + cost1) / batch.samples.max(1) as f64
-        }
-        None => {
-            let mut other = ws.other.take().unwrap_or_default();
-            other.prepare(net);
-            dispatch(isa, net, params, batch, &mut other, half, chunks);
-            for ((g, a), b) in grad.iter_mut().zip(&ws.grad).zip(&other.grad) {
-                *g = sum(a) + sum(b);
-            }
-            let cost = 0.5 * (cost0 + sum(&other.cost)) / batch.samples.max(1) as f64;
-            ws.other = Some(other);
-            cost
-        }
+    for ((g, a), b) in grad.iter_mut().zip(&ws.grad).zip(g1) {
+        *g = sum(a) + b;
     }
+    let cost = 0.5 * (sum(&ws.cost) + cost1) / batch.samples.max(1) as f64;
+    ws.other = Some(other);
+    cost
+}
+
+/// The chunks from `lo` to `hi` into `ws`, as the second half of an evaluation: each
+/// parameter's lanes summed into `ws.sums`; returns the lanes' sum of squares. The helper
+/// thread and the caller's thread evaluate a second half by this one function.
+fn second_half(
+    isa: Isa,
+    net: &Mlp,
+    params: &[f64],
+    batch: &Batch,
+    ws: &mut Workspace,
+    lo: usize,
+    hi: usize,
+) -> f64 {
+    ws.prepare(net);
+    dispatch(isa, net, params, batch, ws, lo, hi);
+    ws.sums.clear();
+    ws.sums.extend(ws.grad.iter().map(sum));
+    sum(&ws.cost)
 }
 
 /// The cores this process may run on (read once).
@@ -341,11 +352,8 @@ pub fn with_helper<R>(isa: Isa, net: &Mlp, batch: &Batch, f: impl FnOnce(&mut He
             let (half, chunks) = batch.halves();
             let mut ws = Workspace::default();
             for mut job in jobs {
-                ws.prepare(net);
-                dispatch(isa, net, &job.params, batch, &mut ws, half, chunks);
-                job.grad.clear();
-                job.grad.extend(ws.grad.iter().map(sum));
-                job.cost = sum(&ws.cost);
+                job.cost = second_half(isa, net, &job.params, batch, &mut ws, half, chunks);
+                std::mem::swap(&mut job.grad, &mut ws.sums);
                 if done.send(job).is_err() {
                     break;
                 }
