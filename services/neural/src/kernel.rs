@@ -103,13 +103,11 @@ const MIN_SPLIT: usize = 512;
 pub struct Workspace {
     /// Where each layer's weights start in the params.
     param_off: Vec<usize>,
-    /// Each layer's outputs for the chunk being passed (hidden activations, then the
-    /// network's output), and the same for a difference network's baseline pass.
+    /// Each layer's outputs for the block's chunks (hidden activations, then the network's
+    /// output), and the same for a difference network's baseline pass.
     acts: Vec<Vec<Lane>>,
     base: Vec<Vec<Lane>>,
-    /// The baseline's first input: a chunk of x₀, and x − x₀ (zero but in the difference
-    /// inputs).
-    x0: Vec<Lane>,
+    /// For each chunk of the block, x − x₀ (read in the difference inputs only).
     shift: Vec<Lane>,
     /// Each input's baseline value: `Some(c)` for a difference input (x₀ = c), else `None`.
     baseline: Vec<Option<f64>>,
@@ -139,8 +137,8 @@ impl Workspace {
                 b.resize(len(l), ZERO);
             }
         };
-        sized(&mut self.acts, &|l| s[l + 1]);
-        sized(&mut self.base, &|l| s[l + 1]);
+        sized(&mut self.acts, &|l| BLOCK * s[l + 1]);
+        sized(&mut self.base, &|l| BLOCK * s[l + 1]);
         sized(&mut self.block_in, &|l| BLOCK * s[l]);
         sized(&mut self.block_in0, &|l| BLOCK * s[l]);
         sized(&mut self.block_delta, &|l| BLOCK * s[l + 1]);
@@ -151,8 +149,7 @@ impl Workspace {
             self.param_off.push(p);
             p += s[l] * s[l + 1] + s[l + 1];
         }
-        self.x0.resize(s[0], ZERO);
-        self.shift.resize(s[0], ZERO);
+        self.shift.resize(BLOCK * s[0], ZERO);
         self.grad.clear();
         self.grad.resize(param_count(s), ZERO);
         self.baseline.clear();
@@ -420,13 +417,17 @@ fn run(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usize, hi: 
     let inv_n = 1.0 / b.samples.max(1) as f64;
     let all = [1.0; LANES];
     let chunks = b.chunks();
+    let mask = |c: usize| if c + 1 == chunks { b.last_mask } else { all };
     let mut first = lo;
     while first < hi {
         let count = (hi - first).min(BLOCK);
-        for j in 0..count {
-            let c = first + j;
-            let mask = if c + 1 == chunks { &b.last_mask } else { &all };
-            pass(net, params, b, c, j, mask, inv_n, ws);
+        if count == BLOCK {
+            let masks = std::array::from_fn(|k| mask(first + k));
+            pass::<BLOCK>(net, params, b, first, 0, &masks, inv_n, ws);
+        } else {
+            for j in 0..count {
+                pass::<1>(net, params, b, first + j, j, &[mask(first + j)], inv_n, ws);
+            }
         }
         accumulate(net, ws, count);
         first += count;
@@ -438,17 +439,21 @@ fn sum(l: &Lane) -> f64 {
     l.iter().sum()
 }
 
-/// Chunk `c` forward and backward, as the block's chunk `j`: its inputs and deltas go to the
-/// block's buffers, its cost to the cost's accumulator.
+/// Chunks `c..c + N` forward and backward, as the block's chunks `j..j + N`: their inputs
+/// and deltas go to the block's buffers, their cost to the cost's accumulator.
+///
+/// The N chunks go through each step side by side, so that each weight is loaded once for
+/// all of them and the CPU has N independent sums to overlap; each sample still meets the
+/// same operations in the same order as on its own.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn pass(
+fn pass<const N: usize>(
     net: &Mlp,
     params: &[f64],
     b: &Batch,
     c: usize,
     j: usize,
-    mask: &Lane,
+    masks: &[Lane; N],
     inv_n: f64,
     ws: &mut Workspace,
 ) {
@@ -456,14 +461,15 @@ fn pass(
     let layers = s.len() - 1;
     let top = layers - 1;
     let diff = !net.difference_inputs.is_empty();
-    let x = &b.x[c * s[0]..(c + 1) * s[0]];
-    let t = &b.t[c * b.outputs..(c + 1) * b.outputs];
+    let ni = s[0];
+    let x: [&[Lane]; N] = std::array::from_fn(|k| &b.x[(c + k) * ni..(c + k + 1) * ni]);
     if diff {
-        for ((x0, xi), base) in ws.x0.iter_mut().zip(x).zip(&ws.baseline) {
-            *x0 = base.map_or(*xi, |v| [v; LANES]);
-        }
-        for &d in &net.difference_inputs {
-            ws.shift[d] = sub(x[d], ws.x0[d]);
+        // x − x₀, which is zero but in the difference inputs (where x₀ is their baseline).
+        for (k, xk) in x.iter().enumerate() {
+            for &d in &net.difference_inputs {
+                let base = ws.baseline[d].unwrap_or(0.0);
+                ws.shift[(j + k) * ni + d] = sub(xk[d], [base; LANES]);
+            }
         }
     }
 
@@ -473,54 +479,94 @@ fn pass(
         let (w, bias) = layer(params, ws.param_off[l], i_n, o_n);
         let (done, rest) = ws.acts.split_at_mut(l);
         let (done0, rest0) = ws.base.split_at_mut(l);
-        let (out, out0) = (&mut rest[0][..], &mut rest0[0][..]);
-        let (input, input0) = match l {
-            0 => (x, &ws.x0[..]),
-            _ => (&done[l - 1][..], &done0[l - 1][..]),
-        };
-        let slot = j * i_n..(j + 1) * i_n;
+        let out = &mut rest[0][j * o_n..(j + N) * o_n];
+        let out0 = &mut rest0[0][j * o_n..(j + N) * o_n];
+        fn of(v: &[Vec<Lane>], l: usize, at: usize, i_n: usize) -> &[Lane] {
+            &v[l - 1][at * i_n..(at + 1) * i_n]
+        }
+        let input: [&[Lane]; N] = std::array::from_fn(|k| {
+            if l == 0 {
+                x[k]
+            } else {
+                of(done, l, j + k, i_n)
+            }
+        });
+        let input0: [&[Lane]; N] = std::array::from_fn(|k| {
+            if l == 0 {
+                x[k]
+            } else {
+                of(done0, l, j + k, i_n)
+            }
+        });
+        let slot = j * i_n..(j + N) * i_n;
         if diff && l == top {
             // y = W (a − a₀): the output bias cancels.
             let u = &mut ws.block_in[l][slot];
-            for ((u, a), a0) in u.iter_mut().zip(input).zip(input0) {
-                *u = sub(*a, *a0);
+            for (k, (a, a0)) in input.iter().zip(&input0).enumerate() {
+                for (i, ((u, a), a0)) in u[k * i_n..(k + 1) * i_n]
+                    .iter_mut()
+                    .zip(*a)
+                    .zip(*a0)
+                    .enumerate()
+                {
+                    // A one-layer network's input: x₀ is x but in the difference inputs.
+                    let a0 = match (l, ws.baseline.get(i)) {
+                        (0, Some(Some(v))) => [*v; LANES],
+                        _ => *a0,
+                    };
+                    *u = sub(*a, a0);
+                }
             }
-            dense(w, None, u, out, false);
+            let u: &[Lane] = u;
+            let u: [&[Lane]; N] = std::array::from_fn(|k| &u[k * i_n..(k + 1) * i_n]);
+            dense(w, None, &u, out, false);
             continue;
         }
-        ws.block_in[l][slot.clone()].copy_from_slice(input);
+        for (k, input) in input.iter().enumerate() {
+            ws.block_in[l][(j + k) * i_n..(j + k + 1) * i_n].copy_from_slice(input);
+        }
         if diff && l == 0 {
             // x₀ differs from x in the difference inputs only.
-            for (o, (z, z0)) in out.iter_mut().zip(out0.iter_mut()).enumerate() {
+            for o in 0..o_n {
                 let row = &w[o * i_n..(o + 1) * i_n];
-                let mut acc = [bias[o]; LANES];
-                for (wv, xi) in row.iter().zip(input) {
-                    acc = add(acc, scale(*wv, *xi));
+                let mut acc = [[bias[o]; LANES]; N];
+                for (i, wv) in row.iter().enumerate() {
+                    for (acc, x) in acc.iter_mut().zip(&x) {
+                        *acc = add(*acc, scale(*wv, x[i]));
+                    }
                 }
-                let mut acc0 = acc;
-                for &d in &net.difference_inputs {
-                    acc0 = sub(acc0, scale(row[d], ws.shift[d]));
+                for (k, acc) in acc.iter().enumerate() {
+                    let mut acc0 = *acc;
+                    for &d in &net.difference_inputs {
+                        acc0 = sub(acc0, scale(row[d], ws.shift[(j + k) * ni + d]));
+                    }
+                    out[k * o_n + o] = tanh_lane(*acc);
+                    out0[k * o_n + o] = tanh_lane(acc0);
                 }
-                *z = tanh_lane(acc);
-                *z0 = tanh_lane(acc0);
             }
             continue;
         }
         let hidden = l < top;
-        dense(w, Some(bias), input, out, hidden);
+        dense(w, Some(bias), &input, out, hidden);
         if diff {
-            ws.block_in0[l][slot].copy_from_slice(input0);
-            dense(w, Some(bias), input0, out0, hidden);
+            for (k, input0) in input0.iter().enumerate() {
+                ws.block_in0[l][(j + k) * i_n..(j + k + 1) * i_n].copy_from_slice(input0);
+            }
+            dense(w, Some(bias), &input0, out0, hidden);
         }
     }
 
     // Output deltas and cost.
     let o_n = s[layers];
-    let delta = &mut ws.block_delta[top][j * o_n..(j + 1) * o_n];
-    for ((d, y), t) in delta.iter_mut().zip(&ws.acts[top]).zip(t) {
-        let e = mul(sub(*y, *t), *mask);
-        ws.cost = madd(ws.cost, e, e);
-        *d = scale(inv_n, e);
+    for (k, mask) in masks.iter().enumerate() {
+        let t = &b.t[(c + k) * b.outputs..(c + k + 1) * b.outputs];
+        let here = (j + k) * o_n..(j + k + 1) * o_n;
+        let delta = &mut ws.block_delta[top][here.clone()];
+        for ((d, y), t) in delta.iter_mut().zip(&ws.acts[top][here]).zip(t) {
+            let e = mul(sub(*y, *t), *mask);
+            ws.cost = madd(ws.cost, e, e);
+            *d = scale(inv_n, e);
+        }
     }
 
     // Backward: each layer's deltas into its input's, through the weights and tanh's slope.
@@ -529,25 +575,31 @@ fn pass(
         let (w, _) = layer(params, ws.param_off[l], i_n, o_n);
         let (below, here) = ws.block_delta.split_at_mut(l);
         let (below0, here0) = ws.block_delta0.split_at_mut(l);
-        let delta = &here[0][j * o_n..(j + 1) * o_n];
-        let delta0 = &here0[0][j * o_n..(j + 1) * o_n];
-        let into = &mut below[l - 1][j * i_n..(j + 1) * i_n];
-        let into0 = &mut below0[l - 1][j * i_n..(j + 1) * i_n];
-        let (a, a0) = (&ws.acts[l - 1], &ws.base[l - 1]);
+        let delta = &here[0][j * o_n..(j + N) * o_n];
+        let delta0 = &here0[0][j * o_n..(j + N) * o_n];
+        let into = &mut below[l - 1][j * i_n..(j + N) * i_n];
+        let into0 = &mut below0[l - 1][j * i_n..(j + N) * i_n];
+        let a = &ws.acts[l - 1][j * i_n..(j + N) * i_n];
+        let a0 = &ws.base[l - 1][j * i_n..(j + N) * i_n];
         for i in 0..i_n {
-            let back = column_times(w, i, i_n, delta);
-            into[i] = mul(back, one_less_square(a[i]));
+            let back = column_times::<N>(w, i, i_n, delta);
+            for k in 0..N {
+                into[k * i_n + i] = mul(back[k], one_less_square(a[k * i_n + i]));
+            }
             if diff {
                 // At the output, the baseline's delta is minus the main one.
                 let back0 = if l == top {
-                    scale(-1.0, back)
+                    back.map(|b| scale(-1.0, b))
                 } else {
-                    column_times(w, i, i_n, delta0)
+                    column_times::<N>(w, i, i_n, delta0)
                 };
-                let d0 = mul(back0, one_less_square(a0[i]));
-                // The first layer keeps the sum of both passes' deltas instead (see
-                // `accumulate`).
-                into0[i] = if l == 1 { add(into[i], d0) } else { d0 };
+                for k in 0..N {
+                    let d0 = mul(back0[k], one_less_square(a0[k * i_n + i]));
+                    // The first layer keeps the sum of both passes' deltas instead (see
+                    // `accumulate`).
+                    let at = k * i_n + i;
+                    into0[at] = if l == 1 { add(into[at], d0) } else { d0 };
+                }
             }
         }
     }
@@ -634,25 +686,42 @@ fn layer(params: &[f64], off: usize, i: usize, o: usize) -> (&[f64], &[f64]) {
     params[off..off + i * o + o].split_at(i * o)
 }
 
-/// out = W·input (+ bias), through tanh when `hidden`.
+/// out = W·input (+ bias), through tanh when `hidden`, for N chunks side by side: chunk k's
+/// outputs are `out[k·o..(k + 1)·o]`.
 #[inline(always)]
-fn dense(w: &[f64], bias: Option<&[f64]>, input: &[Lane], out: &mut [Lane], hidden: bool) {
-    let i_n = input.len();
-    for (o, z) in out.iter_mut().enumerate() {
-        let mut acc = [bias.map_or(0.0, |b| b[o]); LANES];
-        for (wv, a) in w[o * i_n..(o + 1) * i_n].iter().zip(input) {
-            acc = add(acc, scale(*wv, *a));
+fn dense<const N: usize>(
+    w: &[f64],
+    bias: Option<&[f64]>,
+    input: &[&[Lane]; N],
+    out: &mut [Lane],
+    hidden: bool,
+) {
+    let i_n = input[0].len();
+    let o_n = out.len() / N;
+    for o in 0..o_n {
+        let mut acc = [[bias.map_or(0.0, |b| b[o]); LANES]; N];
+        for (i, wv) in w[o * i_n..(o + 1) * i_n].iter().enumerate() {
+            for (acc, input) in acc.iter_mut().zip(input) {
+                *acc = add(*acc, scale(*wv, input[i]));
+            }
         }
-        *z = if hidden { tanh_lane(acc) } else { acc };
+        for (k, acc) in acc.iter().enumerate() {
+            out[k * o_n + o] = if hidden { tanh_lane(*acc) } else { *acc };
+        }
     }
 }
 
-/// Column `i` of W (rows of `i_n`) times `delta`: (Wᵀ·delta)ᵢ.
+/// Column `i` of W (rows of `i_n`) times each of N chunks' deltas (`delta[k·o..(k + 1)·o]`):
+/// (Wᵀ·delta)ᵢ.
 #[inline(always)]
-fn column_times(w: &[f64], i: usize, i_n: usize, delta: &[Lane]) -> Lane {
-    let mut acc = ZERO;
-    for (o, d) in delta.iter().enumerate() {
-        acc = add(acc, scale(w[o * i_n + i], *d));
+fn column_times<const N: usize>(w: &[f64], i: usize, i_n: usize, delta: &[Lane]) -> [Lane; N] {
+    let o_n = delta.len() / N;
+    let mut acc = [ZERO; N];
+    for o in 0..o_n {
+        let wv = w[o * i_n + i];
+        for (k, acc) in acc.iter_mut().enumerate() {
+            *acc = add(*acc, scale(wv, delta[k * o_n + o]));
+        }
     }
     acc
 }
