@@ -10,9 +10,11 @@
 //! layer's bias cancels, and the first layer's gradient of the two passes is taken at once.
 //!
 //! The order of every sum is fixed by this code (lanes, then chunks, then the lanes summed
-//! in order), not by the vector width, and no multiply is fused with its add: the result is
-//! the same bit for bit with or without the wider instructions, on any x86-64. The wider
-//! ones (AVX2, AVX-512) are chosen at run time when the CPU has them.
+//! in order), not by the vector width, and every multiply-add is fused (rounded once): the
+//! result is the same bit for bit with or without the wider instructions, on any x86-64. The
+//! wider ones (AVX2 with FMA, AVX-512) are chosen at run time when the CPU has them; the
+//! baseline fuses through the C library's `fma`, which is exact everywhere but slow where the
+//! CPU has no FMA unit.
 
 use std::sync::mpsc;
 
@@ -182,7 +184,7 @@ impl Isa {
         let mut v = vec![Self::Baseline];
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if avx2_fma() {
                 v.push(Self::Avx2);
             }
             if std::arch::is_x86_feature_detected!("avx512f") {
@@ -390,13 +392,18 @@ fn dispatch(
             // SAFETY: the CPU has AVX-512F, checked just above.
             return unsafe { run_avx512(net, params, batch, ws, lo, hi) };
         }
-        if isa == Isa::Avx2 && std::arch::is_x86_feature_detected!("avx2") {
+        if isa == Isa::Avx2 && avx2_fma() {
             #[allow(unsafe_code)]
-            // SAFETY: the CPU has AVX2, checked just above.
+            // SAFETY: the CPU has AVX2 and FMA, checked just above.
             return unsafe { run_avx2(net, params, batch, ws, lo, hi) };
         }
     }
     run(net, params, batch, ws, lo, hi)
+}
+
+#[cfg(target_arch = "x86_64")]
+fn avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -406,7 +413,7 @@ fn run_avx512(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usiz
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn run_avx2(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usize, hi: usize) {
     run(net, params, b, ws, lo, hi)
 }
@@ -532,7 +539,7 @@ fn pass<const N: usize>(
                 let mut acc = [[bias[o]; LANES]; N];
                 for (i, wv) in row.iter().enumerate() {
                     for (acc, x) in acc.iter_mut().zip(&x) {
-                        *acc = add(*acc, scale(*wv, x[i]));
+                        *acc = madd(*acc, [*wv; LANES], x[i]);
                     }
                 }
                 for (k, acc) in acc.iter().enumerate() {
@@ -702,7 +709,7 @@ fn dense<const N: usize>(
         let mut acc = [[bias.map_or(0.0, |b| b[o]); LANES]; N];
         for (i, wv) in w[o * i_n..(o + 1) * i_n].iter().enumerate() {
             for (acc, input) in acc.iter_mut().zip(input) {
-                *acc = add(*acc, scale(*wv, input[i]));
+                *acc = madd(*acc, [*wv; LANES], input[i]);
             }
         }
         for (k, acc) in acc.iter().enumerate() {
@@ -720,7 +727,7 @@ fn column_times<const N: usize>(w: &[f64], i: usize, i_n: usize, delta: &[Lane])
     for o in 0..o_n {
         let wv = w[o * i_n + i];
         for (k, acc) in acc.iter_mut().enumerate() {
-            *acc = add(*acc, scale(wv, delta[k * o_n + o]));
+            *acc = madd(*acc, [wv; LANES], delta[k * o_n + o]);
         }
     }
     acc
@@ -748,10 +755,10 @@ fn scale(s: f64, a: Lane) -> Lane {
     std::array::from_fn(|k| s * a[k])
 }
 
-/// acc + a·b (rounded twice: not a fused multiply-add).
+/// acc + a·b, rounded once (a fused multiply-add).
 #[inline(always)]
 fn madd(acc: Lane, a: Lane, b: Lane) -> Lane {
-    std::array::from_fn(|k| acc[k] + a[k] * b[k])
+    std::array::from_fn(|k| a[k].mul_add(b[k], acc[k]))
 }
 
 #[inline(always)]
