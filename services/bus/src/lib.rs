@@ -130,6 +130,13 @@ impl ZenohOptions {
             c.insert_json5("listen/endpoints", &list(&self.listen))
                 .map_err(|e| cfgerr("listen", &e))?;
         }
+        if self.config.is_none() && matches!(self.mode.as_deref(), Some("peer" | "router")) {
+            // Peers linked to each other directly, found through a router: gossip goes every
+            // hop, so that a peer that restarts finds all the others again (with one hop it
+            // could miss some, and their caches' history with them).
+            c.insert_json5("scouting/gossip/multihop", "true")
+                .map_err(|e| cfgerr("scouting", &e))?;
+        }
         if self.no_multicast_scouting {
             c.insert_json5("scouting/multicast/enabled", "false")
                 .map_err(|e| cfgerr("scouting", &e))?;
@@ -704,6 +711,30 @@ mod tests {
             };
             o.to_config().unwrap_or_else(|e| panic!("{f}: {e}"));
         }
+    }
+
+    #[test]
+    fn peers_and_routers_gossip_every_hop_unless_a_file_says() {
+        let multihop = |mode: &str, config: Option<std::path::PathBuf>| {
+            let c = ZenohOptions {
+                mode: Some(mode.into()),
+                config,
+                ..ZenohOptions::default()
+            }
+            .to_config()
+            .unwrap();
+            c.get_json("scouting/gossip/multihop").unwrap()
+        };
+        assert_eq!(multihop("peer", None), "true");
+        assert_eq!(multihop("router", None), "true");
+        assert_ne!(multihop("client", None), "true");
+        let file =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/zenohd.json5");
+        assert_ne!(
+            multihop("router", Some(file)),
+            "true",
+            "a config file is taken as it is"
+        );
     }
 
     #[test]
