@@ -2,13 +2,14 @@
 //! transport allows.
 //!
 //! It plays the same goals (same seed) in lockstep without a bus (the compute alone), over
-//! Zenoh in one process (`gannet up`), as five processes and a router on loopback
-//! (`gannet launch`), and, where root and `ip` allow, with the learner in another network
-//! namespace (see [`crate::netns`]); and it measures a Zenoh ping-pong between two processes
-//! through a router, with the payload sizes of the loop's critical path (command, camera frame,
-//! observation), on loopback and across the namespaces. A step's transport overhead is its
-//! time in a deployment less its time in lockstep; it is set beside three half-trips
-//! (command → plant, frame → vision, observation → controller).
+//! Zenoh in one process (`gannet up`), as five processes on loopback (`gannet launch`:
+//! peers found through a router), and, where root and `ip` allow, with the learner in another network
+//! namespace (see [`crate::netns`]); and it measures a Zenoh ping-pong between two processes,
+//! through a router and between two peers linked directly, with the payload sizes of the
+//! loop's critical path (command, camera frame, observation), on loopback and across the
+//! namespaces. A step's transport overhead is its time in a deployment less its time in
+//! lockstep; it is set beside three half-trips (command → plant, frame → vision, observation
+//! → controller).
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -34,7 +35,7 @@ pub struct BenchArgs {
 #[derive(Debug, Clone, clap::Subcommand)]
 pub enum BenchCommand {
     /// Loop steps per second: lockstep, one process, five processes, two namespaces, beside
-    /// a Zenoh ping-pong between two processes.
+    /// a Zenoh ping-pong between two processes (through a router, and peer to peer).
     Loop(LoopArgs),
     /// The compute the loop waits on: a cost-and-gradient of Setup I's network, a retrain,
     /// an inference and a blob search, each as min and median over repeats.
@@ -303,6 +304,37 @@ async fn ping_pong(
     Ok(out)
 }
 
+/// Ping-pong between this process and a `gannet bench pong` child, both Zenoh peers linked
+/// directly on loopback (no router), as the local launch files' services are.
+async fn peer_ping_pong(exe: &Path, sizes: &[(usize, usize)], n: usize) -> Result<Vec<PingPong>> {
+    let ep = format!("tcp/127.0.0.1:{}", free_port()?);
+    let mut pong = Command::new(exe);
+    pong.args([
+        "bench",
+        "pong",
+        "--mode",
+        "peer",
+        "-l",
+        &ep,
+        "--no-multicast-scouting",
+    ]);
+    let _kids = Kids(vec![quiet(pong).spawn()?]);
+    let opts = ZenohOptions {
+        mode: Some("peer".into()),
+        connect: vec![ep],
+        no_multicast_scouting: true,
+        ..ZenohOptions::default()
+    };
+    let mut out = Vec::new();
+    for &(size, burst) in sizes {
+        out.push(ping(&opts, PEERS, size, burst, n).await?);
+    }
+    Ok(out)
+}
+
+/// The ping-pong link of two peers on loopback.
+const PEERS: &str = "loopback, peers";
+
 /// The benchmark's folder (default runs/bench-<UTC date-time>/), created; one that holds a
 /// bench-loop.json already is refused.
 fn bench_folder(a: &LoopArgs) -> Result<PathBuf> {
@@ -393,6 +425,9 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
         a.pings,
     )
     .await?;
+
+    eprintln!("bench: ping-pong peer to peer ...");
+    pings.extend(peer_ping_pong(&exe, &sizes, a.pings).await?);
 
     paces.push(up("one process", &out.join("one-process"), false)?);
 
@@ -713,7 +748,7 @@ pub fn table(r: &LoopBench) -> String {
             p.link, p.payload_bytes, p.burst, p.rtt_p50_us, p.rtt_p99_us
         );
     }
-    for link in ["loopback", "two namespaces"] {
+    for link in ["loopback", PEERS, "two namespaces"] {
         let pings: Vec<&PingPong> = r.pings.iter().filter(|p| p.link == link).collect();
         if let [cmd, frame, obs, frames] = pings[..] {
             let _ = writeln!(
