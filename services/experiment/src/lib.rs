@@ -11,6 +11,7 @@
 //! - [`land_report`]: Setup II's report, Fig. 11 and the noise sweep's Fig. 12.
 //! - [`report`]: headline figures, the summary table, and the run folder.
 //! - [`stall`]: who the loop waits on when it stops.
+//! - [`sweep`]: many seeds' figures, across seeds, and their curves in one plot.
 //! - [`run`]: the service.
 
 pub mod land_report;
@@ -20,6 +21,7 @@ pub mod report;
 pub mod scene;
 pub mod score;
 pub mod stall;
+pub mod sweep;
 pub mod task;
 
 pub use land_report::{LandReport, NoiseLevel, NoiseReport};

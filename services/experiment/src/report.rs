@@ -59,12 +59,12 @@ pub struct Report {
     pub timing: Timing,
 }
 
-fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
+pub(crate) fn mean(v: impl Iterator<Item = f64>) -> Option<f64> {
     let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
     (n > 0).then(|| s / n as f64)
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
+pub(crate) fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
@@ -78,7 +78,7 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 }
 
 /// Goals numbered `first..=last` (1-based, as in the paper's figures).
-fn range(goals: &[GoalRecord], first: u32, last: u32) -> Vec<&GoalRecord> {
+pub(crate) fn range(goals: &[GoalRecord], first: u32, last: u32) -> Vec<&GoalRecord> {
     goals
         .iter()
         .filter(|g| g.index + 1 >= first && g.index < last)

@@ -5,6 +5,7 @@
 //! - [`up`]: `gannet up`, over [`reaching`] (Setup I) and [`landing`] (Setup II), which play
 //!   through [`play`]: over Zenoh, or in [`lockstep`] without a bus.
 //! - [`procs`]: each service as its own process; [`launch`]: many processes from a file.
+//! - [`sweep`]: `gannet sweep`, one run per seed and the figures across seeds.
 //! - [`tools`]: echo, hz and monitor; [`bench`]: benchmarks; [`netns`]: two hosts on one
 //!   machine for tests and benchmarks; [`noise_unit`]: Setup II's unit of camera noise.
 
@@ -21,5 +22,6 @@ pub mod play;
 pub mod procs;
 pub mod reaching;
 pub mod setup;
+pub mod sweep;
 pub mod tools;
 pub mod up;

@@ -19,6 +19,10 @@ enum Command {
     /// Run the whole loop (plant, vision, controller, learner, experiment) in one process,
     /// each service with its own Zenoh session, and write a run folder.
     Up(gannet::up::UpArgs),
+    /// Run many seeds (`gannet up` each, in lockstep unless --bus, several at once) and write
+    /// each seed's headline figures with their median, mean and worst across seeds
+    /// (sweep.json), the table, and every seed's learning curve in one plot (sweep.svg).
+    Sweep(gannet::sweep::SweepArgs),
     #[command(flatten)]
     Service(gannet::procs::ServiceCommand),
     /// Zenoh's router, for services on more than one host (upstream zenohd works too).
@@ -73,6 +77,7 @@ fn main() -> anyhow::Result<()> {
         Command::Router(z) => rt.block_on(gannet::procs::run_router(z)),
         Command::Service(s) => rt.block_on(gannet::procs::run_service(s)),
         Command::Launch(a) => gannet::launch::launch(a),
+        Command::Sweep(a) => gannet::sweep::sweep(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),

@@ -1,0 +1,145 @@
+//! `gannet sweep`: one run per seed, the same figures however many run at once, each seed's
+//! run the run `gannet up` gives alone, and failures named.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::{land_lockstep, reach_lockstep, scratch, spawn_logged, wait};
+
+/// `gannet sweep ARGS --quiet --out DIR/NAME`: whether it succeeded, its output, its folder.
+fn sweep(dir: &Path, name: &str, args: &[&str]) -> (bool, String, std::path::PathBuf) {
+    let out = dir.join(name);
+    let log = dir.join(format!("{name}.log"));
+    let mut full = vec!["sweep", "--quiet", "--out", out.to_str().unwrap()];
+    full.extend(args);
+    let mut c = spawn_logged(&full, &log);
+    let status = wait(&mut c, Duration::from_secs(600), name);
+    (
+        status.success(),
+        std::fs::read_to_string(&log).unwrap_or_default(),
+        out,
+    )
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn two_seeds_at_once_give_what_they_give_one_at_a_time_and_alone() {
+    let dir = scratch("seed-sweep");
+    let (ok1, log1, one) = sweep(
+        &dir,
+        "one",
+        &["--seeds", "1-2", "--jobs", "1", "--", "--goals", "12"],
+    );
+    assert!(ok1, "{log1}");
+    let (ok2, log2, two) = sweep(
+        &dir,
+        "two",
+        &["--seeds", "1-2", "--jobs", "2", "--", "--goals", "12"],
+    );
+    assert!(ok2, "{log2}");
+    let (a, b) = (json(&one.join("sweep.json")), json(&two.join("sweep.json")));
+    assert_eq!(a["setup"], "reach");
+    assert_eq!((a["jobs"].as_u64(), b["jobs"].as_u64()), (Some(1), Some(2)));
+    assert_eq!(
+        a["figures"], b["figures"],
+        "the figures do not depend on --jobs"
+    );
+    assert!(
+        one.join("sweep.svg").exists() && log1.contains("goals lost"),
+        "{log1}"
+    );
+    // Each seed's run is the lockstep run of that seed.
+    for seed in [1u64, 2] {
+        let report = json(&two.join(format!("seed-{seed}/report.json")));
+        let want = serde_json::to_value(reach_lockstep(seed, 12)).unwrap();
+        assert_eq!(report["goals"], want, "seed {seed}");
+        let lost = want
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|g| g["end"] == "Lost")
+            .count() as f64;
+        let fig = a["figures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == "goals lost")
+            .unwrap();
+        let got = fig["per_seed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p[0] == seed)
+            .unwrap()[1]
+            .as_f64();
+        assert_eq!(got, Some(lost), "seed {seed}: {fig}");
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn a_landing_sweep_scores_each_seeds_landings() {
+    let dir = scratch("seed-sweep-land");
+    let (ok, log, out) = sweep(
+        &dir,
+        "land",
+        &["--seeds", "3", "--", "--setup", "land", "--goals", "3"],
+    );
+    assert!(ok, "{log}");
+    let s = json(&out.join("sweep.json"));
+    assert_eq!(s["setup"], "land");
+    let want = land_lockstep(3, 3);
+    let mean = want.iter().map(|g| g.distance_at_tau_m * 1e3).sum::<f64>() / 3.0;
+    let fig = s["figures"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == "mean distance at τd, goals 1-3")
+        .unwrap_or_else(|| panic!("{s}"));
+    let got = fig["median"].as_f64().unwrap();
+    assert!(
+        (got - mean).abs() < 1e-9 * mean.max(1.0),
+        "{got} against {mean}"
+    );
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
+fn a_seed_that_fails_is_named_with_its_log_and_the_sweep_fails() {
+    let dir = scratch("seed-sweep-fail");
+    // Far too little time for a run: every seed is stopped.
+    let (ok, log, out) = sweep(
+        &dir,
+        "late",
+        &[
+            "--seeds",
+            "1-2",
+            "--seed-timeout",
+            "0.001",
+            "--",
+            "--goals",
+            "50",
+        ],
+    );
+    assert!(!ok, "{log}");
+    assert!(
+        log.contains("2 of 2 seeds failed") && log.contains("seed-1.log"),
+        "{log}"
+    );
+    let s = json(&out.join("sweep.json"));
+    assert_eq!(s["failed"].as_array().unwrap().len(), 2, "{s}");
+    // What the sweep sets itself is refused before anything runs.
+    let (ok, log, out) = sweep(&dir, "own", &["--", "--seed", "4"]);
+    assert!(!ok && log.contains("--seeds"), "{log}");
+    assert!(!out.join("sweep.json").exists());
+    let (ok, log, _) = sweep(&dir, "backwards", &["--seeds", "5-2"]);
+    assert!(!ok && log.contains("backwards"), "{log}");
+    std::fs::remove_dir_all(dir).ok();
+}
