@@ -341,13 +341,34 @@ pub fn write_sweep(dir: &Path, r: &SweepReport, runs: &Runs<'_>) -> Result<(), R
         Runs::Reach(v) => (reach_panels(v), 20),
         Runs::Land(v) => (land_panels(v), 10),
     };
-    let seeds: Vec<String> = r.seeds.iter().map(u64::to_string).collect();
     let title = format!(
         "gannet sweep, setup {}, seeds {}: median (line) and best to worst seed (band)",
         r.setup,
-        seeds.join(",")
+        seed_ranges(&r.seeds)
     );
     plot(&dir.join("sweep.svg"), |p| draw(p, &title, &panels, window))
+}
+
+/// Seeds as runs of consecutive ones: 1-8,12.
+pub fn seed_ranges(seeds: &[u64]) -> String {
+    let mut parts: Vec<(u64, u64)> = Vec::new();
+    for &s in seeds {
+        match parts.last_mut() {
+            Some((_, b)) if s == *b + 1 => *b = s,
+            _ => parts.push((s, s)),
+        }
+    }
+    parts
+        .iter()
+        .map(|&(a, b)| {
+            if a == b {
+                a.to_string()
+            } else {
+                format!("{a}-{b}")
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 fn draw(
@@ -425,6 +446,13 @@ mod tests {
             (none.worst, none.worst_seed, none.median),
             (None, None, None)
         );
+    }
+
+    #[test]
+    fn seeds_read_as_ranges() {
+        assert_eq!(seed_ranges(&[1, 2, 3, 5, 7, 8]), "1-3,5,7-8");
+        assert_eq!(seed_ranges(&[4]), "4");
+        assert_eq!(seed_ranges(&[]), "");
     }
 
     #[test]

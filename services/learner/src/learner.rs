@@ -353,6 +353,8 @@ mod tests {
                 max_iters: 5,
                 ..TrainConfig::default()
             },
+            new_world_goals: 0,
+            new_world_iters: 5,
             step_limit: StepLimit {
                 min_rad: 0.01,
                 growth: 1.5,

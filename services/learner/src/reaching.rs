@@ -61,6 +61,10 @@ pub struct ReachLearnerConfig {
     /// Change detection's threshold ([`crate::change`]); 0 disables it.
     pub surprise: f64,
     pub train: TrainConfig,
+    /// A new world: for this many goals from the start and from each detected change,
+    /// retrains take at least [`ReachLearnerConfig::new_world_iters`] iterations (0: never).
+    pub new_world_goals: u32,
+    pub new_world_iters: u64,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
@@ -150,7 +154,7 @@ impl ReachLearner {
     }
 
     /// Retrains on a seeded choice of the samples kept; returns the cost and iterations.
-    fn retrain(&mut self, kept: &mut Kept, rng: &mut ChaCha8Rng) -> (usize, f64, u64) {
+    fn retrain(&mut self, kept: &mut Kept, goal: u32, rng: &mut ChaCha8Rng) -> (usize, f64, u64) {
         let mut samples: Vec<&Sample> = kept.bins.samples().collect();
         if samples.len() > self.cfg.train_samples {
             let mut idx = sample(rng, samples.len(), self.cfg.train_samples).into_vec();
@@ -166,7 +170,11 @@ impl ReachLearner {
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
-        let r = train(&mut net, &x, &t, &self.cfg.train);
+        let mut cfg = self.cfg.train.clone();
+        if goal < self.memory.change.since_goal + self.cfg.new_world_goals {
+            cfg.max_iters = cfg.max_iters.max(self.cfg.new_world_iters);
+        }
+        let r = train(&mut net, &x, &t, &cfg);
         self.memory.last_fit = net.cost_and_gradient(&net.params, &x, &t).0;
         kept.net = Some(net.to_wire());
         (samples.len(), r.cost_after, r.iterations)
@@ -244,7 +252,7 @@ impl Retrainer for ReachLearner {
             }
             kept.bins.insert(&key, sample);
         }
-        let (samples, cost, iterations) = self.retrain(kept, &mut rng);
+        let (samples, cost, iterations) = self.retrain(kept, goal, &mut rng);
         kept.last_cost = cost;
         Retrain {
             goal,
