@@ -170,7 +170,7 @@ impl ReachLearner {
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
-        let mut cfg = self.cfg.train.clone();
+        let mut cfg = self.cfg.train;
         if goal < self.memory.change.since_goal + self.cfg.new_world_goals {
             cfg.max_iters = cfg.max_iters.max(self.cfg.new_world_iters);
         }
