@@ -78,6 +78,9 @@ pub struct SweepReport {
     /// "reach" or "land".
     pub setup: String,
     pub seeds: Vec<u64>,
+    /// Seeds reported beside (`--beside`), their figures apart.
+    #[serde(default)]
+    pub beside: Vec<u64>,
     /// What every seed's `gannet up` was given besides its seed and run folder.
     pub up_args: Vec<String>,
     /// Over Zenoh (`gannet up`), or in lockstep (`--no-bus`): the same records either way.
@@ -85,6 +88,8 @@ pub struct SweepReport {
     pub jobs: usize,
     pub wall_s: f64,
     pub figures: Vec<Figure>,
+    #[serde(default)]
+    pub beside_figures: Vec<Figure>,
     pub failed: Vec<Failed>,
 }
 
@@ -190,8 +195,22 @@ pub fn across(per_seed: &[(u64, RunFigures)]) -> Vec<Figure> {
         .collect()
 }
 
-/// The table: per figure its median, mean and worst (seed), then each seed's value.
+/// The table: per figure its median, mean and worst (seed), then each seed's value; the
+/// seeds beside, if any, in a table of their own.
 pub fn table(r: &SweepReport) -> String {
+    use std::fmt::Write;
+    let mut s = figures_table(&r.seeds, &r.figures);
+    if !r.beside.is_empty() {
+        let _ = writeln!(s, "\nbeside, seeds {}:", seed_ranges(&r.beside));
+        s.push_str(&figures_table(&r.beside, &r.beside_figures));
+    }
+    for f in &r.failed {
+        let _ = writeln!(s, "seed {} failed: {} (log {})", f.seed, f.why, f.log);
+    }
+    s
+}
+
+fn figures_table(seeds: &[u64], figures: &[Figure]) -> String {
     use std::fmt::Write;
     let num = |v: Option<f64>| match v {
         Some(v) if v.fract() == 0.0 && v.abs() < 1e9 => format!("{v:.0}"),
@@ -199,8 +218,7 @@ pub fn table(r: &SweepReport) -> String {
         Some(v) => format!("{v:.3}"),
         None => "—".into(),
     };
-    let width = r
-        .figures
+    let width = figures
         .iter()
         .map(|f| f.name.chars().count() + f.unit.len() + 3)
         .max()
@@ -211,11 +229,11 @@ pub fn table(r: &SweepReport) -> String {
         "{:<width$} {:>8} {:>8} {:>14} |",
         "figure", "median", "mean", "worst (seed)"
     );
-    for seed in &r.seeds {
+    for seed in seeds {
         let _ = write!(s, " {:>7}", format!("s{seed}"));
     }
     s.push('\n');
-    for f in &r.figures {
+    for f in figures {
         let name = format!("{} ({})", f.name, f.unit);
         let worst = match (f.worst, f.worst_seed) {
             (Some(w), Some(seed)) => format!("{} (s{seed})", num(Some(w))),
@@ -237,9 +255,6 @@ pub fn table(r: &SweepReport) -> String {
             let _ = write!(s, "  (none: {})", seeds.join(" "));
         }
         s.push('\n');
-    }
-    for f in &r.failed {
-        let _ = writeln!(s, "seed {} failed: {} (log {})", f.seed, f.why, f.log);
     }
     s
 }

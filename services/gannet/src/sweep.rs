@@ -26,6 +26,11 @@ pub struct SweepArgs {
     /// The seeds: ranges and single seeds, comma-separated (1-8, or 1-4,9,12-16).
     #[arg(long, default_value = "1-8")]
     pub seeds: String,
+    /// More seeds, run the same way and reported beside the first in a table of their own
+    /// (e.g. 9-16, kept out of tuning to show that a change holds beyond the seeds it was
+    /// tuned on).
+    #[arg(long, value_name = "SEEDS")]
+    pub beside: Option<String>,
     /// Seeds run at once (default: one per core).
     #[arg(long, value_name = "N")]
     pub jobs: Option<NonZeroUsize>,
@@ -211,6 +216,15 @@ enum Played {
 /// `gannet sweep`.
 pub fn sweep(a: SweepArgs) -> Result<()> {
     let seeds = parse_seeds(&a.seeds)?;
+    let beside = match &a.beside {
+        Some(b) => parse_seeds(b)
+            .map_err(|e| anyhow::anyhow!("{}", e.to_string().replacen("--seeds", "--beside", 1)))?,
+        None => Vec::new(),
+    };
+    if let Some(s) = beside.iter().find(|s| seeds.contains(s)) {
+        bail!("--beside: seed {s} is in --seeds too");
+    }
+    let all: Vec<u64> = seeds.iter().chain(&beside).copied().collect();
     let setup = check_up_args(&a.up)?;
     if !(a.seed_timeout.is_finite() && a.seed_timeout > 0.0) {
         bail!("--seed-timeout {}: want minutes above 0", a.seed_timeout);
@@ -222,14 +236,14 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             || std::thread::available_parallelism().map_or(1, NonZeroUsize::get),
             NonZeroUsize::get,
         )
-        .min(seeds.len());
+        .min(all.len());
     let out = sweep_folder(a.out.as_deref())?;
     let exe = std::env::current_exe().context("finding the gannet binary")?;
 
     let pb = if a.quiet {
         ProgressBar::hidden()
     } else {
-        let pb = ProgressBar::new(seeds.len() as u64);
+        let pb = ProgressBar::new(all.len() as u64);
         pb.set_style(
             ProgressStyle::with_template(
                 "sweep [{elapsed_precise}] {bar:40} {pos}/{len} seeds, eta {eta} {msg}",
@@ -239,7 +253,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         pb
     };
     let t0 = Instant::now();
-    let queue = Mutex::new(seeds.iter().copied().collect::<VecDeque<u64>>());
+    let queue = Mutex::new(all.iter().copied().collect::<VecDeque<u64>>());
     let results = Mutex::new(BTreeMap::<u64, Result<Played, String>>::new());
     std::thread::scope(|s| {
         for _ in 0..jobs.max(1) {
@@ -276,7 +290,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
 
     let mut failed = Vec::new();
     let (mut reach, mut land) = (Vec::new(), Vec::new());
-    for &seed in &seeds {
+    for &seed in &all {
         match results.get(&seed) {
             Some(Ok(Played::Reach(r))) => reach.push((seed, r)),
             Some(Ok(Played::Land(r))) => land.push((seed, r)),
@@ -292,20 +306,23 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             }),
         }
     }
-    let figures = match setup {
+    let figures_of = |group: &[u64]| match setup {
         SetupArg::Reach => across(
             &reach
                 .iter()
+                .filter(|(s, _)| group.contains(s))
                 .map(|(s, r)| (*s, reach_figures(r)))
                 .collect::<Vec<_>>(),
         ),
         SetupArg::Land => across(
             &land
                 .iter()
+                .filter(|(s, _)| group.contains(s))
                 .map(|(s, r)| (*s, land_figures(r)))
                 .collect::<Vec<_>>(),
         ),
     };
+    let (figures, beside_figures) = (figures_of(&seeds), figures_of(&beside));
     let report = SweepReport {
         setup: match setup {
             SetupArg::Reach => "reach",
@@ -313,22 +330,36 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         }
         .into(),
         seeds: seeds.clone(),
+        beside: beside.clone(),
         up_args: a.up.clone(),
         bus: a.bus,
         jobs,
         wall_s,
         figures,
+        beside_figures,
         failed,
     };
+    // The plot shows the first seeds' curves.
     let runs = match setup {
-        SetupArg::Reach => Runs::Reach(reach.iter().map(|r| r.1).collect()),
-        SetupArg::Land => Runs::Land(land.iter().map(|r| r.1).collect()),
+        SetupArg::Reach => Runs::Reach(
+            reach
+                .iter()
+                .filter(|(s, _)| seeds.contains(s))
+                .map(|r| r.1)
+                .collect(),
+        ),
+        SetupArg::Land => Runs::Land(
+            land.iter()
+                .filter(|(s, _)| seeds.contains(s))
+                .map(|r| r.1)
+                .collect(),
+        ),
     };
     write_sweep(&out, &report, &runs)?;
     print!("{}", table(&report));
     println!(
         "{} seeds, {} at a time, in {:.1} s; sweep.json, sweep.svg and a run folder per seed in {}",
-        seeds.len(),
+        all.len(),
         jobs,
         wall_s,
         out.display()
@@ -338,7 +369,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         bail!(
             "{} of {} seeds failed (seeds {}); their logs are named above",
             report.failed.len(),
-            seeds.len(),
+            all.len(),
             which.join(", ")
         );
     }

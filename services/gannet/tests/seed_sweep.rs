@@ -81,6 +81,37 @@ fn two_seeds_at_once_give_what_they_give_one_at_a_time_and_alone() {
             .as_f64();
         assert_eq!(got, Some(lost), "seed {seed}: {fig}");
     }
+    // Seeds beside are run the same way and reported apart.
+    let (ok3, log3, apart) = sweep(
+        &dir,
+        "apart",
+        &["--seeds", "2", "--beside", "1", "--", "--goals", "12"],
+    );
+    assert!(ok3, "{log3}");
+    assert!(log3.contains("beside, seeds 1:"), "{log3}");
+    let c = json(&apart.join("sweep.json"));
+    let seed_values = |figures: &serde_json::Value, seed: u64| -> Vec<serde_json::Value> {
+        figures
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| {
+                f["per_seed"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|p| p[0] == seed)
+                    .unwrap()[1]
+                    .clone()
+            })
+            .collect()
+    };
+    assert_eq!(c["figures"][0]["per_seed"].as_array().unwrap().len(), 1);
+    assert_eq!(
+        seed_values(&c["beside_figures"], 1),
+        seed_values(&a["figures"], 1)
+    );
+    assert_eq!(seed_values(&c["figures"], 2), seed_values(&a["figures"], 2));
     std::fs::remove_dir_all(dir).ok();
 }
 
@@ -141,5 +172,7 @@ fn a_seed_that_fails_is_named_with_its_log_and_the_sweep_fails() {
     assert!(!out.join("sweep.json").exists());
     let (ok, log, _) = sweep(&dir, "backwards", &["--seeds", "5-2"]);
     assert!(!ok && log.contains("backwards"), "{log}");
+    let (ok, log, _) = sweep(&dir, "twice", &["--seeds", "1-3", "--beside", "3-4"]);
+    assert!(!ok && log.contains("--beside: seed 3"), "{log}");
     std::fs::remove_dir_all(dir).ok();
 }
