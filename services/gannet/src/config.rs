@@ -231,8 +231,8 @@ pub struct ReachLearner {
     pub pairs_per_goal: Capacity,
     pub train_samples: Capacity,
     pub surprise: NonNegative,
-    pub new_world_goals: u32,
-    pub new_world_iters: Count,
+    pub after_change_goals: u32,
+    pub after_change_iters: Count,
 }
 
 impl Default for ReachLearner {
@@ -252,8 +252,8 @@ impl Default for ReachLearner {
             pairs_per_goal: capacity(600),
             train_samples: capacity(2500),
             surprise: nn(30.0),
-            new_world_goals: 0,
-            new_world_iters: count(100),
+            after_change_goals: 0,
+            after_change_iters: count(25),
         }
     }
 }

@@ -193,8 +193,8 @@ impl Setup {
             train_samples: t.train_samples.get(),
             surprise: t.surprise.get(),
             train: reach_train_config(&self.run),
-            new_world_goals: t.new_world_goals,
-            new_world_iters: u64::from(t.new_world_iters.get()),
+            after_change_goals: t.after_change_goals,
+            after_change_iters: u64::from(t.after_change_iters.get()),
             step_limit: StepLimit {
                 min_rad: t.step_min_rad.get(),
                 growth: t.step_growth.get(),

@@ -353,8 +353,8 @@ mod tests {
                 max_iters: 5,
                 ..TrainConfig::default()
             },
-            new_world_goals: 0,
-            new_world_iters: 5,
+            after_change_goals: 0,
+            after_change_iters: 5,
             step_limit: StepLimit {
                 min_rad: 0.01,
                 growth: 1.5,
@@ -623,6 +623,30 @@ mod tests {
         let (_, r) = l.learn(121, &world(121, 0.8));
         assert!(!r.changed, "{r:?}");
         assert!(l.state.kept.bins.samples().any(|s| s.goal == 120));
+    }
+
+    #[test]
+    fn after_a_change_retrains_take_their_own_iterations_for_a_while() {
+        let mut c = reach_cfg();
+        c.train.max_iters = 30;
+        c.after_change_goals = 5;
+        c.after_change_iters = 2;
+        let mut l = Learner::new(LearnerConfig::Reach(c), None).unwrap();
+        for g in 0..60 {
+            let (_, r) = l.learn(g, &world(g, 0.0));
+            assert!(r.iterations > 2, "goal {g}, no change yet: {r:?}");
+        }
+        l.learn(60, &world(60, 0.8));
+        let (_, r) = l.learn(61, &world(61, 0.8));
+        assert!(r.changed, "{r:?}");
+        // The change is found at goal 61 and counts from goal 60.
+        assert!(r.iterations <= 2, "{r:?}");
+        for g in 62..65 {
+            let (_, r) = l.learn(g, &world(g, 0.8));
+            assert!(r.iterations <= 2, "goal {g}: {r:?}");
+        }
+        let (_, r) = l.learn(65, &world(65, 0.8));
+        assert!(r.iterations > 2, "goal 65, five goals on: {r:?}");
     }
 
     #[test]

@@ -61,10 +61,13 @@ pub struct ReachLearnerConfig {
     /// Change detection's threshold ([`crate::change`]); 0 disables it.
     pub surprise: f64,
     pub train: TrainConfig,
-    /// A new world: for this many goals from the start and from each detected change,
-    /// retrains take at least [`ReachLearnerConfig::new_world_iters`] iterations (0: never).
-    pub new_world_goals: u32,
-    pub new_world_iters: u64,
+    /// For this many goals from each detected change, retrains take
+    /// [`ReachLearnerConfig::after_change_iters`] iterations instead of `train.max_iters`
+    /// (0: never). The network starts from the weights of the world before: few iterations
+    /// on the first samples of the new world keep what still holds (what the area tells of
+    /// depth does not change when the camera turns about its axis).
+    pub after_change_goals: u32,
+    pub after_change_iters: u64,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
@@ -171,8 +174,9 @@ impl ReachLearner {
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
         let mut cfg = self.cfg.train;
-        if goal < self.memory.change.since_goal + self.cfg.new_world_goals {
-            cfg.max_iters = cfg.max_iters.max(self.cfg.new_world_iters);
+        let c = &self.memory.change;
+        if c.changes > 0 && goal < c.since_goal + self.cfg.after_change_goals {
+            cfg.max_iters = self.cfg.after_change_iters;
         }
         let r = train(&mut net, &x, &t, &cfg);
         self.memory.last_fit = net.cost_and_gradient(&net.params, &x, &t).0;
