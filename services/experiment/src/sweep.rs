@@ -94,7 +94,8 @@ pub struct SweepReport {
 }
 
 /// A Setup I run's figures, in mm and steps: the errors after steps 1–3 over goals 701–800,
-/// the median steps to 0.5 cm over goals 11–50, the error after step 2 over goals 851–900,
+/// the median steps to 0.5 cm over goals 11–50, the error after step 2 over goals 851–900
+/// (the README's figure for the default turn),
 /// and, where the camera turned at goal T + 1 (`rotate_camera_at` = T), the error after step
 /// 2 over goals T + 11 … T + 100 (while it recovers) and T + 40 … T + 90 (once it should
 /// have), and the goals lost.
@@ -123,6 +124,11 @@ pub fn reach_figures(r: &Report) -> RunFigures {
             "steps to 0.5 cm, goals 11-50 (median)".into(),
             "steps",
             f.median_steps_to_5mm_11_50,
+        ),
+        (
+            "step 2, goals 851-900".into(),
+            "mm",
+            mm(f.mean_error_step2_851_900_m),
         ),
         (
             format!("step 2, goals {}-{} (turned)", turn + 11, turn + 100),
