@@ -116,6 +116,23 @@ fn two_seeds_at_once_give_what_they_give_one_at_a_time_and_alone() {
 }
 
 #[test]
+fn a_sweep_over_zenoh_gives_the_lockstep_records() {
+    let dir = scratch("seed-sweep-bus");
+    let (ok, log, out) = sweep(
+        &dir,
+        "bus",
+        &["--seeds", "4", "--bus", "--", "--goals", "6"],
+    );
+    assert!(ok, "{log}");
+    let s = json(&out.join("sweep.json"));
+    assert_eq!(s["bus"], true);
+    let report = json(&out.join("seed-4/report.json"));
+    let want = serde_json::to_value(reach_lockstep(4, 6)).unwrap();
+    assert_eq!(report["goals"], want);
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
 fn a_landing_sweep_scores_each_seeds_landings() {
     let dir = scratch("seed-sweep-land");
     let (ok, log, out) = sweep(
