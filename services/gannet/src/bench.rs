@@ -335,28 +335,6 @@ async fn peer_ping_pong(exe: &Path, sizes: &[(usize, usize)], n: usize) -> Resul
 /// The ping-pong link of two peers on loopback.
 const PEERS: &str = "loopback, peers";
 
-/// The benchmark's folder (default runs/bench-<UTC date-time>/), created; one that holds a
-/// bench-loop.json already is refused.
-fn bench_folder(a: &LoopArgs) -> Result<PathBuf> {
-    let out = a.out.clone().unwrap_or_else(|| {
-        let mut p = crate::play::default_run_folder();
-        let name = format!(
-            "bench-{}",
-            p.file_name().and_then(|n| n.to_str()).unwrap_or("loop")
-        );
-        p.set_file_name(name);
-        p
-    });
-    if out.join("bench-loop.json").exists() {
-        bail!(
-            "{} already holds a bench-loop.json; pick another --out",
-            out.display()
-        );
-    }
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    Ok(out)
-}
-
 /// Payload sizes of the critical path: a command, a camera frame, an observation.
 fn payload_sizes(seed: u64) -> Result<[usize; 3]> {
     let run = RunArgs {
@@ -383,7 +361,7 @@ fn payload_sizes(seed: u64) -> Result<[usize; 3]> {
 /// `gannet bench loop`.
 pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     let exe = std::env::current_exe().context("finding the gannet binary")?;
-    let out = bench_folder(&a)?;
+    let out = crate::play::named_folder(a.out.as_deref(), "bench", "bench-loop.json")?;
     let ctl = controller_name(a.controller);
     // The oracle's loop keeps every process (weights still flow) but does not train, so
     // that what is left is the loop's own compute and its transport.

@@ -188,15 +188,33 @@ pub async fn over_zenoh<T: Task>(
 
 /// Creates the run folder, refusing one that holds a report already.
 pub fn prepare_run_folder(out: &Path) -> Result<()> {
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("creating the run folder {}", out.display()))?;
-    if out.join("report.json").exists() {
+    claim_folder(out, "report.json")
+}
+
+/// Creates `out`, refusing one that holds `marker` already (the file a command writes last,
+/// so that a finished run is never written over).
+pub fn claim_folder(out: &Path, marker: &str) -> Result<()> {
+    if out.join(marker).exists() {
         anyhow::bail!(
-            "{} already holds a report.json; pick another --out",
+            "{} already holds a {marker}; pick another --out",
             out.display()
         );
     }
-    Ok(())
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))
+}
+
+/// `out`, or else a new folder runs/<prefix>-<UTC date-time>/; created, and refused when it
+/// holds `marker` already (see [`claim_folder`]).
+pub fn named_folder(out: Option<&Path>, prefix: &str, marker: &str) -> Result<PathBuf> {
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| {
+        let mut p = default_run_folder();
+        let stamp = p.file_name().and_then(|n| n.to_str()).unwrap_or("run");
+        let name = format!("{prefix}-{stamp}");
+        p.set_file_name(name);
+        p
+    });
+    claim_folder(&out, marker)?;
+    Ok(out)
 }
 
 /// The default run folder: runs/<UTC date-time>/, e.g. runs/20261213-082900/.

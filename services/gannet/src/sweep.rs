@@ -14,7 +14,7 @@ use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use gannet_experiment::sweep::{
-    across, land_figures, reach_figures, table, write_sweep, Failed, Runs, SweepReport,
+    across, land_figures, reach_figures, table, write_sweep, Failed, RunFigures, Runs, SweepReport,
 };
 use gannet_experiment::{LandReport, Report};
 
@@ -128,27 +128,6 @@ fn check_up_args(up: &[String]) -> Result<SetupArg> {
     Ok(parsed.run_file()?.setup)
 }
 
-/// The sweep's folder, created; one that holds a sweep.json already is refused.
-fn sweep_folder(out: Option<&Path>) -> Result<PathBuf> {
-    let out = out.map(Path::to_path_buf).unwrap_or_else(|| {
-        let mut p = crate::play::default_run_folder();
-        let name = format!(
-            "sweep-{}",
-            p.file_name().and_then(|n| n.to_str()).unwrap_or("seeds")
-        );
-        p.set_file_name(name);
-        p
-    });
-    if out.join("sweep.json").exists() {
-        bail!(
-            "{} already holds a sweep.json; pick another --out",
-            out.display()
-        );
-    }
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    Ok(out)
-}
-
 /// One seed's `gannet up`, to its end or its deadline; its output in `log`.
 fn run_seed(
     exe: &Path,
@@ -213,6 +192,15 @@ enum Played {
     Land(LandReport),
 }
 
+impl Played {
+    fn figures(&self) -> RunFigures {
+        match self {
+            Self::Reach(r) => reach_figures(r),
+            Self::Land(r) => land_figures(r),
+        }
+    }
+}
+
 /// `gannet sweep`.
 pub fn sweep(a: SweepArgs) -> Result<()> {
     let seeds = parse_seeds(&a.seeds)?;
@@ -237,7 +225,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             NonZeroUsize::get,
         )
         .min(all.len());
-    let out = sweep_folder(a.out.as_deref())?;
+    let out = crate::play::named_folder(a.out.as_deref(), "sweep", "sweep.json")?;
     let exe = std::env::current_exe().context("finding the gannet binary")?;
 
     let pb = if a.quiet {
@@ -289,11 +277,10 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .map_err(|_| anyhow::anyhow!("a seed's worker panicked"))?;
 
     let mut failed = Vec::new();
-    let (mut reach, mut land) = (Vec::new(), Vec::new());
+    let mut played = Vec::new();
     for &seed in &all {
         match results.get(&seed) {
-            Some(Ok(Played::Reach(r))) => reach.push((seed, r)),
-            Some(Ok(Played::Land(r))) => land.push((seed, r)),
+            Some(Ok(p)) => played.push((seed, p)),
             Some(Err(why)) => failed.push(Failed {
                 seed,
                 why: why.clone(),
@@ -306,52 +293,52 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             }),
         }
     }
-    let figures_of = |group: &[u64]| match setup {
-        SetupArg::Reach => across(
-            &reach
-                .iter()
-                .filter(|(s, _)| group.contains(s))
-                .map(|(s, r)| (*s, reach_figures(r)))
-                .collect::<Vec<_>>(),
-        ),
-        SetupArg::Land => across(
-            &land
-                .iter()
-                .filter(|(s, _)| group.contains(s))
-                .map(|(s, r)| (*s, land_figures(r)))
-                .collect::<Vec<_>>(),
-        ),
+    let of = |group: &[u64]| {
+        played
+            .iter()
+            .filter(|(s, _)| group.contains(s))
+            .map(|(s, p)| (*s, *p))
+            .collect::<Vec<_>>()
     };
-    let (figures, beside_figures) = (figures_of(&seeds), figures_of(&beside));
+    let figures_of = |group: &[u64]| {
+        across(
+            &of(group)
+                .iter()
+                .map(|(s, p)| (*s, p.figures()))
+                .collect::<Vec<_>>(),
+        )
+    };
     let report = SweepReport {
-        setup: match setup {
-            SetupArg::Reach => "reach",
-            SetupArg::Land => "land",
-        }
-        .into(),
+        setup: setup.name().into(),
         seeds: seeds.clone(),
         beside: beside.clone(),
         up_args: a.up.clone(),
         bus: a.bus,
         jobs,
         wall_s,
-        figures,
-        beside_figures,
+        figures: figures_of(&seeds),
+        beside_figures: figures_of(&beside),
         failed,
     };
     // The plot shows the first seeds' curves.
+    let first = of(&seeds);
     let runs = match setup {
         SetupArg::Reach => Runs::Reach(
-            reach
+            first
                 .iter()
-                .filter(|(s, _)| seeds.contains(s))
-                .map(|r| r.1)
+                .filter_map(|(_, p)| match p {
+                    Played::Reach(r) => Some(r),
+                    Played::Land(_) => None,
+                })
                 .collect(),
         ),
         SetupArg::Land => Runs::Land(
-            land.iter()
-                .filter(|(s, _)| seeds.contains(s))
-                .map(|r| r.1)
+            first
+                .iter()
+                .filter_map(|(_, p)| match p {
+                    Played::Land(r) => Some(r),
+                    Played::Reach(_) => None,
+                })
                 .collect(),
         ),
     };

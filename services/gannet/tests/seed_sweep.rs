@@ -29,6 +29,37 @@ fn json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// A figure's value for `seed` in a sweep.json figure.
+fn at_seed(figure: &serde_json::Value, seed: u64) -> serde_json::Value {
+    figure["per_seed"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p[0] == seed)
+        .unwrap_or_else(|| panic!("no seed {seed} in {figure}"))[1]
+        .clone()
+}
+
+/// The figure called `name` among a sweep.json's `figures`.
+fn named<'a>(figures: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    figures
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["name"] == name)
+        .unwrap_or_else(|| panic!("no figure {name:?} in {figures}"))
+}
+
+/// Every figure's value for `seed`, in order.
+fn seed_values(figures: &serde_json::Value, seed: u64) -> Vec<serde_json::Value> {
+    figures
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| at_seed(f, seed))
+        .collect()
+}
+
 #[test]
 fn two_seeds_at_once_give_what_they_give_one_at_a_time_and_alone() {
     let dir = scratch("seed-sweep");
@@ -66,19 +97,8 @@ fn two_seeds_at_once_give_what_they_give_one_at_a_time_and_alone() {
             .iter()
             .filter(|g| g["end"] == "Lost")
             .count() as f64;
-        let fig = a["figures"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|f| f["name"] == "goals lost")
-            .unwrap();
-        let got = fig["per_seed"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|p| p[0] == seed)
-            .unwrap()[1]
-            .as_f64();
+        let fig = named(&a["figures"], "goals lost");
+        let got = at_seed(fig, seed).as_f64();
         assert_eq!(got, Some(lost), "seed {seed}: {fig}");
     }
     // Seeds beside are run the same way and reported apart.
@@ -90,22 +110,6 @@ fn two_seeds_at_once_give_what_they_give_one_at_a_time_and_alone() {
     assert!(ok3, "{log3}");
     assert!(log3.contains("beside, seeds 1:"), "{log3}");
     let c = json(&apart.join("sweep.json"));
-    let seed_values = |figures: &serde_json::Value, seed: u64| -> Vec<serde_json::Value> {
-        figures
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|f| {
-                f["per_seed"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .find(|p| p[0] == seed)
-                    .unwrap()[1]
-                    .clone()
-            })
-            .collect()
-    };
     assert_eq!(c["figures"][0]["per_seed"].as_array().unwrap().len(), 1);
     assert_eq!(
         seed_values(&c["beside_figures"], 1),
@@ -145,12 +149,7 @@ fn a_landing_sweep_scores_each_seeds_landings() {
     assert_eq!(s["setup"], "land");
     let want = land_lockstep(3, 3);
     let mean = want.iter().map(|g| g.distance_at_tau_m * 1e3).sum::<f64>() / 3.0;
-    let fig = s["figures"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|f| f["name"] == "mean distance at τd, goals 1-3")
-        .unwrap_or_else(|| panic!("{s}"));
+    let fig = named(&s["figures"], "mean distance at τd, goals 1-3");
     let got = fig["median"].as_f64().unwrap();
     assert!(
         (got - mean).abs() < 1e-9 * mean.max(1.0),
