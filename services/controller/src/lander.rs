@@ -156,14 +156,10 @@ impl Lander {
         let closing = tau_d - o.sim_time_s <= (f64::from(self.cfg.finish_ticks) + 0.5) * tick;
         if !self.finishing && (view.is_none() || closing) {
             self.finishing = true;
-            self.end_point = self.path_end().or_else(|| {
-                // Too few views for the path: where the present motion closes the distance.
-                let tc = land
-                    .time_to_contact(&self.frames)
-                    .unwrap_or(tau_d - o.sim_time_s);
-                let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
-                Some(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect())
-            });
+            // Too few views for the path (or a path too short to read): hold where the view
+            // went. Following the present motion instead followed a young network's mistake,
+            // up to a metre off.
+            self.end_point = self.path_end().or_else(|| Some(hand_of(&o.joints_rad)));
         }
         let (values, phase) = if self.finishing {
             (self.blind_finish(o, tau_d), Phase::Finish)
@@ -346,6 +342,27 @@ mod tests {
 
         // An arm that barely moved (ξ'z within 1 %): the path says nothing about the end.
         assert_eq!(fly(0.00005).path_end(), None);
+    }
+
+    #[test]
+    fn a_view_lost_with_no_path_to_read_holds_where_it_went() {
+        // Three views at almost the same depth (the path says nothing about the end), the
+        // joint sweeping sideways fast; then the object leaves the view.
+        let mut l = lander(0);
+        for s in 0..3 {
+            let mut o = obs(s, true, false, None);
+            o.xi.area_px = 1000.0 + 0.1 * f64::from(s);
+            o.velocities_rad_s = vec![2.0];
+            l.on_observation(&o).unwrap();
+        }
+        let mut lost = obs(3, false, false, None);
+        lost.velocities_rad_s = vec![2.0];
+        let (c, phase) = l.on_observation(&lost).unwrap();
+        assert_eq!(phase, Phase::Finish);
+        // The end point is the joint where the view went (0.3 rad), not 2 rad/s on.
+        assert_eq!(l.end_point, Some(lost.joints_rad.clone()));
+        // So the finish turns the arm back: it decelerates.
+        assert!(c.values[0] < 0.0, "{:?}", c.values);
     }
 
     #[test]
