@@ -251,7 +251,7 @@ impl Default for ReachLearner {
             max_samples: capacity(30_000),
             pairs_per_goal: capacity(600),
             train_samples: capacity(2500),
-            surprise: nn(30.0),
+            surprise: nn(50.0),
             after_change_goals: 0,
             after_change_iters: count(25),
         }

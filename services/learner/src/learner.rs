@@ -348,7 +348,7 @@ mod tests {
             max_samples: 1000,
             pairs_per_goal: 50,
             train_samples: 500,
-            surprise: 30.0,
+            surprise: 50.0,
             train: TrainConfig {
                 max_iters: 5,
                 ..TrainConfig::default()
@@ -595,30 +595,38 @@ mod tests {
         let mut c = reach_cfg();
         c.train.max_iters = 60;
         let mut l = Learner::new(LearnerConfig::Reach(c), None).unwrap();
-        for g in 0..60 {
+        for g in 0..20 {
             let (_, r) = l.learn(g, &world(g, 0.0));
             assert!(!r.changed, "goal {g}: {r:?}");
         }
         let kept = |l: &Learner| l.state.kept.bins.samples().count();
-        // The camera turns by 45°: the first goal surprises, and its samples are held back.
+        // The camera turns by 45° at goal 20, well within what was the old detector's settling
+        // time: the first goal surprises, and its samples are held back.
+        // How surprised the network usually is by a new goal.
+        let usual = |l: &Learner| {
+            let m: crate::reaching::ReachMemory = postcard::from_bytes(&l.state.memory).unwrap();
+            m.change.usual().unwrap()
+        };
         let before = kept(&l);
-        let (_, r) = l.learn(60, &world(60, 0.8));
-        assert!(r.surprise > 30.0 && !r.changed, "{r:?}");
+        let u = usual(&l);
+        let (_, r) = l.learn(20, &world(20, 0.8));
+        assert!(r.surprise > 50.0 * u && !r.changed, "{r:?}");
         assert_eq!(kept(&l), before, "the surprising goal's samples wait");
         // The second surprises too (judged by a network that has not learnt from the first):
         // the world changed, the old samples go and both goals' samples are kept.
-        let (_, r) = l.learn(61, &world(61, 0.8));
-        assert!(r.surprise > 30.0 && r.changed, "{r:?}");
+        let (_, r) = l.learn(21, &world(21, 0.8));
+        assert!(r.surprise > 50.0 * u && r.changed, "{r:?}");
         let goals: std::collections::BTreeSet<u32> =
             l.state.kept.bins.samples().map(|s| s.goal).collect();
-        assert_eq!(goals, [60, 61].into());
+        assert_eq!(goals, [20, 21].into());
         // An outlier in a world that stays: held for a goal, then kept with the others.
-        for g in 62..120 {
+        for g in 22..120 {
             l.learn(g, &world(g, 0.8));
         }
         let before = kept(&l);
+        let u = usual(&l);
         let (_, r) = l.learn(120, &world(120, -0.8));
-        assert!(r.surprise > 30.0 && !r.changed, "{r:?}");
+        assert!(r.surprise > 50.0 * u && !r.changed, "{r:?}");
         assert_eq!(kept(&l), before);
         let (_, r) = l.learn(121, &world(121, 0.8));
         assert!(!r.changed, "{r:?}");

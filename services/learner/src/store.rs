@@ -13,7 +13,7 @@ use crate::learner::LearnerState;
 const FILE: StateFile = StateFile {
     file: "learner-state.postcard",
     what: "learner",
-    format: 7,
+    format: 8,
     sync: true,
 };
 
