@@ -156,10 +156,24 @@ impl Lander {
         let closing = tau_d - o.sim_time_s <= (f64::from(self.cfg.finish_ticks) + 0.5) * tick;
         if !self.finishing && (view.is_none() || closing) {
             self.finishing = true;
-            // Too few views for the path (or a path too short to read): hold where the view
-            // went. Following the present motion instead followed a young network's mistake,
-            // up to a metre off.
-            self.end_point = self.path_end().or_else(|| Some(hand_of(&o.joints_rad)));
+            self.end_point = self.path_end().or_else(|| {
+                let (q, v) = (hand_of(&o.joints_rad), hand_of(&o.velocities_rad_s));
+                // Too few views for the path (or a path too short to read). An object that
+                // filled the view, over the image centre, is being landed on: aim where the
+                // present motion meets it. One that left the view by its side is
+                // being missed, and the present motion is the mistake (a young network's
+                // went up to a metre off): hold where the view went.
+                let over_centre = self.frames.last().is_some_and(|(_, xi)| {
+                    xi.x_px * xi.x_px + xi.y_px * xi.y_px < xi.area_px / std::f64::consts::PI
+                });
+                if !over_centre {
+                    return Some(q);
+                }
+                let tc = land
+                    .time_to_contact(&self.frames)
+                    .unwrap_or(tau_d - o.sim_time_s);
+                Some(q.iter().zip(&v).map(|(q, v)| q + v * tc).collect())
+            });
         }
         let (values, phase) = if self.finishing {
             (self.blind_finish(o, tau_d), Phase::Finish)
@@ -345,24 +359,34 @@ mod tests {
     }
 
     #[test]
-    fn a_view_lost_with_no_path_to_read_holds_where_it_went() {
+    fn a_view_lost_with_no_path_to_read_holds_if_the_object_left_by_the_side() {
         // Three views at almost the same depth (the path says nothing about the end), the
-        // joint sweeping sideways fast; then the object leaves the view.
-        let mut l = lander(0);
-        for s in 0..3 {
-            let mut o = obs(s, true, false, None);
-            o.xi.area_px = 1000.0 + 0.1 * f64::from(s);
-            o.velocities_rad_s = vec![2.0];
-            l.on_observation(&o).unwrap();
-        }
-        let mut lost = obs(3, false, false, None);
-        lost.velocities_rad_s = vec![2.0];
-        let (c, phase) = l.on_observation(&lost).unwrap();
-        assert_eq!(phase, Phase::Finish);
-        // The end point is the joint where the view went (0.3 rad), not 2 rad/s on.
-        assert_eq!(l.end_point, Some(lost.joints_rad.clone()));
-        // So the finish turns the arm back: it decelerates.
-        assert!(c.values[0] < 0.0, "{:?}", c.values);
+        // joint sweeping fast; then the object leaves the view.
+        let fly = |x_px: f64| {
+            let mut l = lander(0);
+            for s in 0..3 {
+                let mut o = obs(s, true, false, None);
+                o.xi.x_px = x_px;
+                o.xi.area_px = 1000.0 + 0.1 * f64::from(s);
+                o.velocities_rad_s = vec![2.0];
+                l.on_observation(&o).unwrap();
+            }
+            let mut lost = obs(3, false, false, None);
+            lost.velocities_rad_s = vec![2.0];
+            let (c, phase) = l.on_observation(&lost).unwrap();
+            assert_eq!(phase, Phase::Finish);
+            (l.end_point.unwrap()[0], c.values[0], lost.joints_rad[0])
+        };
+        // Last seen near the border, 120 px out, a blob 18 px in radius: the object left by
+        // the side. The end point is the joint where the view went, not 2 rad/s on, so the
+        // finish turns the arm back.
+        let (end, a, here) = fly(120.0);
+        assert_eq!(end, here);
+        assert!(a < 0.0, "{a}");
+        // Last seen over the image centre: the object filled the view, and the finish aims
+        // where the present motion meets it.
+        let (end, _, here) = fly(3.0);
+        assert!(end > here + 0.01, "{end} {here}");
     }
 
     #[test]

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::constraint::{constraints, constraints_at};
 use crate::features::scale_free;
+use crate::fits::local_fit;
 
 /// Setup II's network layout, shared by the learner and the controller: the learner fits
 /// N(r[i−1], r[i], θ[i−1], θ̇[i−1], θ̈[i−1]) → θ̈d[i] from what happened over a tick, the
@@ -52,6 +53,21 @@ impl Land {
     ) -> Option<[f64; 3]> {
         let (from, to) = (at.saturating_sub(half), (at + half + 1).min(frames.len()));
         constraints_at(frames.get(from..to)?, self.order, tau_d, self.n, at - from)
+    }
+
+    /// The time until contact at the present rate, from the depth feature's fit over the
+    /// last `window` of `frames`: −a0_z/a1_z (positive while closing in).
+    pub fn time_to_contact(&self, frames: &[(f64, Xi)]) -> Option<f64> {
+        let from = frames.len().checked_sub(self.window)?;
+        let (t, z): (Vec<f64>, Vec<f64>) = frames[from..]
+            .iter()
+            .map(|(t, xi)| scale_free(xi).map(|f| (*t, f[2])))
+            .collect::<Option<Vec<_>>>()?
+            .into_iter()
+            .unzip();
+        let fit = local_fit(&t, &z, self.order)?;
+        let tc = -fit.a0 / fit.a1;
+        (tc > 0.0 && tc.is_finite()).then_some(tc)
     }
 
     /// Network input: the constraint now, the constraint wanted next, and the state seen in
@@ -101,7 +117,7 @@ pub fn depth_signal_to_noise(frames: &[(f64, Xi)]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fits::{extrapolate, extrapolate_to_origin, local_fit, local_fit_at};
+    use crate::fits::{extrapolate, extrapolate_to_origin, local_fit_at};
 
     #[test]
     fn the_fit_recovers_value_and_slope_of_exact_polynomials() {
