@@ -231,6 +231,7 @@ pub struct ReachLearner {
     pub pairs_per_goal: Capacity,
     pub train_samples: Capacity,
     pub surprise: NonNegative,
+    pub surprise_median: NonNegative,
     pub after_change_goals: u32,
     pub after_change_iters: Count,
 }
@@ -251,7 +252,8 @@ impl Default for ReachLearner {
             max_samples: capacity(30_000),
             pairs_per_goal: capacity(600),
             train_samples: capacity(2500),
-            surprise: nn(50.0),
+            surprise: nn(30.0),
+            surprise_median: nn(60.0),
             after_change_goals: 0,
             after_change_iters: count(25),
         }

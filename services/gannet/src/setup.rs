@@ -6,7 +6,9 @@ use anyhow::{Context, Result};
 
 use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
-use gannet_learner::{BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit};
+use gannet_learner::{
+    BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit, Thresholds,
+};
 use gannet_neural::{AreaFeature, BinAxis, Method, Reach, TrainConfig};
 use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;
@@ -191,7 +193,10 @@ impl Setup {
             max_samples: t.max_samples.get(),
             pairs_per_goal: t.pairs_per_goal.get(),
             train_samples: t.train_samples.get(),
-            surprise: t.surprise.get(),
+            surprise: Thresholds {
+                mean: t.surprise.get(),
+                median: t.surprise_median.get(),
+            },
             train: reach_train_config(&self.run),
             after_change_goals: t.after_change_goals,
             after_change_iters: u64::from(t.after_change_iters.get()),

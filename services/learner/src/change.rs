@@ -1,10 +1,13 @@
 //! Change detection: the world has changed (a camera turned) when the network is surprised by
-//! the samples of two goals in a row, each more than `threshold` times as much as it usually
-//! is by a new goal's samples; the samples of the goals before those two are then forgotten.
+//! the samples of two goals in a row, each far more than it usually is by a new goal's
+//! samples; the samples of the goals before those two are then forgotten.
 //!
-//! A goal's surprise is the network's error on its samples over its error on its training
-//! set. How surprised the network usually is, is the median over the last [`USUAL_GOALS`]
-//! goals. A young network is surprised by much: it has not yet seen most of what a goal
+//! A goal's surprise is measured twice, both over the network's error on its training set:
+//! its mean error on the goal's samples, and the error of the goal's median sample. A goal
+//! is surprising when both are above their thresholds times the usual. The mean alone also
+//! rises when a few samples fall where the network has not been (novelty: a large move from
+//! an unusual start); a changed world makes most samples wrong, which the median tells. How
+//! surprised the network usually is, is the median over the last [`USUAL_GOALS`] goals. A young network is surprised by much: it has not yet seen most of what a goal
 //! brings. So the measure is relative, and needs no settling time: a change can be told from
 //! the moment [`USUAL_MIN`] goals have been judged, and after a change the count starts
 //! again. One surprising goal alone is taken for an outlier.
@@ -17,6 +20,23 @@ pub const USUAL_GOALS: usize = 10;
 /// Goals judged (since the start or the last change) before a change can be told.
 pub const USUAL_MIN: usize = 5;
 
+/// How much a goal surprised the network.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Surprise {
+    /// The mean error on the goal's samples over the error on the training set.
+    pub mean: f64,
+    /// The median sample's error over the error on the training set.
+    pub median: f64,
+}
+
+/// How many times its usual each measure of [`Surprise`] must be for a surprising goal; a
+/// threshold of 0 leaves its measure out, and both at 0 turn detection off.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Thresholds {
+    pub mean: f64,
+    pub median: f64,
+}
+
 /// What the detector remembers.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ChangeDetector {
@@ -27,37 +47,49 @@ pub struct ChangeDetector {
     /// Goals in a row whose samples surprised the network.
     pub surprised_in_a_row: u32,
     /// The surprise of the last goals judged, oldest first, at most [`USUAL_GOALS`].
-    pub recent: Vec<f64>,
+    pub recent: Vec<Surprise>,
+}
+
+/// The median of `v` (not empty).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
 }
 
 impl ChangeDetector {
     /// How surprised the network usually is by a new goal: the median of the recent goals;
     /// `None` while fewer than [`USUAL_MIN`] have been judged.
-    pub fn usual(&self) -> Option<f64> {
+    pub fn usual(&self) -> Option<Surprise> {
         if self.recent.len() < USUAL_MIN {
             return None;
         }
-        let mut v = self.recent.clone();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        Some(if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            (v[n / 2 - 1] + v[n / 2]) / 2.0
+        Some(Surprise {
+            mean: median(self.recent.iter().map(|s| s.mean).collect()),
+            median: median(self.recent.iter().map(|s| s.median).collect()),
         })
     }
 
-    /// Goal `goal` surprised the network by `surprise` (0: no network yet, not judged).
-    /// Returns the goal from which samples are kept when this is a change, `None` otherwise.
-    pub fn observe(&mut self, threshold: f64, goal: u32, surprise: f64) -> Option<u32> {
-        if !(surprise > 0.0 && surprise.is_finite()) {
+    /// Goal `goal` surprised the network by `surprise` (a mean of 0: no network yet, not
+    /// judged). Returns the goal from which samples are kept when this is a change, `None`
+    /// otherwise.
+    pub fn observe(&mut self, t: Thresholds, goal: u32, surprise: Surprise) -> Option<u32> {
+        let valid = |v: f64| v >= 0.0 && v.is_finite();
+        if !(surprise.mean > 0.0 && valid(surprise.mean) && valid(surprise.median)) {
             self.surprised_in_a_row = 0;
             return None;
         }
-        let surprising = threshold > 0.0
-            && self
-                .usual()
-                .is_some_and(|u| surprise > threshold * u.max(f64::MIN_POSITIVE));
+        let above = |v: f64, threshold: f64, usual: f64| {
+            threshold <= 0.0 || v > threshold * usual.max(f64::MIN_POSITIVE)
+        };
+        let surprising = (t.mean > 0.0 || t.median > 0.0)
+            && self.usual().is_some_and(|u| {
+                above(surprise.mean, t.mean, u.mean) && above(surprise.median, t.median, u.median)
+            });
         self.recent.push(surprise);
         if self.recent.len() > USUAL_GOALS {
             self.recent.remove(0);
@@ -83,11 +115,21 @@ impl ChangeDetector {
 mod tests {
     use super::*;
 
-    /// A detector that has judged `goals` goals from goal 0 on, each surprising by `s`.
-    fn judged(goals: u32, s: f64) -> ChangeDetector {
+    const T: Thresholds = Thresholds {
+        mean: 50.0,
+        median: 0.0,
+    };
+
+    /// A surprise whose mean and median are the same.
+    fn s(v: f64) -> Surprise {
+        Surprise { mean: v, median: v }
+    }
+
+    /// A detector that has judged `goals` goals from goal 0 on, each surprising by `v`.
+    fn judged(goals: u32, v: f64) -> ChangeDetector {
         let mut d = ChangeDetector::default();
         for g in 0..goals {
-            assert_eq!(d.observe(50.0, g, s), None);
+            assert_eq!(d.observe(T, g, s(v)), None);
         }
         d
     }
@@ -95,13 +137,13 @@ mod tests {
     #[test]
     fn two_goals_in_a_row_far_above_the_usual_surprise_are_a_change() {
         let mut d = judged(10, 0.2);
-        assert_eq!(d.usual(), Some(0.2));
+        assert_eq!(d.usual(), Some(s(0.2)));
         // One surprising goal is an outlier.
-        assert_eq!(d.observe(50.0, 10, 100.0), None);
-        assert_eq!(d.observe(50.0, 11, 0.3), None);
+        assert_eq!(d.observe(T, 10, s(100.0)), None);
+        assert_eq!(d.observe(T, 11, s(0.3)), None);
         // Two in a row: forget before the first of them.
-        assert_eq!(d.observe(50.0, 12, 100.0), None);
-        assert_eq!(d.observe(50.0, 13, 100.0), Some(12));
+        assert_eq!(d.observe(T, 12, s(100.0)), None);
+        assert_eq!(d.observe(T, 13, s(100.0)), Some(12));
         assert_eq!((d.since_goal, d.changes), (12, 1));
         // The count starts again: the network of the new world is judged afresh.
         assert_eq!(d.usual(), None);
@@ -111,30 +153,76 @@ mod tests {
     fn the_measure_is_relative_to_how_surprised_the_network_usually_is() {
         // A young network, usually surprised 20-fold: 100 is not a change...
         let mut young = judged(6, 20.0);
-        assert_eq!(young.observe(50.0, 6, 100.0), None);
-        assert_eq!(young.observe(50.0, 7, 100.0), None);
+        assert_eq!(young.observe(T, 6, s(100.0)), None);
+        assert_eq!(young.observe(T, 7, s(100.0)), None);
         // ...but for one that has learnt (usually 0.5), far smaller surprises are.
         let mut learnt = judged(6, 0.5);
-        assert_eq!(learnt.observe(50.0, 6, 30.0), None);
-        assert_eq!(learnt.observe(50.0, 7, 30.0), Some(6));
+        assert_eq!(learnt.observe(T, 6, s(30.0)), None);
+        assert_eq!(learnt.observe(T, 7, s(30.0)), Some(6));
     }
 
     #[test]
     fn a_change_can_be_told_early_but_not_before_the_usual_is_known() {
         // Fewer than USUAL_MIN goals judged: never.
         let mut d = judged(USUAL_MIN as u32 - 2, 0.1);
-        assert_eq!(d.observe(50.0, 3, 1e6), None);
-        assert_eq!(d.observe(50.0, 4, 1e6), None);
+        assert_eq!(d.observe(T, 3, s(1e6)), None);
+        assert_eq!(d.observe(T, 4, s(1e6)), None);
         // Goals without a network are not judged and break a run.
         let mut d = judged(USUAL_MIN as u32, 0.1);
-        assert_eq!(d.observe(50.0, 5, 1e6), None);
-        assert_eq!(d.observe(50.0, 6, 0.0), None);
-        assert_eq!(d.observe(50.0, 7, 1e6), None);
-        assert_eq!(d.observe(50.0, 8, 1e6), Some(7));
+        assert_eq!(d.observe(T, 5, s(1e6)), None);
+        assert_eq!(d.observe(T, 6, s(0.0)), None);
+        assert_eq!(d.observe(T, 7, s(1e6)), None);
+        assert_eq!(d.observe(T, 8, s(1e6)), Some(7));
         // Off.
         let mut off = judged(10, 0.1);
         for g in 10..20 {
-            assert_eq!(off.observe(0.0, g, 1e9), None);
+            assert_eq!(
+                off.observe(
+                    Thresholds {
+                        mean: 0.0,
+                        median: 0.0
+                    },
+                    g,
+                    s(1e9)
+                ),
+                None
+            );
         }
+    }
+
+    #[test]
+    fn a_goal_surprises_only_when_its_median_sample_does_too() {
+        let t = Thresholds {
+            mean: 30.0,
+            median: 60.0,
+        };
+        let mut d = ChangeDetector::default();
+        for g in 0..10 {
+            assert_eq!(d.observe(t, g, s(0.1)), None);
+        }
+        // A few samples far off (novelty): the mean jumps, the median sample does not.
+        let novel = Surprise {
+            mean: 30.0,
+            median: 0.5,
+        };
+        assert_eq!(d.observe(t, 10, novel), None);
+        assert_eq!(d.observe(t, 11, novel), None);
+        assert_eq!(d.surprised_in_a_row, 0);
+        // Most samples wrong (a changed world): both jump.
+        let changed = Surprise {
+            mean: 30.0,
+            median: 20.0,
+        };
+        assert_eq!(d.observe(t, 12, changed), None);
+        assert_eq!(d.observe(t, 13, changed), Some(12));
+        // The median alone is not enough either.
+        let mut d = judged(10, 0.1);
+        let only_median = Surprise {
+            mean: 1.0,
+            median: 20.0,
+        };
+        let t = Thresholds { mean: 30.0, ..t };
+        assert_eq!(d.observe(t, 10, only_median), None);
+        assert_eq!(d.observe(t, 11, only_median), None);
     }
 }

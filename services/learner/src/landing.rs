@@ -329,6 +329,7 @@ impl Retrainer for LandLearner {
         Retrain {
             goal,
             surprise: 0.0,
+            median_surprise: 0.0,
             changed: false,
             frames: frames.len(),
             pairs: 0,

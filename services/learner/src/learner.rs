@@ -258,6 +258,7 @@ impl Learner {
         let retrain = Retrain {
             goal: current.goal,
             surprise: 0.0,
+            median_surprise: 0.0,
             changed: false,
             frames: current.frames.len(),
             pairs: 0,
@@ -348,7 +349,10 @@ mod tests {
             max_samples: 1000,
             pairs_per_goal: 50,
             train_samples: 500,
-            surprise: 50.0,
+            surprise: crate::change::Thresholds {
+                mean: 30.0,
+                median: 60.0,
+            },
             train: TrainConfig {
                 max_iters: 5,
                 ..TrainConfig::default()
@@ -605,17 +609,17 @@ mod tests {
         // How surprised the network usually is by a new goal.
         let usual = |l: &Learner| {
             let m: crate::reaching::ReachMemory = postcard::from_bytes(&l.state.memory).unwrap();
-            m.change.usual().unwrap()
+            m.change.usual().unwrap().mean
         };
         let before = kept(&l);
         let u = usual(&l);
         let (_, r) = l.learn(20, &world(20, 0.8));
-        assert!(r.surprise > 50.0 * u && !r.changed, "{r:?}");
+        assert!(r.surprise > 30.0 * u && !r.changed, "{r:?}");
         assert_eq!(kept(&l), before, "the surprising goal's samples wait");
         // The second surprises too (judged by a network that has not learnt from the first):
         // the world changed, the old samples go and both goals' samples are kept.
         let (_, r) = l.learn(21, &world(21, 0.8));
-        assert!(r.surprise > 50.0 * u && r.changed, "{r:?}");
+        assert!(r.surprise > 30.0 * u && r.changed, "{r:?}");
         let goals: std::collections::BTreeSet<u32> =
             l.state.kept.bins.samples().map(|s| s.goal).collect();
         assert_eq!(goals, [20, 21].into());
@@ -626,7 +630,7 @@ mod tests {
         let before = kept(&l);
         let u = usual(&l);
         let (_, r) = l.learn(120, &world(120, -0.8));
-        assert!(r.surprise > 50.0 * u && !r.changed, "{r:?}");
+        assert!(r.surprise > 30.0 * u && !r.changed, "{r:?}");
         assert_eq!(kept(&l), before);
         let (_, r) = l.learn(121, &world(121, 0.8));
         assert!(!r.changed, "{r:?}");

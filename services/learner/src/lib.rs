@@ -22,6 +22,7 @@
 //! - [`store`]: the state directory; [`run`]: the service.
 
 pub mod change;
+pub use change::{Surprise, Thresholds};
 pub mod interpolation;
 pub mod landing;
 pub mod learner;

@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::change::ChangeDetector;
+use crate::change::{ChangeDetector, Surprise, Thresholds};
 use crate::interpolation::{pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
@@ -58,8 +58,8 @@ pub struct ReachLearnerConfig {
     pub pairs_per_goal: usize,
     /// Samples one retrain fits at most (a seeded random choice of the kept ones).
     pub train_samples: usize,
-    /// Change detection's threshold ([`crate::change`]); 0 disables it.
-    pub surprise: f64,
+    /// Change detection's thresholds ([`crate::change`]).
+    pub surprise: Thresholds,
     pub train: TrainConfig,
     /// For this many goals from each detected change, retrains take
     /// [`ReachLearnerConfig::after_change_iters`] iterations instead of `train.max_iters`
@@ -121,22 +121,32 @@ impl ReachLearner {
         }
     }
 
-    /// The current network's error on new samples over its error on its training set.
-    fn surprise(&self, net: Option<&NetParams>, fresh: &[(Vec<f64>, Sample)]) -> f64 {
+    /// How much new samples surprise the current network: its mean error on them, and the
+    /// error of the median one, over its error on its training set (zero: no network or no
+    /// samples, not judged).
+    fn surprise(&self, net: Option<&NetParams>, fresh: &[(Vec<f64>, Sample)]) -> Surprise {
         let Some(net) = net.and_then(|p| Mlp::from_wire(p).ok()) else {
-            return 0.0;
+            return Surprise::default();
         };
         if fresh.is_empty() || !self.memory.last_fit.is_finite() {
-            return 0.0;
+            return Surprise::default();
         }
-        let ins: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.input.clone()).collect();
-        let outs: Vec<Vec<f64>> = fresh.iter().map(|(_, s)| s.output.clone()).collect();
-        let (c, _) = net.cost_and_gradient(
-            &net.params,
-            &net.normalise_inputs(&ins),
-            &net.normalise_outputs(&outs),
-        );
-        c / self.memory.last_fit.max(1e-6)
+        // The training cost per sample: half the squared error over the normalised outputs.
+        let mut errors: Vec<f64> = fresh
+            .iter()
+            .map(|(_, s)| {
+                let y = net.eval(&s.input);
+                let e = y.iter().zip(&s.output).zip(&net.output_scale);
+                0.5 * e.map(|((y, t), sc)| ((y - t) / sc).powi(2)).sum::<f64>()
+            })
+            .collect();
+        let fit = self.memory.last_fit.max(1e-6);
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        errors.sort_by(f64::total_cmp);
+        Surprise {
+            mean: mean / fit,
+            median: errors[errors.len() / 2] / fit,
+        }
     }
 
     /// The network to train from: the current one, or a new one of this setup's shape.
@@ -234,7 +244,8 @@ impl Retrainer for ReachLearner {
         if let Some(from) = change {
             tracing::info!(
                 goal,
-                surprise,
+                surprise = surprise.mean,
+                median = surprise.median,
                 "learner: the world changed; forgetting the samples of goals before {from}"
             );
             kept.bins.retain_goals_from(from);
@@ -260,7 +271,8 @@ impl Retrainer for ReachLearner {
         kept.last_cost = cost;
         Retrain {
             goal,
-            surprise,
+            surprise: surprise.mean,
+            median_surprise: surprise.median,
             changed: change.is_some(),
             frames: frames.len(),
             pairs,

@@ -22,8 +22,10 @@ pub struct Kept {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Retrain {
     pub goal: u32,
-    /// The network's error on this goal's samples over its error on its training set.
+    /// The network's mean error on this goal's samples over its error on its training set.
     pub surprise: f64,
+    /// The error of this goal's median sample over the error on the training set.
+    pub median_surprise: f64,
     /// This goal's samples showed that the world changed: earlier samples were forgotten.
     pub changed: bool,
     pub frames: usize,
