@@ -10,7 +10,8 @@
 //! surprised the network usually is, is the median over the last [`USUAL_GOALS`] goals. A young network is surprised by much: it has not yet seen most of what a goal
 //! brings. So the measure is relative, and needs no settling time: a change can be told from
 //! the moment [`USUAL_MIN`] goals have been judged, and after a change the count starts
-//! again. One surprising goal alone is taken for an outlier.
+//! again (and no other change is told for [`QUIET_AFTER_CHANGE`] goals). One surprising goal
+//! alone is taken for an outlier.
 
 use serde::{Deserialize, Serialize};
 
@@ -19,6 +20,11 @@ pub const USUAL_GOALS: usize = 10;
 
 /// Goals judged (since the start or the last change) before a change can be told.
 pub const USUAL_MIN: usize = 5;
+
+/// Goals from a change during which no other is told. The network of the new world is young
+/// again and meets much of the world anew: a few goals of large moves into parts it has not
+/// seen since the change surprise it as much as the change did.
+pub const QUIET_AFTER_CHANGE: u32 = 20;
 
 /// How much a goal surprised the network.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
@@ -86,7 +92,9 @@ impl ChangeDetector {
         let above = |v: f64, threshold: f64, usual: f64| {
             threshold <= 0.0 || v > threshold * usual.max(f64::MIN_POSITIVE)
         };
+        let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
         let surprising = (t.mean > 0.0 || t.median > 0.0)
+            && !quiet
             && self.usual().is_some_and(|u| {
                 above(surprise.mean, t.mean, u.mean) && above(surprise.median, t.median, u.median)
             });
@@ -224,5 +232,25 @@ mod tests {
         let t = Thresholds { mean: 30.0, ..t };
         assert_eq!(d.observe(t, 10, only_median), None);
         assert_eq!(d.observe(t, 11, only_median), None);
+    }
+
+    #[test]
+    fn no_second_change_is_told_soon_after_one() {
+        let mut d = judged(10, 0.1);
+        assert_eq!(d.observe(T, 10, s(100.0)), None);
+        assert_eq!(d.observe(T, 11, s(100.0)), Some(10));
+        for g in 12..20 {
+            assert_eq!(d.observe(T, g, s(0.1)), None);
+        }
+        // Goals 20 and 21 surprise as much: within the quiet goals, no change.
+        assert_eq!(d.observe(T, 20, s(100.0)), None);
+        assert_eq!(d.observe(T, 21, s(100.0)), None);
+        assert_eq!(d.changes, 1);
+        for g in 22..30 {
+            assert_eq!(d.observe(T, g, s(0.1)), None);
+        }
+        // From goal 10 + QUIET_AFTER_CHANGE on, a change is told again.
+        assert_eq!(d.observe(T, 30, s(100.0)), None);
+        assert_eq!(d.observe(T, 31, s(100.0)), Some(30));
     }
 }
