@@ -6,9 +6,10 @@
 //! its mean error on the goal's samples, and the error of the goal's median sample. A goal
 //! is surprising when both are above their thresholds times the usual. The mean alone also
 //! rises when a few samples fall where the network has not been (novelty: a large move from
-//! an unusual start); a changed world makes most samples wrong, which the median tells. How
-//! surprised the network usually is, is the median over the last [`USUAL_GOALS`] goals. A young network is surprised by much: it has not yet seen most of what a goal
-//! brings. So the measure is relative, and needs no settling time: a change can be told from
+//! an unusual start); a changed world makes most samples wrong, which the median tells.
+//!
+//! How surprised the network usually is, is the median over the last [`USUAL_GOALS`] goals. A
+//! young network is surprised by much: it has not yet seen most of what a goal brings. So the measure is relative, and needs no settling time: a change can be told from
 //! the moment [`USUAL_MIN`] goals have been judged, and after a change the count starts
 //! again (and no other change is told for [`QUIET_AFTER_CHANGE`] goals). One surprising goal
 //! alone is taken for an outlier.
@@ -84,8 +85,8 @@ impl ChangeDetector {
     /// judged). Returns the goal from which samples are kept when this is a change, `None`
     /// otherwise.
     pub fn observe(&mut self, t: Thresholds, goal: u32, surprise: Surprise) -> Option<u32> {
-        let valid = |v: f64| v >= 0.0 && v.is_finite();
-        if !(surprise.mean > 0.0 && valid(surprise.mean) && valid(surprise.median)) {
+        let Surprise { mean, median } = surprise;
+        if !(mean > 0.0 && mean.is_finite() && median >= 0.0 && median.is_finite()) {
             self.surprised_in_a_row = 0;
             return None;
         }

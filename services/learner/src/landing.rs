@@ -11,6 +11,7 @@
 //! ([`LandLearner::reads_clean`]), and each tick is learned a second time in hindsight, as a
 //! tick of the landing whose τd it met in depth ([`LandLearnerConfig::relabel`]).
 
+use crate::change::Surprise;
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::features::landing_view;
 use gannet_neural::land::depth_signal_to_noise;
@@ -328,8 +329,7 @@ impl Retrainer for LandLearner {
         }
         Retrain {
             goal,
-            surprise: 0.0,
-            median_surprise: 0.0,
+            surprise: Surprise::default(),
             changed: false,
             frames: frames.len(),
             pairs: 0,

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::change::Surprise;
 use crate::landing::{LandLearner, LandLearnerConfig};
 use crate::reaching::{ReachLearner, ReachLearnerConfig};
 use crate::retrain::{Kept, Retrain, Retrainer};
@@ -257,8 +258,7 @@ impl Learner {
         let samples = self.state.kept.bins.len();
         let retrain = Retrain {
             goal: current.goal,
-            surprise: 0.0,
-            median_surprise: 0.0,
+            surprise: Surprise::default(),
             changed: false,
             frames: current.frames.len(),
             pairs: 0,
@@ -614,12 +614,12 @@ mod tests {
         let before = kept(&l);
         let u = usual(&l);
         let (_, r) = l.learn(20, &world(20, 0.8));
-        assert!(r.surprise > 30.0 * u && !r.changed, "{r:?}");
+        assert!(r.surprise.mean > 30.0 * u && !r.changed, "{r:?}");
         assert_eq!(kept(&l), before, "the surprising goal's samples wait");
         // The second surprises too (judged by a network that has not learnt from the first):
         // the world changed, the old samples go and both goals' samples are kept.
         let (_, r) = l.learn(21, &world(21, 0.8));
-        assert!(r.surprise > 30.0 * u && r.changed, "{r:?}");
+        assert!(r.surprise.mean > 30.0 * u && r.changed, "{r:?}");
         let goals: std::collections::BTreeSet<u32> =
             l.state.kept.bins.samples().map(|s| s.goal).collect();
         assert_eq!(goals, [20, 21].into());
@@ -630,7 +630,7 @@ mod tests {
         let before = kept(&l);
         let u = usual(&l);
         let (_, r) = l.learn(120, &world(120, -0.8));
-        assert!(r.surprise > 30.0 * u && !r.changed, "{r:?}");
+        assert!(r.surprise.mean > 30.0 * u && !r.changed, "{r:?}");
         assert_eq!(kept(&l), before);
         let (_, r) = l.learn(121, &world(121, 0.8));
         assert!(!r.changed, "{r:?}");

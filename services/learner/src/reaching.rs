@@ -131,14 +131,9 @@ impl ReachLearner {
         if fresh.is_empty() || !self.memory.last_fit.is_finite() {
             return Surprise::default();
         }
-        // The training cost per sample: half the squared error over the normalised outputs.
         let mut errors: Vec<f64> = fresh
             .iter()
-            .map(|(_, s)| {
-                let y = net.eval(&s.input);
-                let e = y.iter().zip(&s.output).zip(&net.output_scale);
-                0.5 * e.map(|((y, t), sc)| ((y - t) / sc).powi(2)).sum::<f64>()
-            })
+            .map(|(_, s)| net.sample_cost(&s.input, &s.output))
             .collect();
         let fit = self.memory.last_fit.max(1e-6);
         let mean = errors.iter().sum::<f64>() / errors.len() as f64;
@@ -271,8 +266,7 @@ impl Retrainer for ReachLearner {
         kept.last_cost = cost;
         Retrain {
             goal,
-            surprise: surprise.mean,
-            median_surprise: surprise.median,
+            surprise,
             changed: change.is_some(),
             frames: frames.len(),
             pairs,

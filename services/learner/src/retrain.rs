@@ -5,6 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::change::Surprise;
 use gannet_neural::{Bins, Mlp};
 use gannet_schema::{NetParams, Observation};
 
@@ -22,10 +23,8 @@ pub struct Kept {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Retrain {
     pub goal: u32,
-    /// The network's mean error on this goal's samples over its error on its training set.
-    pub surprise: f64,
-    /// The error of this goal's median sample over the error on the training set.
-    pub median_surprise: f64,
+    /// How much this goal's samples surprised the network (zero: not judged).
+    pub surprise: Surprise,
     /// This goal's samples showed that the world changed: earlier samples were forgotten.
     pub changed: bool,
     pub frames: usize,

@@ -258,6 +258,17 @@ impl Mlp {
         (cost, grad)
     }
 
+    /// One raw sample's part of the training cost: ½‖y − t‖² over the normalised outputs (the
+    /// cost of [`Mlp::cost_and_gradient`] is the mean of these).
+    ///
+    /// # Panics
+    /// When `input` holds fewer values than the network has inputs.
+    pub fn sample_cost(&self, input: &[f64], target: &[f64]) -> f64 {
+        let y = self.eval(input);
+        let e = y.iter().zip(target).zip(&self.output_scale);
+        0.5 * e.map(|((y, t), sc)| ((y - t) / sc).powi(2)).sum::<f64>()
+    }
+
     /// Evaluates the network on one raw input.
     ///
     /// # Panics
@@ -442,6 +453,40 @@ mod tests {
         assert_eq!(net.input_mean, vec![2.0, 20.0]);
         assert_eq!(net.input_scale, vec![1.0, 10.0]);
         assert_eq!(net.eval(&[100.0, -4.0]), vec![6.0]);
+    }
+
+    #[test]
+    fn the_training_cost_is_the_mean_of_the_sample_costs() {
+        for difference in [false, true] {
+            let mut net = Mlp::new(&[4, 6, 3], 5).unwrap();
+            if difference {
+                net.difference_inputs = vec![2, 3];
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(2);
+            let ins: Vec<Vec<f64>> = (0..7)
+                .map(|_| (0..4).map(|_| rng.random_range(-3.0..3.0)).collect())
+                .collect();
+            let outs: Vec<Vec<f64>> = (0..7)
+                .map(|_| (0..3).map(|_| rng.random_range(-1.0..5.0)).collect())
+                .collect();
+            net.fit_normalisation(&ins, &outs);
+            for p in net.params.iter_mut() {
+                *p += rng.random_range(-0.5..0.5);
+            }
+            let (batch, _) = net.cost_and_gradient(
+                &net.params,
+                &net.normalise_inputs(&ins),
+                &net.normalise_outputs(&outs),
+            );
+            let mean = ins
+                .iter()
+                .zip(&outs)
+                .map(|(i, o)| net.sample_cost(i, o))
+                .sum::<f64>()
+                / ins.len() as f64;
+            assert!(batch > 0.01, "a cost to compare: {batch}");
+            assert!((batch - mean).abs() < 1e-3 * batch, "{batch} vs {mean}");
+        }
     }
 
     #[test]
