@@ -47,6 +47,9 @@ pub struct LanderConfig {
     /// drove the arm away went on driving it away, up to a metre; stopping is safe without
     /// any model, and the network tries again from rest.
     pub brake_above: f64,
+    /// Brake too while the depth constraint r_z stands below −this (the arm closing on the
+    /// object much faster than the landing time asks; 0: not).
+    pub brake_ahead: f64,
     /// The finish's end point is extrapolated from the path of the last this many frames
     /// with a view when the goal has too few views for the fit in all three features (see
     /// [`Lander::path_end`]).
@@ -215,13 +218,17 @@ impl Lander {
     }
 
     /// Tracking the time-to-contact constraint: the network's acceleration toward closing
-    /// it by `gain` this tick; a brake while the arm moves away from the object; random
+    /// it by `gain` this tick; a brake while the arm moves away from the object, or closes on it
+    /// much faster than τd asks ([`LanderConfig::brake_ahead`]); random
     /// accelerations, damped toward rest, before a network or a fit exists.
     fn track(&mut self, o: &Observation, tau_d: f64, tick: f64) -> (Vec<f64>, Phase) {
         let land = &self.cfg.land;
         self.last_r = land.constraint(&self.frames, tau_d);
         match (self.last_r, &self.net) {
-            (Some(r), Some(_)) if r[2] > 1.0 + self.cfg.brake_above => {
+            (Some(r), Some(_))
+                if r[2] > 1.0 + self.cfg.brake_above
+                    || (self.cfg.brake_ahead > 0.0 && r[2] < -self.cfg.brake_ahead) =>
+            {
                 let v = self.hand_of(&o.velocities_rad_s);
                 (v.iter().map(|v| -v / tick).collect(), Phase::Track)
             }
@@ -266,6 +273,7 @@ pub(crate) fn test_config(finish_ticks: u32) -> LanderConfig {
         max_rad_s2: 3.0,
         gain: 1.0,
         brake_above: 0.6,
+        brake_ahead: 0.0,
         finish_ticks,
         end_frames: 10,
         end_memory: 5.0,
@@ -500,6 +508,38 @@ mod tests {
         for s in 0..4 {
             let (c, _) = l.on_observation(&obs(s, true, false, None)).unwrap();
             assert!(s < 2 || (c.values[0] + 2.5).abs() > 1e-6, "{:?}", c.values);
+        }
+    }
+
+    #[test]
+    fn an_arm_closing_much_too_fast_is_braked_when_told_to() {
+        let land = test_config(0).land;
+        let net = Mlp::new(&[land.inputs(), 4, land.outputs()], 3).unwrap();
+        // Closing at a steady speed that meets the disc at tick 4.2, where τd is at tick 10:
+        // at tick 3, r_z = 1 − (τd − t)/(n · time to contact) = 1 − 7/(2 · 1.2) ≈ −2.
+        let fly = |brake_ahead: f64| {
+            let mut l = lander(0);
+            l.cfg.brake_ahead = brake_ahead;
+            l.set_network(Some(net.clone()));
+            let mut last = None;
+            for s in 0..4 {
+                let mut o = obs(s, true, false, None);
+                let depth = 1.0 - 0.24 * f64::from(s);
+                o.xi.area_px = 1000.0 / (depth * depth);
+                last = l.on_observation(&o);
+            }
+            (l.last_r.unwrap(), last.unwrap())
+        };
+        let (r, (c, phase)) = fly(1.5);
+        assert!(r[2] < -1.5, "{r:?}");
+        assert_eq!(phase, Phase::Track);
+        // θ̇ = 0.1 rad/s stopped within a 40 ms tick.
+        assert!((c.values[0] + 2.5).abs() < 1e-9, "{:?}", c.values);
+        // Without the brake ahead (0), or with one beyond what r_z reads, the network flies.
+        for b in [0.0, -r[2] + 0.5] {
+            let (_, (c, phase)) = fly(b);
+            assert_eq!(phase, Phase::Track);
+            assert!((c.values[0] + 2.5).abs() > 1e-6, "{b}: {:?}", c.values);
         }
     }
 

@@ -317,6 +317,7 @@ impl Default for Land {
 pub struct LandController {
     pub gain: Fraction,
     pub brake: f64,
+    pub brake_ahead: NonNegative,
     pub finish_ticks: u32,
     pub end_memory: Positive,
     pub end_frames: usize,
@@ -329,6 +330,7 @@ impl Default for LandController {
         Self {
             gain: Fraction::new(1.0).unwrap_or_else(|_| unreachable!()),
             brake: 0.2,
+            brake_ahead: nn(1.5),
             finish_ticks: 5,
             end_memory: pos(5.0),
             end_frames: 10,
@@ -348,6 +350,9 @@ pub struct LandLearner {
     pub within_work: u64,
     pub line_curvature: Fraction,
     pub relabel: NonNegative,
+    pub bins_now: Count,
+    pub bins_after: Count,
+    pub bins_joint: Count,
 }
 
 impl Default for LandLearner {
@@ -360,6 +365,9 @@ impl Default for LandLearner {
             within_work: 10_000,
             line_curvature: Fraction::new(0.1).unwrap_or_else(|_| unreachable!()),
             relabel: nn(2.0),
+            bins_now: count(8),
+            bins_after: count(8),
+            bins_joint: count(8),
         }
     }
 }

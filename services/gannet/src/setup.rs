@@ -234,6 +234,7 @@ impl Setup {
             max_rad_s2: 3.0,
             gain: c.gain.get(),
             brake_above: c.brake,
+            brake_ahead: c.brake_ahead.get(),
             finish_ticks: c.finish_ticks,
             end_frames: c.end_frames,
             end_memory: c.end_memory.get(),
@@ -246,48 +247,31 @@ impl Setup {
         let land = self.land();
         // The constraint now (x, y in pixels of centroid over depth, z around 1 at rest and
         // 0 on the trajectory), and the context joints over their ranges.
+        let axis = |input, lo, hi, parts: u32| BinAxis {
+            input,
+            lo,
+            hi,
+            parts,
+            log: false,
+        };
+        let (now, after) = (t.bins_now.get(), t.bins_after.get());
         let mut bins = vec![
-            BinAxis {
-                input: 0,
-                lo: -64.0,
-                hi: 64.0,
-                parts: 8,
-                log: false,
-            },
-            BinAxis {
-                input: 1,
-                lo: -64.0,
-                hi: 64.0,
-                parts: 8,
-                log: false,
-            },
-            BinAxis {
-                input: 2,
-                lo: -1.0,
-                hi: 2.0,
-                parts: 8,
-                log: false,
-            },
+            axis(0, -64.0, 64.0, now),
+            axis(1, -64.0, 64.0, now),
+            axis(2, -1.0, 2.0, now),
+            // The constraint one tick later: which way the tick moved it.
+            axis(3, -64.0, 64.0, after),
+            axis(4, -64.0, 64.0, after),
+            axis(5, -1.0, 2.0, after),
         ];
-        // The constraint one tick later, coarser: which way the tick moved it.
-        for (input, lo, hi) in [(3, -64.0, 64.0), (4, -64.0, 64.0), (5, -1.0, 2.0)] {
-            bins.push(BinAxis {
-                input,
-                lo,
-                hi,
-                parts: 8,
-                log: false,
-            });
-        }
         for (k, &i) in self.model.context.iter().enumerate() {
             let j = &self.model.chain.joints[i];
-            bins.push(BinAxis {
-                input: 7 + k,
-                lo: j.lower.max(-std::f64::consts::PI),
-                hi: j.upper.min(std::f64::consts::PI),
-                parts: 8,
-                log: false,
-            });
+            bins.push(axis(
+                7 + k,
+                j.lower.max(-std::f64::consts::PI),
+                j.upper.min(std::f64::consts::PI),
+                t.bins_joint.get(),
+            ));
         }
         gannet_learner::LandLearnerConfig {
             land,
