@@ -234,6 +234,7 @@ pub struct ReachLearner {
     pub surprise_median: NonNegative,
     pub after_change_goals: u32,
     pub after_change_iters: Count,
+    pub fine_after_change_goals: u32,
 }
 
 impl Default for ReachLearner {
@@ -256,6 +257,7 @@ impl Default for ReachLearner {
             surprise_median: nn(60.0),
             after_change_goals: 0,
             after_change_iters: count(25),
+            fine_after_change_goals: 100,
         }
     }
 }

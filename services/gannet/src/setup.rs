@@ -200,6 +200,7 @@ impl Setup {
             train: reach_train_config(&self.run),
             after_change_goals: t.after_change_goals,
             after_change_iters: u64::from(t.after_change_iters.get()),
+            fine_after_change_goals: t.fine_after_change_goals,
             step_limit: StepLimit {
                 min_rad: t.step_min_rad.get(),
                 growth: t.step_growth.get(),

@@ -359,6 +359,7 @@ mod tests {
             },
             after_change_goals: 0,
             after_change_iters: 5,
+            fine_after_change_goals: 0,
             step_limit: StepLimit {
                 min_rad: 0.01,
                 growth: 1.5,

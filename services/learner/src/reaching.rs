@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::change::{ChangeDetector, Surprise, Thresholds};
-use crate::interpolation::{pairs, sample_of, usable};
+use crate::interpolation::{pairs, sample_of, usable, FINE};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
 use gannet_schema::{NetParams, Observation};
@@ -68,6 +68,11 @@ pub struct ReachLearnerConfig {
     /// depth does not change when the camera turns about its axis).
     pub after_change_goals: u32,
     pub after_change_iters: u64,
+    /// With [`BinKey::StartAndEnd`], for this many goals from each detected change the end
+    /// view is binned twice as finely (0: never): the bins, emptied of the world before,
+    /// refill faster, and the finer samples stay until newer ones or the oldest-first limit
+    /// take their bins.
+    pub fine_after_change_goals: u32,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
@@ -199,11 +204,23 @@ impl Retrainer for ReachLearner {
         let mut axes = self.cfg.bins.clone();
         if let BinKey::StartAndEnd { parts } = self.cfg.key {
             let cells = parts.pow(3);
+            let input = self.cfg.reach.context.len() + 3;
             axes.push(BinAxis {
-                input: self.cfg.reach.context.len() + 3,
+                input,
                 lo: 0.0,
                 hi: f64::from(cells),
                 parts: cells,
+                log: false,
+            });
+            // Which half of its end cell, along each component, a finely binned sample's
+            // end falls in (see [`sample_of`]). Last, so that the bins' order of samples is
+            // the same without it.
+            let fine = FINE.pow(3);
+            axes.push(BinAxis {
+                input: input + 1,
+                lo: 0.0,
+                hi: f64::from(fine),
+                parts: fine,
                 log: false,
             });
         }
@@ -224,11 +241,13 @@ impl Retrainer for ReachLearner {
     fn learn(&mut self, kept: &mut Kept, goal: u32, frames: &[Observation]) -> Retrain {
         let usable = usable(frames);
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x1ea7);
+        let c = &self.memory.change;
+        let fine = c.changes > 0 && goal < c.since_goal + self.cfg.fine_after_change_goals;
         let fresh: Vec<(Vec<f64>, Sample)> = pairs(usable.len(), self.cfg.pairs_per_goal, &mut rng)
             .iter()
             .map(|&(j, k)| {
                 let ends = self.end_bins.as_ref();
-                sample_of(&self.cfg.reach, ends, goal, usable[j], usable[k])
+                sample_of(&self.cfg.reach, ends, fine, goal, usable[j], usable[k])
             })
             .collect();
         let surprise = self.surprise(kept.net.as_ref(), &fresh);

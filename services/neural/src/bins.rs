@@ -18,7 +18,8 @@ pub struct BinAxis {
 }
 
 impl BinAxis {
-    fn index(&self, v: f64) -> u64 {
+    /// The part of the axis `v` falls in.
+    pub fn index(&self, v: f64) -> u64 {
         let (v, lo, hi) = if self.log {
             (v.max(1e-300).ln(), self.lo.ln(), self.hi.ln())
         } else {
