@@ -42,10 +42,23 @@ pub fn pairs(n: usize, per_goal: usize, rng: &mut ChaCha8Rng) -> Vec<(usize, usi
 /// component.
 pub const FINE: u32 = 8;
 
+/// The bin axis of a key's fine part (see [`sample_of`]), entry `input` of the key. It goes
+/// last among the axes, so that the bins' order of samples is the same without it.
+pub fn fine_axis(input: usize) -> BinAxis {
+    let parts = FINE.pow(3);
+    BinAxis {
+        input,
+        lo: 0.0,
+        hi: f64::from(parts),
+        parts,
+        log: false,
+    }
+}
+
 /// The sample of the pair (a, b) of goal `goal`, with its bin key: the start view and
-/// context, and with `end_bins` the cell of the end view too, then which half of that cell
-/// along each component it falls in when `fine` (0 when not: every sample of the cell
-/// shares one bin).
+/// context, and with `end_bins` the cell of the end view too, then which of that cell's
+/// [`FINE`]³ parts it falls in when `fine` (0 when not: every sample of the cell shares one
+/// bin).
 pub fn sample_of(
     reach: &Reach,
     end_bins: Option<&Bins>,
@@ -152,14 +165,8 @@ mod tests {
             parts: 64,
             log: false,
         });
+        bins.axes.push(fine_axis(reach.context.len() + 4));
         let fine = FINE.pow(3);
-        bins.axes.push(BinAxis {
-            input: reach.context.len() + 4,
-            lo: 0.0,
-            hi: f64::from(fine),
-            parts: fine,
-            log: false,
-        });
         let start = view(0.0, 0.0, 900.0);
         // Both ends in the cell x ∈ [0, 16) px, 9 px apart along x.
         let (near, far) = (view(1.0, 5.0, 1000.0), view(10.0, 5.0, 1000.0));

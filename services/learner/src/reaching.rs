@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::change::{ChangeDetector, Surprise, Thresholds};
-use crate::interpolation::{pairs, sample_of, usable, FINE};
+use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
 use gannet_schema::{NetParams, Observation};
@@ -69,7 +69,7 @@ pub struct ReachLearnerConfig {
     pub after_change_goals: u32,
     pub after_change_iters: u64,
     /// With [`BinKey::StartAndEnd`], for this many goals from each detected change the end
-    /// view is binned twice as finely (0: never): the bins, emptied of the world before,
+    /// view is binned [`crate::interpolation::FINE`] times finer (0: never): the bins, emptied of the world before,
     /// refill faster, and the finer samples stay until newer ones or the oldest-first limit
     /// take their bins.
     pub fine_after_change_goals: u32,
@@ -212,17 +212,8 @@ impl Retrainer for ReachLearner {
                 parts: cells,
                 log: false,
             });
-            // Which half of its end cell, along each component, a finely binned sample's
-            // end falls in (see [`sample_of`]). Last, so that the bins' order of samples is
-            // the same without it.
-            let fine = FINE.pow(3);
-            axes.push(BinAxis {
-                input: input + 1,
-                lo: 0.0,
-                hi: f64::from(fine),
-                parts: fine,
-                log: false,
-            });
+            // Which part of its end cell a finely binned sample's end falls in.
+            axes.push(fine_axis(input + 1));
         }
         Bins::with_capacity(axes, self.cfg.max_samples)
     }
@@ -242,6 +233,8 @@ impl Retrainer for ReachLearner {
         let usable = usable(frames);
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x1ea7);
         let c = &self.memory.change;
+        // As the detector stood before this goal: the two goals that tell a change are
+        // binned coarsely.
         let fine = c.changes > 0 && goal < c.since_goal + self.cfg.fine_after_change_goals;
         let fresh: Vec<(Vec<f64>, Sample)> = pairs(usable.len(), self.cfg.pairs_per_goal, &mut rng)
             .iter()
