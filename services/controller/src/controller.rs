@@ -5,6 +5,8 @@
 
 use std::collections::{BTreeMap, VecDeque};
 
+use crate::broyden::BroydenPolicy;
+use crate::ibvs::IbvsPolicy;
 use crate::lander::LanderConfig;
 use crate::landing::LandPolicy;
 use crate::oracle::OraclePolicy;
@@ -20,6 +22,10 @@ pub enum PolicyConfig {
     Reach(ReachPolicy),
     /// Setup I, the true kinematics and camera: the floor.
     Oracle(OraclePolicy),
+    /// Setup I, a peer: the image Jacobian estimated by Broyden's update.
+    Broyden(BroydenPolicy),
+    /// Setup I, a peer: image-based visual servoing with the calibrated model.
+    Ibvs(IbvsPolicy),
     /// Setup II: landing goals flown by a [`crate::Lander`] (learning within goals as each
     /// goal says).
     Land(LanderConfig),
@@ -37,6 +43,8 @@ impl PolicyConfig {
         match self {
             Self::Reach(p) => Box::new(p),
             Self::Oracle(p) => Box::new(p),
+            Self::Broyden(p) => Box::new(p),
+            Self::Ibvs(p) => Box::new(p),
             Self::Land(lander) => Box::new(LandPolicy::new(lander)),
         }
     }

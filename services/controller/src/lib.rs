@@ -14,14 +14,19 @@
 //! warned of and treated as gone until its liveliness changes.
 
 pub mod blind_finish;
+pub mod broyden;
 pub mod controller;
+pub mod ibvs;
 pub mod lander;
 pub mod landing;
 pub mod oracle;
 pub mod policy;
 pub mod reaching;
+pub mod servo;
 
+pub use broyden::BroydenPolicy;
 pub use controller::{Controller, ControllerConfig, PolicyConfig, Rejected};
+pub use ibvs::IbvsPolicy;
 pub use lander::{Lander, LanderConfig, Phase};
 pub use landing::LandPolicy;
 pub use oracle::OraclePolicy;

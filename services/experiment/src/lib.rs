@@ -12,8 +12,10 @@
 //! - [`report`]: headline figures, the summary table, and the run folder.
 //! - [`stall`]: who the loop waits on when it stops.
 //! - [`sweep`]: many seeds' figures, across seeds, and their curves in one plot.
+//! - [`compare`]: the controllers side by side, clean and under noise.
 //! - [`run`]: the service.
 
+pub mod compare;
 pub mod land_report;
 pub mod landing;
 pub mod reaching;

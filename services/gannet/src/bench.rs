@@ -230,13 +230,6 @@ fn quiet(mut c: Command) -> Command {
     c
 }
 
-fn controller_name(c: ControllerArg) -> &'static str {
-    match c {
-        ControllerArg::Learned => "learned",
-        ControllerArg::Oracle => "oracle",
-    }
-}
-
 /// The pace of a finished run from its report.
 fn pace(deployment: &str, run: &Path) -> Result<Pace> {
     let p = run.join("report.json");
@@ -362,12 +355,12 @@ fn payload_sizes(seed: u64) -> Result<[usize; 3]> {
 pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     let exe = std::env::current_exe().context("finding the gannet binary")?;
     let out = crate::play::named_folder(a.out.as_deref(), "bench", "bench-loop.json")?;
-    let ctl = controller_name(a.controller);
-    // The oracle's loop keeps every process (weights still flow) but does not train, so
-    // that what is left is the loop's own compute and its transport.
+    let ctl = a.controller.name();
+    // The other controllers' loops keep every process (weights still flow) but do not
+    // train, so that what is left is the loop's own compute and its transport.
     let levers: &[&str] = match a.controller {
-        ControllerArg::Oracle => &["--set", "learner.train_iters=0"],
         ControllerArg::Learned => &[],
+        _ => &["--set", "learner.train_iters=0"],
     };
     let gannet = |args: &[&str]| {
         let mut c = Command::new(&exe);
@@ -458,7 +451,7 @@ fn one_process(
     ])
     .arg(dir)
     .args(["--goals", &goals, "--seed", &seed])
-    .args(["--controller", controller_name(a.controller)])
+    .args(["--controller", a.controller.name()])
     .args(levers);
     if no_bus {
         c.arg("--no-bus");
@@ -502,7 +495,7 @@ fn two_namespaces(
     let ep = format!("tcp/{}:7447", hosts.addr_a);
     let mut each = vec!["--seed", seed.as_str()];
     each.extend(levers);
-    let ctl = controller_name(a.controller);
+    let ctl = a.controller.name();
     let _kids = Kids(two_host_loop(
         exe,
         &hosts,
@@ -531,11 +524,7 @@ fn five_process_launch(dir: &Path, controller: ControllerArg, levers: &[&str]) -
     f.common.extend(levers.iter().map(|s| s.to_string()));
     for p in &mut f.process {
         if p.args.first().map(String::as_str) == Some("controller") {
-            set_flag(
-                &mut p.args,
-                "--controller",
-                controller_name(controller).into(),
-            );
+            set_flag(&mut p.args, "--controller", controller.name().into());
         }
     }
     let path = dir.join("local.toml");

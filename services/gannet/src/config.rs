@@ -50,6 +50,25 @@ pub enum ControllerArg {
     /// True kinematics and camera on the measured observation: the floor perception allows
     /// (Setup I only).
     Oracle,
+    /// A peer: uncalibrated visual servoing, the image Jacobian estimated on line by
+    /// Broyden's update (Setup I only; settings in `reach.broyden`).
+    Broyden,
+    /// A peer: image-based visual servoing with the calibrated model (URDF, camera mount,
+    /// focal length, the disc's size), as ViSP's vpServo (Setup I only; settings in
+    /// `reach.ibvs`).
+    Ibvs,
+}
+
+impl ControllerArg {
+    /// Its name in the run file, on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Learned => "learned",
+            Self::Oracle => "oracle",
+            Self::Broyden => "broyden",
+            Self::Ibvs => "ibvs",
+        }
+    }
 }
 
 /// How the reaching network sees the object's area.
@@ -198,6 +217,48 @@ pub struct Reach {
     pub controller: ReachController,
     pub learner: ReachLearner,
     pub experiment: ReachExperiment,
+    pub broyden: ReachBroyden,
+    pub ibvs: ReachIbvs,
+}
+
+/// The Broyden peer's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReachBroyden {
+    pub gain: Positive,
+    pub damping: NonNegative,
+    pub max_step_rad: Positive,
+    pub explore_rad: Positive,
+}
+
+impl Default for ReachBroyden {
+    fn default() -> Self {
+        Self {
+            gain: pos(1.0),
+            damping: nn(0.0),
+            max_step_rad: pos(1.0),
+            explore_rad: pos(0.05),
+        }
+    }
+}
+
+/// The IBVS peer's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReachIbvs {
+    pub gain: Positive,
+    pub damping: NonNegative,
+    pub max_step_rad: Positive,
+}
+
+impl Default for ReachIbvs {
+    fn default() -> Self {
+        Self {
+            gain: pos(1.0),
+            damping: nn(0.0),
+            max_step_rad: pos(1.0),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -232,6 +293,7 @@ pub struct ReachLearner {
     pub train_samples: Capacity,
     pub surprise: NonNegative,
     pub surprise_median: NonNegative,
+    pub surprise_median_alone: NonNegative,
     pub after_change_goals: u32,
     pub after_change_iters: Count,
     pub fine_after_change_goals: u32,
@@ -255,6 +317,7 @@ impl Default for ReachLearner {
             train_samples: capacity(2500),
             surprise: nn(30.0),
             surprise_median: nn(60.0),
+            surprise_median_alone: nn(0.0),
             after_change_goals: 0,
             after_change_iters: count(25),
             fine_after_change_goals: 100,
@@ -474,8 +537,12 @@ impl RunFile {
         if deg.is_nan() || deg.abs() > 360.0 {
             bail!("reach.experiment.rotate_camera_deg {deg}: want an angle within ±360");
         }
-        if self.setup == SetupArg::Land && self.controller.policy == ControllerArg::Oracle {
-            bail!("controller.policy = oracle: Setup II (land) has no oracle controller");
+        let policy = self.controller.policy;
+        if self.setup == SetupArg::Land && policy != ControllerArg::Learned {
+            bail!(
+                "controller.policy = {}: Setup II (land) has only the learned controller",
+                policy.name()
+            );
         }
         Ok(())
     }
@@ -632,7 +699,7 @@ mod tests {
             )
             .unwrap_err()
         );
-        assert!(e.contains("no oracle"), "{e}");
+        assert!(e.contains("only the learned"), "{e}");
     }
 
     #[test]

@@ -12,6 +12,7 @@
 pub mod bench;
 pub mod bench_train;
 pub mod checked;
+pub mod compare;
 pub mod config;
 pub mod landing;
 pub mod launch;

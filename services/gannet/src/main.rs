@@ -23,6 +23,11 @@ enum Command {
     /// each seed's headline figures with their median, mean and worst across seeds
     /// (sweep.json), the table, and every seed's learning curve in one plot (sweep.svg).
     Sweep(gannet::sweep::SweepArgs),
+    /// Setup I's controllers side by side: the learned one, its peers (broyden: uncalibrated
+    /// visual servoing; ibvs: image-based visual servoing with the calibrated model) and the
+    /// oracle's floor, on the same seeds and scenes, clean and under camera noise; writes
+    /// compare.json, the table, and the error curves in one plot (compare.svg).
+    Compare(gannet::compare::CompareArgs),
     #[command(flatten)]
     Service(gannet::procs::ServiceCommand),
     /// Zenoh's router, for services on more than one host (upstream zenohd works too).
@@ -78,6 +83,7 @@ fn main() -> anyhow::Result<()> {
         Command::Service(s) => rt.block_on(gannet::procs::run_service(s)),
         Command::Launch(a) => gannet::launch::launch(a),
         Command::Sweep(a) => gannet::sweep::sweep(a),
+        Command::Compare(a) => gannet::compare::compare(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),

@@ -77,8 +77,8 @@ pub enum ServiceCommand {
     Controller {
         #[command(flatten)]
         args: ServiceArgs,
-        /// The learned network, or the oracle that knows the true kinematics and camera
-        /// (Setup I only).
+        /// The learned network, or (Setup I only) the oracle that knows the true kinematics
+        /// and camera, or a peer: broyden or ibvs (as `controller.policy` in the run file).
         #[arg(long, value_enum)]
         controller: Option<ControllerArg>,
     },
@@ -261,7 +261,7 @@ async fn experiment(
             reaching::finish(
                 out,
                 &setup,
-                "learned",
+                setup.run.controller.policy.name(),
                 played.records,
                 None,
                 wall_s,

@@ -41,7 +41,7 @@ async fn play_with(
     goals: u32,
     out: &Path,
 ) -> Result<Run<GoalRecord>> {
-    let label = label(which);
+    let label = which.name();
     let mut services = setup.services(which);
     if which == ControllerArg::Learned && !how.no_bus {
         services.state_dir = Some(out.join(format!("{label}-learner")));
@@ -49,13 +49,6 @@ async fn play_with(
     let e = &setup.run.reach.experiment;
     let task = setup.experiment(goals, e.rotate_camera_at, e.rotate_camera_deg);
     play(how, setup, services, task, label, recent()).await
-}
-
-fn label(which: ControllerArg) -> &'static str {
-    match which {
-        ControllerArg::Learned => "learned",
-        ControllerArg::Oracle => "oracle",
-    }
 }
 
 /// `gannet up` for Setup I.
@@ -72,7 +65,8 @@ pub async fn up(how: &How, setup: &Setup, out: &Path) -> Result<()> {
         })
     };
     let oracle = match which {
-        ControllerArg::Learned if e.oracle_goals > 0 && run.stalled.is_none() => {
+        ControllerArg::Oracle => floor(records),
+        _ if e.oracle_goals > 0 && run.stalled.is_none() => {
             let n = e.oracle_goals.min(e.rotate_camera_at.max(1));
             floor(
                 &play_with(how, setup, ControllerArg::Oracle, n, out)
@@ -80,14 +74,13 @@ pub async fn up(how: &How, setup: &Setup, out: &Path) -> Result<()> {
                     .records,
             )
         }
-        ControllerArg::Oracle => floor(records),
-        ControllerArg::Learned => None,
+        _ => None,
     };
     let refused = run.plant_refused;
     finish(
         out,
         setup,
-        label(which),
+        which.name(),
         run.records.clone(),
         oracle,
         run.wall_s,

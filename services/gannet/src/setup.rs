@@ -4,7 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use gannet_controller::{ControllerConfig, OraclePolicy, PolicyConfig, ReachPolicy};
+use gannet_controller::{
+    BroydenPolicy, ControllerConfig, IbvsPolicy, OraclePolicy, PolicyConfig, ReachPolicy,
+};
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{
     BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit, Thresholds,
@@ -138,6 +140,29 @@ impl Setup {
                 model: Box::new(self.model.clone()),
                 focal_px: self.profile.camera.focal_px,
             }),
+            ControllerArg::Broyden => {
+                let b = &self.run.reach.broyden;
+                PolicyConfig::Broyden(BroydenPolicy::new(
+                    self.reach.clone(),
+                    b.gain.get(),
+                    b.damping.get(),
+                    b.max_step_rad.get(),
+                    b.explore_rad.get(),
+                    f64::from(self.profile.camera.width_px),
+                ))
+            }
+            ControllerArg::Ibvs => {
+                let b = &self.run.reach.ibvs;
+                PolicyConfig::Ibvs(IbvsPolicy {
+                    reach: self.reach.clone(),
+                    model: Box::new(self.model.clone()),
+                    focal_px: self.profile.camera.focal_px,
+                    target_radius_m: self.spec.target_radius_m,
+                    gain: b.gain.get(),
+                    damping: b.damping.get(),
+                    max_step_rad: b.max_step_rad.get(),
+                })
+            }
         };
         ControllerConfig {
             policy,
@@ -196,6 +221,7 @@ impl Setup {
             surprise: Thresholds {
                 mean: t.surprise.get(),
                 median: t.surprise_median.get(),
+                median_alone: t.surprise_median_alone.get(),
             },
             train: reach_train_config(&self.run),
             after_change_goals: t.after_change_goals,

@@ -95,7 +95,7 @@ struct UpOnly {
 }
 
 /// The setup of the runs `up` describes; refuses what the sweep sets itself or cannot do.
-fn check_up_args(up: &[String]) -> Result<SetupArg> {
+pub fn check_up_args(up: &[String]) -> Result<SetupArg> {
     let parsed =
         UpOnly::try_parse_from(std::iter::once("gannet up".to_string()).chain(up.iter().cloned()))
             .map_err(|e| anyhow::anyhow!("the arguments after -- are `gannet up`'s: {e}"))?
@@ -128,15 +128,61 @@ fn check_up_args(up: &[String]) -> Result<SetupArg> {
     Ok(parsed.run_file()?.setup)
 }
 
-/// One seed's `gannet up`, to its end or its deadline; its output in `log`.
-fn run_seed(
+/// One `gannet up` of many: its seed, the arguments it adds, its run folder and log.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub seed: u64,
+    pub up: Vec<String>,
+    pub run: PathBuf,
+    pub log: PathBuf,
+}
+
+/// How the jobs of a sweep run: in lockstep or over Zenoh, how many at once, each within
+/// its deadline.
+#[derive(Debug, Clone, Copy)]
+pub struct Pool {
+    pub bus: bool,
+    pub workers: usize,
+    pub deadline: Duration,
+}
+
+/// Runs `jobs`, `pool.workers` at once, each to its end or its deadline; per job (in order),
+/// what `read` makes of its run folder, or why it failed. `done` is told each job's index,
+/// and whether it went well, as it ends.
+pub fn run_jobs<T: Send>(
     exe: &Path,
-    a: &SweepArgs,
-    seed: u64,
-    run: &Path,
-    log: &Path,
-    deadline: Duration,
-) -> Result<()> {
+    jobs: &[Job],
+    pool: Pool,
+    read: impl Fn(&Job) -> Result<T> + Sync,
+    done: impl Fn(usize, bool) + Sync,
+) -> Vec<Result<T, String>> {
+    let queue = Mutex::new((0..jobs.len()).collect::<VecDeque<usize>>());
+    let results = Mutex::new(BTreeMap::<usize, Result<T, String>>::new());
+    std::thread::scope(|s| {
+        for _ in 0..pool.workers.max(1) {
+            s.spawn(|| {
+                // The queue's lock is held only to take a job, not while it runs.
+                let next = || queue.lock().ok()?.pop_front();
+                while let Some(k) = next() {
+                    let j = &jobs[k];
+                    let played = run_seed(exe, j, pool, &j.up).and_then(|()| read(j));
+                    done(k, played.is_ok());
+                    if let Ok(mut r) = results.lock() {
+                        r.insert(k, played.map_err(|e| format!("{e:#}")));
+                    }
+                }
+            });
+        }
+    });
+    let mut results = results.into_inner().unwrap_or_default();
+    (0..jobs.len())
+        .map(|k| results.remove(&k).unwrap_or_else(|| Err("not run".into())))
+        .collect()
+}
+
+/// One seed's `gannet up`, to its end or its deadline; its output in the job's log.
+fn run_seed(exe: &Path, job: &Job, pool: Pool, up: &[String]) -> Result<()> {
+    let (seed, run, log, deadline) = (job.seed, &job.run, &job.log, pool.deadline);
     let f = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
     let mut c = Command::new(exe);
     c.arg("up")
@@ -145,10 +191,10 @@ fn run_seed(
         .arg(seed.to_string())
         .arg("--out")
         .arg(run);
-    if !a.bus {
+    if !pool.bus {
         c.arg("--no-bus");
     }
-    c.args(&a.up)
+    c.args(up)
         .stdin(Stdio::null())
         .stdout(Stdio::from(f.try_clone()?))
         .stderr(Stdio::from(f));
@@ -241,55 +287,53 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         pb
     };
     let t0 = Instant::now();
-    let queue = Mutex::new(all.iter().copied().collect::<VecDeque<u64>>());
-    let results = Mutex::new(BTreeMap::<u64, Result<Played, String>>::new());
-    std::thread::scope(|s| {
-        for _ in 0..jobs.max(1) {
-            s.spawn(|| {
-                // The queue's lock is held only to take a seed, not while it runs.
-                let next = || queue.lock().ok()?.pop_front();
-                while let Some(seed) = next() {
-                    let run = out.join(format!("seed-{seed}"));
-                    let log = out.join(format!("seed-{seed}.log"));
-                    let played = run_seed(&exe, &a, seed, &run, &log, deadline).and_then(|()| {
-                        let report = run.join("report.json");
-                        Ok(match setup {
-                            SetupArg::Reach => Played::Reach(read(&report)?),
-                            SetupArg::Land => Played::Land(read(&report)?),
-                        })
-                    });
-                    pb.set_message(match &played {
-                        Ok(_) => format!("seed {seed} done"),
-                        Err(_) => format!("seed {seed} failed"),
-                    });
-                    pb.inc(1);
-                    if let Ok(mut r) = results.lock() {
-                        r.insert(seed, played.map_err(|e| format!("{e:#}")));
-                    }
-                }
+    let jobs_list: Vec<Job> = all
+        .iter()
+        .map(|&seed| Job {
+            seed,
+            up: a.up.clone(),
+            run: out.join(format!("seed-{seed}")),
+            log: out.join(format!("seed-{seed}.log")),
+        })
+        .collect();
+    let pool = Pool {
+        bus: a.bus,
+        workers: jobs,
+        deadline,
+    };
+    let results = run_jobs(
+        &exe,
+        &jobs_list,
+        pool,
+        |j| {
+            let report = j.run.join("report.json");
+            Ok(match setup {
+                SetupArg::Reach => Played::Reach(read(&report)?),
+                SetupArg::Land => Played::Land(read(&report)?),
+            })
+        },
+        |k, ok| {
+            let seed = all[k];
+            pb.set_message(if ok {
+                format!("seed {seed} done")
+            } else {
+                format!("seed {seed} failed")
             });
-        }
-    });
+            pb.inc(1);
+        },
+    );
     pb.finish_and_clear();
     let wall_s = t0.elapsed().as_secs_f64();
-    let results = results
-        .into_inner()
-        .map_err(|_| anyhow::anyhow!("a seed's worker panicked"))?;
 
     let mut failed = Vec::new();
     let mut played = Vec::new();
-    for &seed in &all {
-        match results.get(&seed) {
-            Some(Ok(p)) => played.push((seed, p)),
-            Some(Err(why)) => failed.push(Failed {
-                seed,
+    for (job, result) in jobs_list.iter().zip(&results) {
+        match result {
+            Ok(p) => played.push((job.seed, p)),
+            Err(why) => failed.push(Failed {
+                seed: job.seed,
                 why: why.clone(),
-                log: out.join(format!("seed-{seed}.log")).display().to_string(),
-            }),
-            None => failed.push(Failed {
-                seed,
-                why: "not run".into(),
-                log: String::new(),
+                log: job.log.display().to_string(),
             }),
         }
     }

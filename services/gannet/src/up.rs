@@ -18,8 +18,9 @@ pub struct UpArgs {
     /// Goals to play (default: 1200 reaching, 200 landing).
     #[arg(long)]
     pub goals: Option<u32>,
-    /// Which controller drives the arm: the learned network, or the oracle that knows the
-    /// true kinematics and camera (Setup I only).
+    /// Which controller drives the arm: the learned network, or (Setup I only) the oracle
+    /// that knows the true kinematics and camera, or a peer: broyden (uncalibrated visual
+    /// servoing) or ibvs (image-based visual servoing with the calibrated model).
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
     /// Setup I: turn the camera by reach.experiment.rotate_camera_deg from this goal

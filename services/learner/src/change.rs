@@ -37,11 +37,15 @@ pub struct Surprise {
 }
 
 /// How many times its usual each measure of [`Surprise`] must be for a surprising goal; a
-/// threshold of 0 leaves its measure out, and both at 0 turn detection off.
+/// threshold of 0 leaves its measure out, and `mean` and `median` both at 0 turn detection
+/// off.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
     pub mean: f64,
     pub median: f64,
+    /// A goal whose median sample alone is this many times its usual surprises whatever its
+    /// mean (0: never).
+    pub median_alone: f64,
 }
 
 /// What the detector remembers.
@@ -97,7 +101,8 @@ impl ChangeDetector {
         let surprising = (t.mean > 0.0 || t.median > 0.0)
             && !quiet
             && self.usual().is_some_and(|u| {
-                above(surprise.mean, t.mean, u.mean) && above(surprise.median, t.median, u.median)
+                (above(surprise.mean, t.mean, u.mean) && above(surprise.median, t.median, u.median))
+                    || (t.median_alone > 0.0 && above(surprise.median, t.median_alone, u.median))
             });
         self.recent.push(surprise);
         if self.recent.len() > USUAL_GOALS {
@@ -127,6 +132,7 @@ mod tests {
     const T: Thresholds = Thresholds {
         mean: 50.0,
         median: 0.0,
+        median_alone: 0.0,
     };
 
     /// A surprise whose mean and median are the same.
@@ -189,7 +195,8 @@ mod tests {
                 off.observe(
                     Thresholds {
                         mean: 0.0,
-                        median: 0.0
+                        median: 0.0,
+                        median_alone: 0.0,
                     },
                     g,
                     s(1e9)
@@ -204,6 +211,7 @@ mod tests {
         let t = Thresholds {
             mean: 30.0,
             median: 60.0,
+            median_alone: 0.0,
         };
         let mut d = ChangeDetector::default();
         for g in 0..10 {
@@ -233,6 +241,33 @@ mod tests {
         let t = Thresholds { mean: 30.0, ..t };
         assert_eq!(d.observe(t, 10, only_median), None);
         assert_eq!(d.observe(t, 11, only_median), None);
+    }
+
+    #[test]
+    fn a_median_sample_far_above_its_usual_surprises_alone_when_told_to() {
+        let t = Thresholds {
+            mean: 30.0,
+            median: 60.0,
+            median_alone: 100.0,
+        };
+        // The mean under its threshold, the median sample 200 times its usual.
+        let changed = Surprise {
+            mean: 2.0,
+            median: 20.0,
+        };
+        let mut d = judged(10, 0.1);
+        assert_eq!(d.observe(t, 10, changed), None);
+        assert_eq!(d.observe(t, 11, changed), Some(10));
+        // Off (0), or under it: the mean must be surprising too.
+        for alone in [0.0, 300.0] {
+            let mut d = judged(10, 0.1);
+            let t = Thresholds {
+                median_alone: alone,
+                ..t
+            };
+            assert_eq!(d.observe(t, 10, changed), None);
+            assert_eq!(d.observe(t, 11, changed), None);
+        }
     }
 
     #[test]

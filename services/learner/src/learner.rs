@@ -352,6 +352,7 @@ mod tests {
             surprise: crate::change::Thresholds {
                 mean: 30.0,
                 median: 60.0,
+                median_alone: 0.0,
             },
             train: TrainConfig {
                 max_iters: 5,
