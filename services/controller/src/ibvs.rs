@@ -34,6 +34,20 @@ pub struct IbvsPolicy {
     pub damping: f64,
     /// The largest turn of a hand joint per step, radians.
     pub max_step_rad: f64,
+    /// Where the interaction matrix is taken.
+    pub interaction: Interaction,
+}
+
+/// Where IBVS takes its interaction matrix, as ViSP's `vpServo::setInteractionMatrixType`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Interaction {
+    /// At the current features and depth (ViSP's CURRENT).
+    #[default]
+    Current,
+    /// At the desired ones (DESIRED).
+    Desired,
+    /// The mean of the two (MEAN), better behaved on large moves.
+    Mean,
 }
 
 /// The interaction matrix of s = (x, y, log Z) for a point at normalised (x, y) and depth
@@ -107,8 +121,14 @@ impl IbvsPolicy {
     /// The step toward `desired` from `o`.
     pub fn step(&self, o: &Observation, desired: &Xi) -> DVector<f64> {
         let s = self.features(&o.xi);
-        let e = &s - self.features(desired);
-        let l = interaction(s[0], s[1], s[2].exp());
+        let want = self.features(desired);
+        let e = &s - &want;
+        let at = |s: &DVector<f64>| interaction(s[0], s[1], s[2].exp());
+        let l = match self.interaction {
+            Interaction::Current => at(&s),
+            Interaction::Desired => at(&want),
+            Interaction::Mean => (at(&s) + at(&want)) * 0.5,
+        };
         let js =
             DMatrix::from_iterator(3, 6, l.iter().copied()) * self.camera_jacobian(&o.joints_rad);
         let mut d = damped_step(&js, &e, self.damping) * -self.gain;
@@ -195,6 +215,7 @@ mod tests {
             gain: 1.0,
             damping: 0.0,
             max_step_rad: 1.0,
+            interaction: Interaction::Current,
         };
         (p, q)
     }
@@ -272,6 +293,20 @@ mod tests {
         for w in e.windows(2).skip(2) {
             let r = w[1] / w[0];
             assert!((r - 0.5).abs() < 0.05, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn every_interaction_matrix_converges_with_the_true_model() {
+        for interaction in [
+            Interaction::Current,
+            Interaction::Desired,
+            Interaction::Mean,
+        ] {
+            let (mut pol, _) = arm();
+            pol.interaction = interaction;
+            let e = servo(&pol, 0.0, 8);
+            assert!(e[8] < 1e-4 * e[0], "{interaction:?}: {e:?}");
         }
     }
 

@@ -26,7 +26,7 @@ pub mod servo;
 
 pub use broyden::BroydenPolicy;
 pub use controller::{Controller, ControllerConfig, PolicyConfig, Rejected};
-pub use ibvs::IbvsPolicy;
+pub use ibvs::{IbvsPolicy, Interaction};
 pub use lander::{Lander, LanderConfig, Phase};
 pub use landing::LandPolicy;
 pub use oracle::OraclePolicy;

@@ -234,9 +234,9 @@ pub struct ReachBroyden {
 impl Default for ReachBroyden {
     fn default() -> Self {
         Self {
-            gain: pos(1.0),
+            gain: pos(0.9),
             damping: nn(0.0),
-            max_step_rad: pos(1.0),
+            max_step_rad: pos(0.4),
             explore_rad: pos(0.05),
         }
     }
@@ -249,16 +249,28 @@ pub struct ReachIbvs {
     pub gain: Positive,
     pub damping: NonNegative,
     pub max_step_rad: Positive,
+    pub interaction: InteractionArg,
 }
 
 impl Default for ReachIbvs {
     fn default() -> Self {
         Self {
-            gain: pos(1.0),
+            gain: pos(0.8),
             damping: nn(0.0),
-            max_step_rad: pos(1.0),
+            max_step_rad: pos(0.35),
+            interaction: InteractionArg::Current,
         }
     }
+}
+
+/// Where the IBVS peer takes its interaction matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InteractionArg {
+    #[default]
+    Current,
+    Desired,
+    Mean,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -5,7 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use gannet_controller::{
-    BroydenPolicy, ControllerConfig, IbvsPolicy, OraclePolicy, PolicyConfig, ReachPolicy,
+    BroydenPolicy, ControllerConfig, IbvsPolicy, Interaction, OraclePolicy, PolicyConfig,
+    ReachPolicy,
 };
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{
@@ -16,7 +17,7 @@ use gannet_plant::Plant;
 use gannet_sim::profile::load_robot;
 use gannet_sim::{Profile, RobotModel, RobotSource, Simulator};
 
-pub use crate::config::{AreaArg, ControllerArg, OptimizerArg, RunFile, SetupArg};
+pub use crate::config::{AreaArg, ControllerArg, InteractionArg, OptimizerArg, RunFile, SetupArg};
 
 /// How the controller and learner of a run are configured.
 #[derive(Debug)]
@@ -161,6 +162,11 @@ impl Setup {
                     gain: b.gain.get(),
                     damping: b.damping.get(),
                     max_step_rad: b.max_step_rad.get(),
+                    interaction: match b.interaction {
+                        InteractionArg::Current => Interaction::Current,
+                        InteractionArg::Desired => Interaction::Desired,
+                        InteractionArg::Mean => Interaction::Mean,
+                    },
                 })
             }
         };

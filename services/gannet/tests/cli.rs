@@ -84,8 +84,15 @@ fn impossible_settings_are_refused_by_name() {
         let (ok, text) = gannet(&["up", "--setup", setup, "--set", set, "--goals", "1"]);
         assert!(!ok && text.contains(name), "{set}: {text}");
     }
-    let (ok, text) = gannet(&["up", "--setup", "land", "--controller", "oracle"]);
-    assert!(!ok && text.contains("no oracle"), "{text}");
+    for peer in ["oracle", "broyden", "ibvs"] {
+        let (ok, text) = gannet(&["up", "--setup", "land", "--controller", peer]);
+        assert!(
+            !ok && text.contains(peer) && text.contains("only the learned"),
+            "{text}"
+        );
+    }
+    let (ok, text) = gannet(&["up", "--set", "reach.ibvs.interaction=guess", "--goals", "1"]);
+    assert!(!ok && text.contains("interaction"), "{text}");
     let (ok, text) = gannet(&["up", "--noise-level", "3", "--goals", "1"]);
     assert!(!ok && text.contains("--noise-level"), "{text}");
     let (ok, text) = gannet(&["up", "--robot", "oscar7"]);

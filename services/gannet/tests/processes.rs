@@ -8,7 +8,7 @@ mod common;
 use std::process::Command;
 use std::time::Duration;
 
-use common::{reach_lockstep, records, root, spawn, wait, Kill};
+use common::{reach_lockstep, reach_lockstep_with, records, root, spawn, wait, Kill};
 use gannet::bench::client_args;
 
 #[test]
@@ -47,6 +47,87 @@ fn five_processes_and_a_router_play_the_same_run() {
     let over_processes = records(&out);
     let direct = reach_lockstep(5, 10);
     assert_eq!(over_processes, direct);
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// A peer of the learned controller keeps its estimate in the controller's process from goal
+/// to goal: over five processes, and over Zenoh in one, the records equal the lockstep run's.
+#[test]
+fn the_peers_play_the_same_run_over_processes_as_in_lockstep() {
+    use gannet::config::ControllerArg;
+    let goals = 8;
+    // Broyden's peer, five processes; every process reads the policy from the run's settings.
+    let port = gannet_bus::free_port().unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let out = std::env::temp_dir().join(format!("gannet-peers-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let [m, c, e, ep, ns] = client_args(&endpoint);
+    let client = [
+        m,
+        c,
+        e,
+        ep,
+        ns,
+        "--seed",
+        "4",
+        "--set",
+        "controller.policy=broyden",
+    ];
+    let mut kids = Kill(vec![spawn(&[
+        "router",
+        "-l",
+        &endpoint,
+        "--no-multicast-scouting",
+    ])]);
+    for svc in ["plant", "vision", "controller", "learner"] {
+        let mut a = vec![svc];
+        a.extend(client);
+        kids.0.push(spawn(&a));
+    }
+    let goals_arg = goals.to_string();
+    let mut a = vec![
+        "experiment",
+        "--goals",
+        &goals_arg,
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    a.extend(client);
+    let mut exp = spawn(&a);
+    let status = wait(&mut exp, Duration::from_secs(120), "the experiment");
+    assert!(status.success());
+    drop(kids);
+    let report = common::report(&out);
+    assert_eq!(report["controller"], "broyden");
+    let direct = reach_lockstep_with(4, goals, ControllerArg::Broyden);
+    assert_eq!(records(&out), direct);
+    // The lockstep run is the peer's own, not the learned controller's.
+    assert_ne!(direct, common::reach_lockstep(4, goals));
+    std::fs::remove_dir_all(&out).ok();
+
+    // The IBVS peer, `gannet up` over Zenoh in one process.
+    let out = std::env::temp_dir().join(format!("gannet-ibvs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let mut up = spawn(&[
+        "up",
+        "--quiet",
+        "--seed",
+        "4",
+        "--goals",
+        &goals_arg,
+        "--controller",
+        "ibvs",
+        "--set",
+        "reach.experiment.oracle_goals=0",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(wait(&mut up, Duration::from_secs(120), "gannet up").success());
+    assert_eq!(
+        records(&out),
+        reach_lockstep_with(4, goals, ControllerArg::Ibvs)
+    );
     std::fs::remove_dir_all(&out).ok();
 }
 

@@ -90,9 +90,18 @@ pub fn default_setup(setup: SetupArg, seed: u64) -> Setup {
 
 /// The records of `goals` Setup I goals in lockstep (camera turned from goal 800).
 pub fn reach_lockstep(seed: u64, goals: u32) -> Vec<gannet_experiment::GoalRecord> {
+    reach_lockstep_with(seed, goals, ControllerArg::Learned)
+}
+
+/// The same, with `which` controller.
+pub fn reach_lockstep_with(
+    seed: u64,
+    goals: u32,
+    which: ControllerArg,
+) -> Vec<gannet_experiment::GoalRecord> {
     let s = default_setup(SetupArg::Reach, seed);
     let task = s.experiment(goals, 800, 45.0);
-    lockstep::run(&s, s.services(ControllerArg::Learned), task, |_| {}).unwrap()
+    lockstep::run(&s, s.services(which), task, |_| {}).unwrap()
 }
 
 /// The records of `goals` Setup II goals in lockstep.
