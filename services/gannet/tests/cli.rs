@@ -91,7 +91,13 @@ fn impossible_settings_are_refused_by_name() {
             "{text}"
         );
     }
-    let (ok, text) = gannet(&["up", "--set", "reach.ibvs.interaction=guess", "--goals", "1"]);
+    let (ok, text) = gannet(&[
+        "up",
+        "--set",
+        "reach.ibvs.interaction=guess",
+        "--goals",
+        "1",
+    ]);
     assert!(!ok && text.contains("interaction"), "{text}");
     let (ok, text) = gannet(&["up", "--noise-level", "3", "--goals", "1"]);
     assert!(!ok && text.contains("--noise-level"), "{text}");
@@ -225,4 +231,66 @@ fn bench_train_prints_and_writes_its_figures() {
         assert!(r["cost_after"].as_f64() <= r["cost_before"].as_f64(), "{r}");
         assert!(r["evaluations"].as_u64().unwrap() > 0, "{r}");
     }
+}
+
+/// `gannet compare` plays each controller on the same seeds, clean and under noise: a column
+/// per controller and condition in compare.json, a run folder per run, the table and the plot.
+#[test]
+fn compare_sets_the_controllers_side_by_side() {
+    let d = tmp("compare");
+    let out = d.join("cmp");
+    let (ok, text) = gannet(&[
+        "compare",
+        "--quiet",
+        "--seeds",
+        "1-2",
+        "--controllers",
+        "broyden,oracle",
+        "--out",
+        out.to_str().unwrap(),
+        "--",
+        "--goals",
+        "4",
+    ]);
+    assert!(ok, "{text}");
+    assert!(
+        text.contains("broyden") && text.contains("oracle"),
+        "{text}"
+    );
+    assert!(text.contains("noise 1 px, 2% area"), "{text}");
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(r["controllers"], serde_json::json!(["broyden", "oracle"]));
+    let columns = r["columns"].as_array().unwrap();
+    assert_eq!(columns.len(), 4, "{r}");
+    for c in columns {
+        let lost = c["figures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|f| f["name"] == "goals lost")
+            .unwrap();
+        assert_eq!(lost["per_seed"].as_array().unwrap().len(), 2, "{c}");
+    }
+    // Each run is its controller's; the same seed plays other records under noise.
+    let report = |run: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(run).join("report.json")).unwrap())
+            .unwrap()
+    };
+    for run in ["broyden-clean-s1", "oracle-noise-s2"] {
+        let r = report(run);
+        assert_eq!(r["controller"], run.split('-').next().unwrap(), "{run}");
+        assert_eq!(r["goals"].as_array().unwrap().len(), 4, "{run}");
+    }
+    assert_ne!(
+        report("oracle-clean-s2")["goals"],
+        report("oracle-noise-s2")["goals"]
+    );
+    assert_eq!(
+        report("oracle-clean-s2")["goals"][0]["start_error_m"],
+        report("oracle-noise-s2")["goals"][0]["start_error_m"],
+        "the same scenes"
+    );
+    let svg = std::fs::read_to_string(out.join("compare.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("broyden"));
 }
