@@ -44,15 +44,16 @@ impl Broyden {
     }
 
     /// Broyden's update after the joints moved by `dq` and the features by `ds`: the least
-    /// change to J that explains the move, J += (ds − J dq) dqᵀ / (dqᵀ dq). A move too
-    /// small to tell anything, or not finite, leaves J as it is; returns whether J changed.
-    pub fn update(&mut self, ds: &DVector<f64>, dq: &DVector<f64>) -> bool {
+    /// change to J that explains the move, J += α (ds − J dq) dqᵀ / (dqᵀ dq), with α = `rate`
+    /// (1: explain the move fully). A move too small to tell anything, or not finite, leaves
+    /// J as it is; returns whether J changed.
+    pub fn update(&mut self, ds: &DVector<f64>, dq: &DVector<f64>, rate: f64) -> bool {
         let n2 = dq.norm_squared();
         if !(n2 > 1e-12 && n2.is_finite()) || ds.iter().any(|v| !v.is_finite()) {
             return false;
         }
         let miss = ds - &self.j * dq;
-        self.j += miss * dq.transpose() / n2;
+        self.j += miss * dq.transpose() * (rate / n2);
         true
     }
 }
@@ -72,6 +73,11 @@ pub struct BroydenPolicy {
     pub explore_rad: f64,
     /// The image's width, pixels (see [`features`]).
     pub width_px: f64,
+    /// α of the update after the first moves (see [`Broyden::update`]).
+    pub rate: f64,
+    /// Moves of less than this (the largest hand joint's turn, radians) teach nothing: near
+    /// the goal a move's view change is mostly the camera's noise.
+    pub learn_above_rad: f64,
     pub estimate: Broyden,
     /// Hand joints whose first move has been learnt from.
     pub explored: usize,
@@ -95,6 +101,8 @@ impl BroydenPolicy {
             max_step_rad,
             explore_rad,
             width_px,
+            rate: 1.0,
+            learn_above_rad: 0.0,
             estimate: Broyden::new(3, n),
             explored: 0,
             last: None,
@@ -110,10 +118,15 @@ impl BroydenPolicy {
         if !(last.followed_by(o) && last.whole && whole) {
             return;
         }
-        let learnt = self
-            .estimate
-            .update(&(s - &last.features), &(q - &last.hand));
-        if learnt && self.explored < self.reach.hand.len() {
+        let dq = q - &last.hand;
+        let exploring = self.explored < self.reach.hand.len();
+        if !exploring && dq.amax() < self.learn_above_rad {
+            return;
+        }
+        // The first moves start the estimate: each is taken whole.
+        let rate = if exploring { 1.0 } else { self.rate };
+        let learnt = self.estimate.update(&(s - &last.features), &dq, rate);
+        if learnt && exploring {
             self.explored += 1;
         }
     }
@@ -205,11 +218,11 @@ mod tests {
             dq[k] = 0.02;
             let s0 = world(&a, &q);
             q += &dq;
-            assert!(b.update(&(world(&a, &q) - s0), &dq));
+            assert!(b.update(&(world(&a, &q) - s0), &dq, 1.0));
         }
         assert!((&b.j - &a).amax() < 1e-9, "{}", b.j);
         // No move: nothing learnt.
-        assert!(!b.update(&DVector::zeros(3), &DVector::zeros(3)));
+        assert!(!b.update(&DVector::zeros(3), &DVector::zeros(3), 1.0));
     }
 
     #[test]
@@ -224,8 +237,13 @@ mod tests {
         };
         let dq = DVector::from_row_slice(&[0.01, 0.03, -0.02]);
         let ds = &turned * &dq;
-        b.update(&ds, &dq);
+        let mut half = b.clone();
+        b.update(&ds, &dq, 1.0);
         assert!((&b.j * &dq - &ds).amax() < 1e-9);
+        // At α = 0.5, half of the miss is explained.
+        let before = &half.j * &dq;
+        half.update(&ds, &dq, 0.5);
+        assert!((&half.j * &dq - (&before + &ds) * 0.5).amax() < 1e-9);
         // Directions orthogonal to the move keep what was known.
         let other = DVector::from_row_slice(&[3.0, -1.0, 0.0]);
         assert!((&b.j * &other - a() * &other).amax() < 1e-9);
@@ -330,6 +348,31 @@ mod tests {
         // The first step in the turned world misses; the updates bring the error down.
         assert!(err[0] > 1.0, "{err:?}");
         assert!(err[9] < 1e-3 * err[0], "{err:?}");
+    }
+
+    #[test]
+    fn moves_below_the_threshold_teach_nothing_once_explored() {
+        let mut p = BroydenPolicy {
+            learn_above_rad: 0.01,
+            ..policy()
+        };
+        let a = a();
+        let mut q = DVector::from_row_slice(&[0.1, -0.2, 0.3]);
+        let want = DVector::from_row_slice(&[0.0, 0.0, 60.0]);
+        // The exploring moves (0.02 rad) teach, whatever the threshold.
+        servo(&mut p, &a, &mut q, &want, 0..3, 5);
+        assert_eq!(p.explored, 3);
+        let known = p.estimate.j.clone();
+        // Near the goal, in a world turned a little: the small moves leave J alone.
+        let (c, s) = (0.1f64.cos(), 0.1f64.sin());
+        let turned = DMatrix::from_row_slice(3, 3, &[c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0]) * &a;
+        let desired = view(&want);
+        for step in 0..3 {
+            let d = p.step(&observe(3, step, &world(&turned, &q), &q), &desired);
+            assert!(d.amax() < 0.01, "{d}");
+            q += d;
+        }
+        assert_eq!(p.estimate.j, known);
     }
 
     #[test]

@@ -229,6 +229,8 @@ pub struct ReachBroyden {
     pub damping: NonNegative,
     pub max_step_rad: Positive,
     pub explore_rad: Positive,
+    pub rate: Fraction,
+    pub learn_above_rad: NonNegative,
 }
 
 impl Default for ReachBroyden {
@@ -238,6 +240,8 @@ impl Default for ReachBroyden {
             damping: nn(0.0),
             max_step_rad: pos(0.4),
             explore_rad: pos(0.05),
+            rate: Fraction::new(0.3).unwrap_or_else(|_| unreachable!()),
+            learn_above_rad: nn(0.01),
         }
     }
 }

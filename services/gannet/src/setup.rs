@@ -143,14 +143,18 @@ impl Setup {
             }),
             ControllerArg::Broyden => {
                 let b = &self.run.reach.broyden;
-                PolicyConfig::Broyden(BroydenPolicy::new(
-                    self.reach.clone(),
-                    b.gain.get(),
-                    b.damping.get(),
-                    b.max_step_rad.get(),
-                    b.explore_rad.get(),
-                    f64::from(self.profile.camera.width_px),
-                ))
+                PolicyConfig::Broyden(BroydenPolicy {
+                    rate: b.rate.get(),
+                    learn_above_rad: b.learn_above_rad.get(),
+                    ..BroydenPolicy::new(
+                        self.reach.clone(),
+                        b.gain.get(),
+                        b.damping.get(),
+                        b.max_step_rad.get(),
+                        b.explore_rad.get(),
+                        f64::from(self.profile.camera.width_px),
+                    )
+                })
             }
             ControllerArg::Ibvs => {
                 let b = &self.run.reach.ibvs;
