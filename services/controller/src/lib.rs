@@ -2,7 +2,8 @@
 //!
 //! The logic is pure: a [`Controller`] ([`controller`], the shell) takes goals, weights and
 //! observations and returns commands, made by one [`Policy`] per setup ([`policy`]): Setup
-//! I's [`reaching`] (before any weights exist, the paper's small random move) and [`oracle`],
+//! I's [`reaching`] (before any weights exist, the paper's small random move), [`oracle`], and
+//! the peers a user would pick instead, [`broyden`] and [`ibvs`] (stepping by [`servo`]),
 //! Setup II's [`landing`] over the [`Lander`] ([`lander`], and its [`blind_finish`]). It swaps in new weights between
 //! steps and refuses weights of the wrong shape or with non-finite values, keeping the old. In lockstep, goal k runs on the weights trained through goal
 //! k − 2, so the run is deterministic while training overlaps the next goal. It never trains
