@@ -153,10 +153,12 @@ pub fn load_robot(
 ) -> Result<(RobotModel, Profile), SimError> {
     let (text, urdf) = urdf_source.read()?;
     let urdf = urdf.as_path();
-    let parsed = urdf_rs::read_from_string(&text).map_err(|e| SimError::Urdf {
-        path: urdf.to_path_buf(),
-        detail: e.to_string(),
-    })?;
+    let parsed = crate::robot::not_xacro(&text)
+        .and_then(|()| urdf_rs::read_from_string(&text).map_err(|e| e.to_string()))
+        .map_err(|detail| SimError::Urdf {
+            path: urdf.to_path_buf(),
+            detail,
+        })?;
     let (prof, profile_path) = Profile::find(urdf_source, &parsed.name, profile, profile_dirs)?;
     let bad = |detail: String| SimError::Profile {
         path: profile_path.clone(),

@@ -63,6 +63,7 @@ impl Chain {
 
     /// Builds the chain from URDF text; the error says what is wrong.
     pub fn from_urdf_str(text: &str, tip_link: &str) -> Result<Self, String> {
+        not_xacro(text)?;
         let robot = urdf_rs::read_from_string(text).map_err(|e| e.to_string())?;
         if !robot.links.iter().any(|l| l.name == tip_link) {
             let names: Vec<_> = robot.links.iter().map(|l| l.name.as_str()).collect();
@@ -373,6 +374,19 @@ fn path_to(robot: &urdf_rs::Robot, tip_link: &str) -> Result<Vec<urdf_rs::Joint>
     Ok(path)
 }
 
+/// Refuses xacro (a macro file that expands to URDF), naming it, where the URDF reader
+/// would take its unexpanded macros for an arm without links.
+pub fn not_xacro(text: &str) -> Result<(), String> {
+    let tag = ["<xacro:", "${"].into_iter().find(|t| text.contains(t));
+    match tag {
+        Some(t) => Err(format!(
+            "this is a xacro file, not a URDF (it holds {t:?}): expand it first, e.g. \
+             `xacro robot.urdf.xacro > robot.urdf` (ROS's xacro package, or `pip install xacro`)"
+        )),
+        None => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -415,5 +429,20 @@ mod tests {
         );
         let e = Chain::from_urdf_str(&bad, "tool").unwrap_err();
         assert!(e.contains("j1") && e.contains("lower limit"), "{e}");
+    }
+
+    #[test]
+    fn a_xacro_file_is_named_and_the_fix_said() {
+        let xacro = r#"<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+          <xacro:include filename="$(find arm_description)/urdf/arm_macro.xacro"/>
+          <xacro:arm prefix=""/>
+        </robot>"#;
+        let e = Chain::from_urdf_str(xacro, "tool0").unwrap_err();
+        assert!(
+            e.contains("xacro file") && e.contains("xacro robot.urdf.xacro >"),
+            "{e}"
+        );
+        // A plain URDF is not taken for one.
+        assert!(not_xacro(TWO_LINK).is_ok());
     }
 }

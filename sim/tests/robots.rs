@@ -154,6 +154,20 @@ fn missing_and_malformed_inputs_name_the_file() {
         e.contains("bad.urdf") && e.contains("not a valid URDF"),
         "{e}"
     );
+    // A xacro file, given as the arm: named, with what to do.
+    std::fs::write(
+        dir.join("arm.urdf.xacro"),
+        "<robot name=\"arm\" xmlns:xacro=\"http://www.ros.org/wiki/xacro\">\
+         <xacro:include filename=\"$(find arm)/urdf/macro.xacro\"/><xacro:arm/></robot>",
+    )
+    .unwrap();
+    let e = load_robot(&dir.join("arm.urdf.xacro"), None, &dir)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("arm.urdf.xacro") && e.contains("xacro file") && e.contains("expand it"),
+        "{e}"
+    );
     let good = std::fs::read_to_string(root().join("deploy/robots/oscar6.urdf")).unwrap();
     // A robot of a name with no profile anywhere, built-in ones included.
     std::fs::write(
