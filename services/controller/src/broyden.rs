@@ -14,11 +14,9 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::policy::{reach_shape, Loaded, Policy, Shape};
-use crate::reaching::{reaching_on, step_command};
-use crate::servo::{cap, damped_step, hand_joints, Last};
+use crate::servo::{cap, damped_step, hand_joints, Last, Servo};
 use gannet_neural::Reach;
-use gannet_schema::{Goal, JointCommand, Observation, Xi};
+use gannet_schema::{Goal, Observation, Xi};
 
 /// The features of ξ this peer servoes on, for an image `width_px` wide: (x/r, y/r,
 /// width/r) with r = √(area/π).
@@ -156,31 +154,13 @@ impl BroydenPolicy {
     }
 }
 
-impl Policy for BroydenPolicy {
-    fn acts_on(&self, o: &Observation) -> bool {
-        o.settled
+impl Servo for BroydenPolicy {
+    fn reach(&self) -> &Reach {
+        &self.reach
     }
 
-    fn shape(&self) -> Shape {
-        reach_shape(&self.reach)
-    }
-
-    fn waits(&self) -> bool {
-        false
-    }
-
-    fn command(
-        &mut self,
-        goal: &Goal,
-        o: &Observation,
-        _weights: Option<&Loaded>,
-        _present: bool,
-    ) -> Option<JointCommand> {
-        if !reaching_on(goal, o) {
-            return None;
-        }
-        let d = self.step(o, &goal.desired);
-        Some(step_command(o, d.iter().copied().collect()))
+    fn hand_step(&mut self, goal: &Goal, o: &Observation) -> Option<Vec<f64>> {
+        Some(self.step(o, &goal.desired).iter().copied().collect())
     }
 }
 

@@ -11,11 +11,9 @@
 
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix3x6, Vector6};
 
-use crate::policy::{reach_shape, Loaded, Policy, Shape};
-use crate::reaching::{reaching_on, step_command};
-use crate::servo::{cap, damped_step};
+use crate::servo::{cap, damped_step, Servo};
 use gannet_neural::Reach;
-use gannet_schema::{Goal, JointCommand, Observation, Xi};
+use gannet_schema::{Goal, Observation, Xi};
 use gannet_sim::RobotModel;
 
 /// The step of the numeric derivative of the camera's pose, radians.
@@ -137,31 +135,14 @@ impl IbvsPolicy {
     }
 }
 
-impl Policy for IbvsPolicy {
-    fn acts_on(&self, o: &Observation) -> bool {
-        o.settled
+impl Servo for IbvsPolicy {
+    fn reach(&self) -> &Reach {
+        &self.reach
     }
 
-    fn shape(&self) -> Shape {
-        reach_shape(&self.reach)
-    }
-
-    fn waits(&self) -> bool {
-        false
-    }
-
-    fn command(
-        &mut self,
-        goal: &Goal,
-        o: &Observation,
-        _weights: Option<&Loaded>,
-        _present: bool,
-    ) -> Option<JointCommand> {
-        if !reaching_on(goal, o) || o.joints_rad.len() != self.model.chain.dof() {
-            return None;
-        }
-        let d = self.step(o, &goal.desired);
-        Some(step_command(o, d.iter().copied().collect()))
+    fn hand_step(&mut self, goal: &Goal, o: &Observation) -> Option<Vec<f64>> {
+        (o.joints_rad.len() == self.model.chain.dof())
+            .then(|| self.step(o, &goal.desired).iter().copied().collect())
     }
 }
 

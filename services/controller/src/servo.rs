@@ -1,10 +1,51 @@
-//! What the two visual-servoing peers of the learned controller share: the features they
-//! servo on, the damped least-squares step both take through their image Jacobian, and the
-//! bookkeeping of a step-mode goal (the frame last commanded from, the cap on a step).
+//! What the Setup I policies that need no weights share — the oracle and the two
+//! visual-servoing peers of the learned controller: one [`Policy`] for all of them over
+//! their [`Servo`] step, the damped least-squares step the peers take through their image
+//! Jacobian, and the bookkeeping of a step-mode goal (the frame last commanded from, the cap
+//! on a step).
 
 use nalgebra::{DMatrix, DVector};
 
-use gannet_schema::Observation;
+use crate::policy::{reach_shape, Loaded, Policy, Shape};
+use crate::reaching::{reaching_on, step_command};
+use gannet_neural::Reach;
+use gannet_schema::{Goal, JointCommand, Observation};
+
+/// A Setup I policy that needs no weights: on each settled frame of a reaching goal, a step
+/// of the hand joints.
+pub trait Servo: Send + std::fmt::Debug {
+    /// The reaching layout, for the shape of the weights it is sent (and ignores).
+    fn reach(&self) -> &Reach;
+    /// The hand joints' turn from `o` toward `goal`; `None` commands nothing.
+    fn hand_step(&mut self, goal: &Goal, o: &Observation) -> Option<Vec<f64>>;
+}
+
+impl<T: Servo> Policy for T {
+    fn acts_on(&self, o: &Observation) -> bool {
+        o.settled
+    }
+
+    fn shape(&self) -> Shape {
+        reach_shape(self.reach())
+    }
+
+    fn waits(&self) -> bool {
+        false
+    }
+
+    fn command(
+        &mut self,
+        goal: &Goal,
+        o: &Observation,
+        _weights: Option<&Loaded>,
+        _present: bool,
+    ) -> Option<JointCommand> {
+        if !reaching_on(goal, o) {
+            return None;
+        }
+        self.hand_step(goal, o).map(|d| step_command(o, d))
+    }
+}
 
 /// The damped least-squares solution of `j · d = e`: `Σ σᵢ/(σᵢ² + μ²) vᵢ uᵢᵀ e` over the
 /// singular values σᵢ of `j`, with μ = `damping` × the largest. At 0 it is the pseudo-inverse
