@@ -11,14 +11,15 @@ use std::time::Duration;
 use common::{reach_lockstep, reach_lockstep_with, records, root, spawn, wait, Kill};
 use gannet::bench::client_args;
 
-#[test]
-fn five_processes_and_a_router_play_the_same_run() {
+/// A router and the five services as processes on loopback, each given `run` (the run's
+/// settings); plays `goals` goals into a fresh folder named after `name` and returns it.
+fn five_processes(name: &str, run: &[&str], goals: u32) -> std::path::PathBuf {
     let port = gannet_bus::free_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
-    let out = std::env::temp_dir().join(format!("gannet-procs-{}", std::process::id()));
+    let out = std::env::temp_dir().join(format!("gannet-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let [m, c, e, ep, ns] = client_args(&endpoint);
-    let client = [m, c, e, ep, ns, "--seed", "5"];
+    let mut client: Vec<&str> = client_args(&endpoint).to_vec();
+    client.extend(run);
     let mut kids = Kill(vec![spawn(&[
         "router",
         "-l",
@@ -27,23 +28,29 @@ fn five_processes_and_a_router_play_the_same_run() {
     ])]);
     for svc in ["plant", "vision", "controller", "learner"] {
         let mut a = vec![svc];
-        a.extend(client);
+        a.extend(&client);
         kids.0.push(spawn(&a));
     }
+    let goals = goals.to_string();
     let mut a = vec![
         "experiment",
         "--goals",
-        "10",
+        &goals,
         "--quiet",
         "--out",
         out.to_str().unwrap(),
     ];
-    a.extend(client);
+    a.extend(&client);
     let mut exp = spawn(&a);
     let status = wait(&mut exp, Duration::from_secs(120), "the experiment");
     assert!(status.success());
     drop(kids);
+    out
+}
 
+#[test]
+fn five_processes_and_a_router_play_the_same_run() {
+    let out = five_processes("procs", &["--seed", "5"], 10);
     let over_processes = records(&out);
     let direct = reach_lockstep(5, 10);
     assert_eq!(over_processes, direct);
@@ -57,47 +64,11 @@ fn the_peers_play_the_same_run_over_processes_as_in_lockstep() {
     use gannet::config::ControllerArg;
     let goals = 8;
     // Broyden's peer, five processes; every process reads the policy from the run's settings.
-    let port = gannet_bus::free_port().unwrap();
-    let endpoint = format!("tcp/127.0.0.1:{port}");
-    let out = std::env::temp_dir().join(format!("gannet-peers-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    let [m, c, e, ep, ns] = client_args(&endpoint);
-    let client = [
-        m,
-        c,
-        e,
-        ep,
-        ns,
-        "--seed",
-        "4",
-        "--set",
-        "controller.policy=broyden",
-    ];
-    let mut kids = Kill(vec![spawn(&[
-        "router",
-        "-l",
-        &endpoint,
-        "--no-multicast-scouting",
-    ])]);
-    for svc in ["plant", "vision", "controller", "learner"] {
-        let mut a = vec![svc];
-        a.extend(client);
-        kids.0.push(spawn(&a));
-    }
-    let goals_arg = goals.to_string();
-    let mut a = vec![
-        "experiment",
-        "--goals",
-        &goals_arg,
-        "--quiet",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    a.extend(client);
-    let mut exp = spawn(&a);
-    let status = wait(&mut exp, Duration::from_secs(120), "the experiment");
-    assert!(status.success());
-    drop(kids);
+    let out = five_processes(
+        "peers",
+        &["--seed", "4", "--set", "controller.policy=broyden"],
+        goals,
+    );
     let report = common::report(&out);
     assert_eq!(report["controller"], "broyden");
     let direct = reach_lockstep_with(4, goals, ControllerArg::Broyden);
@@ -115,7 +86,7 @@ fn the_peers_play_the_same_run_over_processes_as_in_lockstep() {
         "--seed",
         "4",
         "--goals",
-        &goals_arg,
+        &goals.to_string(),
         "--controller",
         "ibvs",
         "--set",
