@@ -165,7 +165,7 @@ pub fn run_jobs<T: Send>(
                 let next = || queue.lock().ok()?.pop_front();
                 while let Some(k) = next() {
                     let j = &jobs[k];
-                    let played = run_seed(exe, j, pool, &j.up).and_then(|()| read(j));
+                    let played = run_seed(exe, j, pool).and_then(|()| read(j));
                     done(k, played.is_ok());
                     if let Ok(mut r) = results.lock() {
                         r.insert(k, played.map_err(|e| format!("{e:#}")));
@@ -180,8 +180,8 @@ pub fn run_jobs<T: Send>(
         .collect()
 }
 
-/// One seed's `gannet up`, to its end or its deadline; its output in the job's log.
-fn run_seed(exe: &Path, job: &Job, pool: Pool, up: &[String]) -> Result<()> {
+/// One job's `gannet up`, to its end or its deadline; its output in the job's log.
+fn run_seed(exe: &Path, job: &Job, pool: Pool) -> Result<()> {
     let (seed, run, log, deadline) = (job.seed, &job.run, &job.log, pool.deadline);
     let f = std::fs::File::create(log).with_context(|| format!("creating {}", log.display()))?;
     let mut c = Command::new(exe);
@@ -194,7 +194,7 @@ fn run_seed(exe: &Path, job: &Job, pool: Pool, up: &[String]) -> Result<()> {
     if !pool.bus {
         c.arg("--no-bus");
     }
-    c.args(up)
+    c.args(&job.up)
         .stdin(Stdio::null())
         .stdout(Stdio::from(f.try_clone()?))
         .stderr(Stdio::from(f));
