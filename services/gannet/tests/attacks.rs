@@ -66,10 +66,9 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
     let mut results = me.subscribe::<GoalResult>(&keys.result()).await.unwrap();
     let mut goals = me.subscribe::<Goal>(&keys.goal()).await.unwrap();
     let mut weights = me.subscribe::<Weights>(&keys.weights()).await.unwrap();
-    let mut obs = me
-        .subscribe::<Observation>(&keys.observation())
-        .await
-        .unwrap();
+    // Settled observations: the reaching controller acts on those alone, so a forged copy of
+    // an unsettled one would be ignored, not refused.
+    let mut obs = me.subscribe::<Observation>(&keys.settled()).await.unwrap();
     // Copies of real messages to forge from, once a few goals have been played.
     let (mut goal, mut w, mut o): (Option<Goal>, Option<Weights>, Option<Observation>) =
         (None, None, None);
@@ -83,7 +82,7 @@ async fn hostile_and_broken_messages_are_refused_and_change_no_record() {
             }
             g = goals.recv() => goal = g,
             x = weights.recv() => w = x,
-            x = obs.recv() => o = x,
+            x = obs.recv() => o = x.filter(|x| x.settled).or(o),
             _ = tokio::time::sleep_until(deadline) => panic!("the run never got to goal 6"),
         }
     }
