@@ -257,7 +257,8 @@ pub struct GroundTruth {
     /// The camera's optical centre, the point that must reach the grasp point.
     pub hand_in_world_m: [f64; 3],
     pub target: Disc,
-    /// Angle between the optical axis and straight down, radians.
+    /// Angle between the optical axis and straight down, radians: at this frame, or in step
+    /// mode's settled frame the largest over the frames of the move that ended here.
     pub camera_tilt_rad: f64,
 }
 

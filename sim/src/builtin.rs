@@ -30,6 +30,16 @@ pub const BUILTIN: &[Builtin] = &[
         urdf: None,
         profile: include_str!("../../deploy/robots/kuka_kr6.toml"),
     },
+    Builtin {
+        name: "kuka_lbr_iiwa_14_r820",
+        urdf: None,
+        profile: include_str!("../../deploy/robots/kuka_lbr_iiwa_14_r820.toml"),
+    },
+    Builtin {
+        name: "fanuc_lrmate200id",
+        urdf: None,
+        profile: include_str!("../../deploy/robots/fanuc_lrmate200id.toml"),
+    },
 ];
 
 /// The default arm.

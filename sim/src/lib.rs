@@ -29,4 +29,4 @@ pub use camera::{Camera, RenderNoise};
 pub use error::SimError;
 pub use profile::Profile;
 pub use robot::{Chain, RobotModel};
-pub use simulator::{Frame, SimState, Simulator};
+pub use simulator::{Frame, SimState, Simulator, WristDemand};

@@ -431,6 +431,33 @@ mod tests {
         assert!(e.contains("j1") && e.contains("lower limit"), "{e}");
     }
 
+    /// What published descriptions hold: effort 0 (unspecified), a continuous joint, a joint
+    /// named as a link, `package://` meshes, and tags for other tools.
+    #[test]
+    fn published_urdf_habits_are_read_as_meant() {
+        let text = r#"<robot name="pub">
+          <link name="base"><visual><geometry><mesh filename="package://pub/base.stl"/></geometry></visual></link>
+          <link name="l1"/><link name="l2"/><link name="tool"/>
+          <joint name="l1" type="continuous"><parent link="base"/><child link="l1"/>
+            <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/><limit effort="0" velocity="2"/></joint>
+          <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+            <axis xyz="0 1 0"/><limit lower="-3" upper="3" velocity="0" effort="0"/></joint>
+          <joint name="tool" type="fixed"><parent link="l2"/><child link="tool"/><origin xyz="1 0 0"/></joint>
+          <transmission name="t1"><type>transmission_interface/SimpleTransmission</type></transmission>
+          <gazebo reference="l1"><material>Gazebo/Orange</material></gazebo>
+        </robot>"#;
+        let c = Chain::from_urdf_str(text, "tool").unwrap();
+        let names: Vec<_> = c.joints.iter().map(|j| j.name.as_str()).collect();
+        assert_eq!(names, ["l1", "j2"]);
+        // Continuous: no position limits; velocity 0 (unspecified): no velocity limit.
+        assert!(c.joints[0].lower.is_infinite() && c.joints[0].upper.is_infinite());
+        assert_eq!(c.joints[0].velocity_limit, 2.0);
+        assert!(c.joints[1].velocity_limit.is_infinite());
+        // The fixed joint named "tool" is folded into the tip, as is the link it leads to.
+        let p = c.world_from_tip(&[0.0, 0.0]).translation.vector;
+        assert!((p - Vector3::new(1.0, 0.0, 0.5)).norm() < 1e-12, "{p}");
+    }
+
     #[test]
     fn a_xacro_file_is_named_and_the_fix_said() {
         let xacro = r#"<robot name="arm" xmlns:xacro="http://www.ros.org/wiki/xacro">

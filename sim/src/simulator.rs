@@ -30,6 +30,19 @@ pub struct Frame {
     pub tilt_rad: f64,
 }
 
+/// Above this share of its velocity limit asked of a wrist joint, a move of the hand is slowed
+/// so the wrist can follow; below it, the wrist's own limit leaves a tilt too small to see.
+pub const PACE_ABOVE: f64 = 1.001;
+
+/// The wrist speed the orientation lock asked for, in units of a wrist joint's velocity limit.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct WristDemand {
+    /// Asked for over allowed: above 1, the wrist could not follow at the hand's speed.
+    pub ratio: f64,
+    /// The joint (index in the chain) that asked the most.
+    pub joint: usize,
+}
+
 /// When a move counts as finished.
 #[derive(Debug, Clone, Copy)]
 pub struct Settle {
@@ -89,6 +102,9 @@ pub struct Simulator {
     pub gains: JointGains,
     pub period_s: f64,
     pub settle: Settle,
+    /// Step mode slows the hand where the wrist could not follow it (on unless a check turns
+    /// it off to see what the wrist would be asked for).
+    pub pace_wrist: bool,
     limits: Vec<Limits>,
     joints: Vec<JointState>,
     setpoint: Vec<f64>,
@@ -97,6 +113,9 @@ pub struct Simulator {
     lock: Vec<f64>,
     time_s: f64,
     scene: Option<Active>,
+    /// See [`Simulator::take_wrist_demand`], and the lock of the substep before.
+    peak_demand: WristDemand,
+    lock_before: Vec<f64>,
 }
 
 impl Simulator {
@@ -123,6 +142,7 @@ impl Simulator {
             gains: profile.gains,
             period_s: profile.camera.period_s,
             settle: Settle::default(),
+            pace_wrist: true,
             limits,
             joints: vec![JointState::default(); n],
             setpoint: vec![0.0; n],
@@ -130,6 +150,8 @@ impl Simulator {
             lock: vec![0.0; n],
             time_s: 0.0,
             scene: None,
+            peak_demand: WristDemand::default(),
+            lock_before: vec![0.0; n],
         }
     }
 
@@ -172,6 +194,7 @@ impl Simulator {
         self.setpoint = s.setpoint.clone();
         self.reference = s.reference.clone();
         self.lock = s.lock.clone();
+        self.lock_before = self.joints.iter().map(|j| j.q).collect();
         self.time_s = s.time_s;
         self.scene = s.scene.as_ref().map(|a| {
             let mut rng = ChaCha8Rng::from_seed(a.rng_seed);
@@ -210,6 +233,7 @@ impl Simulator {
         self.joints = q.iter().map(|&v| JointState::at(v)).collect();
         self.setpoint = q.clone();
         self.reference = q.iter().map(|&v| (v, 0.0)).collect();
+        self.lock_before = q.clone();
         self.lock = q;
         self.scene = Some(Active {
             target: scene.target,
@@ -277,11 +301,28 @@ impl Simulator {
     }
 
     fn substep(&mut self) {
+        let before: Vec<JointState> = self.model.hand.iter().map(|&h| self.joints[h]).collect();
         for &h in &self.model.hand {
             let (j, sp, lim) = (&mut self.joints[h], self.setpoint[h], &self.limits[h]);
             j.step(&self.gains, sp, lim);
         }
-        self.wrist_substep();
+        self.lock_to_hand();
+        let demand = self.wrist_demand();
+        if demand > PACE_ABOVE && self.pace_wrist {
+            // The wrist cannot turn as fast as this substep of the hand needs to keep the
+            // camera's axis down: the hand moves only as far as the wrist can follow, as an
+            // industrial controller paces a coordinated move by its slowest joint.
+            let k = 1.0 / demand;
+            for (&h, b) in self.model.hand.iter().zip(&before) {
+                let j = &mut self.joints[h];
+                let q = b.q + k * (j.q - b.q);
+                j.qd = (q - b.q) / SUBSTEP_S;
+                j.qdd = (j.qd - b.qd) / SUBSTEP_S;
+                j.q = q;
+            }
+            self.lock_to_hand();
+        }
+        self.wrist_follow();
     }
 
     /// One substep of stream mode: the reference of each hand joint advances with its
@@ -307,8 +348,14 @@ impl Simulator {
 
     /// The wrist follows the hand, and time advances.
     fn wrist_substep(&mut self) {
-        // Orientation lock, as an industrial controller's: the wrist joints follow the hand
-        // joints kinematically (within their velocity limits) so the optical axis stays down.
+        self.lock_to_hand();
+        self.wrist_demand();
+        self.wrist_follow();
+    }
+
+    /// Orientation lock, as an industrial controller's: the wrist joints' references follow
+    /// the hand joints kinematically so the optical axis stays down.
+    fn lock_to_hand(&mut self) {
         for &h in &self.model.hand {
             self.lock[h] = self.joints[h].q;
         }
@@ -317,6 +364,32 @@ impl Simulator {
                 break;
             }
         }
+    }
+
+    /// How many times its velocity limit the fastest wrist joint must turn this substep to
+    /// reach the lock. What is kept for [`Simulator::take_wrist_demand`] is how fast the lock
+    /// itself moves, which is what the wrist is asked for even when it lags behind.
+    fn wrist_demand(&mut self) -> f64 {
+        let mut most = 0.0f64;
+        for &w in &self.model.wrist {
+            let lim = &self.limits[w];
+            let target = self.lock[w].clamp(lim.lower, lim.upper);
+            let step = lim.velocity * SUBSTEP_S;
+            most = most.max((target - self.joints[w].q).abs() / step);
+            let asked = (target - self.lock_before[w]).abs() / step;
+            if asked > self.peak_demand.ratio {
+                self.peak_demand = WristDemand {
+                    ratio: asked,
+                    joint: w,
+                };
+            }
+            self.lock_before[w] = target;
+        }
+        most
+    }
+
+    /// The wrist joints move to the lock within their velocity limits, and time advances.
+    fn wrist_follow(&mut self) {
         for &w in &self.model.wrist {
             let lim = &self.limits[w];
             let j = &mut self.joints[w];
@@ -330,6 +403,12 @@ impl Simulator {
             self.setpoint[w] = q;
         }
         self.time_s += SUBSTEP_S;
+    }
+
+    /// The largest wrist speed the hand's moves asked for since the last call (above 1: step
+    /// mode slowed the hand so the wrist could follow; stream mode let the camera tilt).
+    pub fn take_wrist_demand(&mut self) -> WristDemand {
+        std::mem::take(&mut self.peak_demand)
     }
 
     fn settled(&self) -> bool {

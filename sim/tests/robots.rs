@@ -261,3 +261,68 @@ fn stream_mode_follows_acceleration_commands() {
         "the wrist lock holds in stream mode too: {worst}"
     );
 }
+
+#[test]
+fn the_kuka_iiwa_and_the_fanuc_load_as_published_and_move() {
+    for (file, hand, delta) in [
+        (
+            "kuka_lbr_iiwa_14_r820.urdf",
+            [0.1, 0.7, -1.2],
+            [-0.2, 0.15, 0.2],
+        ),
+        ("fanuc_lrmate200id.urdf", [0.1, 0.4, -0.4], [-0.2, 0.1, 0.1]),
+    ] {
+        let urdf = root().join("../shared/robots").join(file);
+        if !urdf.exists() {
+            eprintln!(
+                "skipped: {} not found (shared/ sits beside the checkout)",
+                urdf.display()
+            );
+            continue;
+        }
+        check(&urdf, hand, delta);
+    }
+}
+
+/// OSCAR-6 with its wrist pitch slowed to 0.5 rad/s, a sixth of the shipped arm's: the hand's
+/// moves ask the wrist for more than it can, and step mode slows them so the camera's axis
+/// stays down, where the unslowed move tilts it.
+#[test]
+fn a_wrist_too_slow_for_the_hand_is_kept_up_with() {
+    let dir = std::env::temp_dir().join(format!("gannet-sim-slow-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = std::fs::read_to_string(root().join("deploy/robots/oscar6.urdf")).unwrap();
+    let from = r#"lower="-0.5" upper="3.1" velocity="3.0""#;
+    assert!(good.contains(from));
+    let slow = good.replacen(from, r#"lower="-0.5" upper="3.1" velocity="0.5""#, 1);
+    std::fs::write(dir.join("arm.urdf"), slow).unwrap();
+    let (model, prof) =
+        load_robot(&dir.join("arm.urdf"), None, &root().join("deploy/robots")).unwrap();
+    let play = |pace: bool| {
+        let mut sim = Simulator::new(model.clone(), &prof);
+        sim.pace_wrist = pace;
+        let sc = scene(&sim, &[0.1, 0.6, 1.5], &prof.start.wrist_seed_rad);
+        sim.reset(&sc).unwrap();
+        let mut tilt = 0.0f64;
+        sim.execute_delta(&[0.1, 0.3, 0.3], |f| tilt = tilt.max(f.tilt_rad));
+        (tilt, sim.time_s(), sim.take_wrist_demand(), sim.joints())
+    };
+    let (paced, t_paced, _, q) = play(true);
+    let (unpaced, t_unpaced, asked_unpaced, _) = play(false);
+    let pitch = model.chain.index_of("wrist_pitch").unwrap();
+    // Asked for more than it allows.
+    assert_eq!(asked_unpaced.joint, pitch);
+    assert!(asked_unpaced.ratio > 2.0, "{asked_unpaced:?}");
+    assert!(unpaced > 0.05, "unslowed, the camera tilts: {unpaced} rad");
+    assert!(paced < 1e-3, "slowed, it stays down: {paced} rad");
+    assert!(t_paced > t_unpaced, "{t_paced} s against {t_unpaced} s");
+    // And the hand still gets where it was sent.
+    for (&h, (&a, &d)) in model
+        .hand
+        .iter()
+        .zip([0.1, 0.6, 1.5].iter().zip(&[0.1, 0.3, 0.3]))
+    {
+        assert!((q[h] - (a + d)).abs() < 1e-4, "joint {h}: {}", q[h]);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

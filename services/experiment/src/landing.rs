@@ -15,7 +15,7 @@ use crate::task::{Indexed, Part, Score};
 use crate::TaskError;
 use gannet_sim::{Profile, RobotModel};
 
-use crate::scene::random_start_pose;
+use crate::scene::{random_start_pose, Rejection, Rejections, TRIES};
 
 /// What a landing run asks of every goal.
 #[derive(Debug, Clone)]
@@ -88,9 +88,14 @@ impl LandMaker {
         let p = &self.profile;
         let (w, f) = (p.camera.width_px as f64, p.camera.focal_px);
         let s = &self.spec;
-        for _ in 0..10_000 {
-            let Some(q) = random_start_pose(&self.model, p, &mut self.rng) else {
-                continue;
+        let mut rejected = Rejections::default();
+        for _ in 0..TRIES {
+            let q = match random_start_pose(&self.model, p, &mut self.rng) {
+                Ok(q) => q,
+                Err(r) => {
+                    rejected.add(r);
+                    continue;
+                }
             };
             let cam = self.model.world_from_camera(&q, 0.0);
             let height = self.rng.random_range(s.height_m.0..=s.height_m.1);
@@ -103,6 +108,7 @@ impl LandMaker {
                 + cam.rotation * Vector3::new(u / f * height, v / f * height, height);
             let (ql, err) = self.model.inverse_kinematics(&q, &c);
             if err > 1e-5 || self.model.tilt(&ql) > 1e-6 {
+                rejected.add(Rejection::Unreachable);
                 continue;
             }
             let radius_m = self.rng.random_range(s.radius_m.0..=s.radius_m.1);
@@ -130,10 +136,11 @@ impl LandMaker {
         }
         Err(TaskError::NoScene {
             index,
-            why: "no landing goal found in 10000 tries (a start pose with the camera down, a \
-                  disc in view below it whose centre the camera reaches); check [start] of \
-                  the robot profile"
-                .into(),
+            why: format!(
+                "landing: {} (a start pose with the camera down, and a disc in view below \
+                 it whose centre the camera reaches)",
+                rejected.explain(TRIES, p)
+            ),
         })
     }
 }

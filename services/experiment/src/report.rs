@@ -39,6 +39,10 @@ pub struct Figures {
     pub median_steps_to_5mm_11_50: Option<f64>,
     /// Mean error after step 2 over goals 851–900 (after the camera turned at 800).
     pub mean_error_step2_851_900_m: Option<f64>,
+    /// The largest angle between the optical axis and straight down in any frame of the
+    /// run's moves, degrees, and the goal (1-based) it was seen in.
+    #[serde(default)]
+    pub max_camera_tilt: Option<(f64, u32)>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -107,6 +111,10 @@ pub fn figures(goals: &[GoalRecord], max_steps: u32) -> Figures {
             .and_then(|r| median(r.iter().map(|g| steps_to(g, 0.005, max_steps)).collect())),
         mean_error_step2_851_900_m: full(851, 900)
             .and_then(|r| mean(r.iter().map(|g| g.error_after(2)))),
+        max_camera_tilt: goals
+            .iter()
+            .map(|g| (g.max_tilt_deg, g.index + 1))
+            .max_by(|a, b| a.0.total_cmp(&b.0)),
     }
 }
 
@@ -167,6 +175,11 @@ pub fn summary_table(r: &Report, block: usize) -> String {
             mm(e[1]),
             mm(e[2]),
             f.goals
+        ));
+    }
+    if let Some((tilt, goal)) = r.figures.max_camera_tilt {
+        s.push_str(&format!(
+            "camera tilt during moves: up to {tilt:.3}° (goal {goal})\n"
         ));
     }
     if r.goals.iter().any(|g| g.camera_rotation_deg != 0.0) {
@@ -281,6 +294,7 @@ mod tests {
             start_error_m: 0.1,
             camera_rotation_deg: 0.0,
             frames: 1,
+            max_tilt_deg: 0.0,
         }
     }
 

@@ -23,6 +23,10 @@ pub struct GoalRecord {
     /// Camera frames of the goal, the settled ones and those grabbed during its moves.
     #[serde(default)]
     pub frames: u32,
+    /// The largest angle between the optical axis and straight down in the goal's frames,
+    /// degrees.
+    #[serde(default)]
+    pub max_tilt_deg: f64,
 }
 
 impl GoalRecord {
@@ -50,6 +54,7 @@ pub struct Scoring {
     next_step: u32,
     errors: Vec<f64>,
     start_error: f64,
+    max_tilt_rad: f64,
 }
 
 impl Scoring {
@@ -67,6 +72,7 @@ impl Scoring {
             next_step: 0,
             errors: Vec::new(),
             start_error: f64::NAN,
+            max_tilt_rad: 0.0,
         }
     }
 }
@@ -95,6 +101,7 @@ impl Scoring {
         ) {
             let hand = Point3::from(t.hand_in_world_m);
             let e = (hand - self.grasp).norm();
+            self.max_tilt_rad = self.max_tilt_rad.max(t.camera_tilt_rad);
             if self.next_step == 0 {
                 self.start_error = e;
             } else {
@@ -114,6 +121,7 @@ impl Scoring {
                     start_error_m: self.start_error,
                     camera_rotation_deg: rot.to_degrees(),
                     frames: o.frame + 1,
+                    max_tilt_deg: self.max_tilt_rad.to_degrees(),
                 });
             }
             self.next_step += 1;

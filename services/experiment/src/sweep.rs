@@ -503,6 +503,7 @@ mod tests {
                 start_error_m: 0.1,
                 camera_rotation_deg: 0.0,
                 frames: 1,
+                max_tilt_deg: 0.0,
             })
             .collect();
         let r = Report {

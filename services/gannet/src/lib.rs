@@ -22,6 +22,7 @@ pub mod noise_unit;
 pub mod play;
 pub mod procs;
 pub mod reaching;
+pub mod robot_check;
 pub mod setup;
 pub mod sweep;
 pub mod tools;

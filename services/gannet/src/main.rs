@@ -28,6 +28,10 @@ enum Command {
     /// oracle's floor, on the same seeds and scenes, clean and under camera noise; writes
     /// compare.json, the table, and the error curves in one plot (compare.svg).
     Compare(gannet::compare::CompareArgs),
+    /// Check an arm and its profile before a run: the chain and the joints' roles and limits,
+    /// how many start poses the profile's box gives (the rest counted by cause), and whether
+    /// the wrist can hold the camera's axis down at the hand's speed; says what to change.
+    Check(gannet::robot_check::CheckArgs),
     #[command(flatten)]
     Service(gannet::procs::ServiceCommand),
     /// Zenoh's router, for services on more than one host (upstream zenohd works too).
@@ -84,6 +88,7 @@ fn main() -> anyhow::Result<()> {
         Command::Launch(a) => gannet::launch::launch(a),
         Command::Sweep(a) => gannet::sweep::sweep(a),
         Command::Compare(a) => gannet::compare::compare(a),
+        Command::Check(a) => gannet::robot_check::check(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),

@@ -98,6 +98,9 @@ impl UpArgs {
 pub async fn up(a: UpArgs) -> Result<()> {
     let run = a.run_file()?;
     let setup = Setup::load(&run)?;
+    if let (_, Some(line)) = crate::robot_check::quick(&setup) {
+        tracing::warn!("{line}");
+    }
     let out = a.out.clone().unwrap_or_else(default_run_folder);
     prepare_run_folder(&out)?;
     match run.setup {

@@ -263,8 +263,13 @@ impl Plant {
             CommandKind::DeltaPosition => {
                 let mut frames = Vec::new();
                 self.sim.execute_delta(&c.values, |f| frames.push(f));
-                for f in frames {
+                // The settled frame's truth tells the largest tilt the move's frames saw.
+                let tilt = frames.iter().map(|f| f.tilt_rad).fold(0.0, f64::max);
+                for mut f in frames {
                     let settled = f.settled;
+                    if settled {
+                        f.tilt_rad = tilt;
+                    }
                     self.publish(f, settled, &mut out);
                 }
             }
