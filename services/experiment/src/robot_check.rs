@@ -112,6 +112,34 @@ impl RobotCheck {
         out
     }
 
+    /// The findings in a few words each, for one line of warning; `None` when nothing is off.
+    pub fn brief(&self) -> Option<String> {
+        let mut out = Vec::new();
+        if self.accepted == 0 {
+            out.push("no goal can start".to_string());
+        } else if self.acceptance() < LOW_ACCEPTANCE {
+            out.push(format!(
+                "only {:.1} % of start poses accepted (most turned down: {})",
+                100.0 * self.acceptance(),
+                self.rejected.most().map_or("?", |r| r.name())
+            ));
+        }
+        if let (Some(m), Some(j)) = (self.wrist_margin(), &self.wrist_joint) {
+            if self.wrist_demand > gannet_sim::simulator::PACE_ABOVE {
+                out.push(format!(
+                    "wrist margin {m:.2} ({j}): moves slowed to keep the camera down"
+                ));
+            }
+        }
+        if self.max_tilt_deg > MAX_TILT_DEG {
+            out.push(format!(
+                "the camera tilts up to {:.2}° during moves",
+                self.max_tilt_deg
+            ));
+        }
+        (!out.is_empty()).then(|| out.join("; "))
+    }
+
     /// The report as a short table.
     pub fn table(&self) -> String {
         let mut s = String::new();

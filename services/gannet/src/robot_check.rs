@@ -52,12 +52,8 @@ pub fn check(a: CheckArgs) -> Result<()> {
 /// The check `gannet up` runs at start: small, and one line of warning when something is off.
 pub fn quick(setup: &Setup) -> (RobotCheck, Option<String>) {
     let c = check_robot(&setup.model, &setup.profile, &setup.spec, (200, 6), SEED);
-    let findings = c.findings(&setup.profile);
-    let line = (!findings.is_empty()).then(|| {
-        format!(
-            "robot check: {} (`gannet check` for the whole report)",
-            findings.join("; ")
-        )
-    });
+    let line = c
+        .brief()
+        .map(|b| format!("robot check: {b} (`gannet check` for the whole report)"));
     (c, line)
 }

@@ -156,6 +156,21 @@ fn a_wrist_too_slow_for_the_hand_is_reported_with_its_margin() {
         .and_then(|t| t.parse().ok())
         .unwrap_or_else(|| panic!("an unslowed tilt in {finding}"));
     assert!(unslowed > 1.0, "{finding}");
+    // gannet up says so in one line at start.
+    let out = Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(["up", "--quiet", "--no-bus", "--goals", "1", "--robot"])
+        .arg(&urdf)
+        .arg("--out")
+        .arg(dir.join("run"))
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let up = String::from_utf8_lossy(&out.stderr);
+    let warned: Vec<_> = up.lines().filter(|l| l.contains("robot check:")).collect();
+    assert!(
+        out.status.success() && warned.len() == 1 && warned[0].contains("wrist margin 0."),
+        "{up}"
+    );
     let tilt: f64 = text
         .split("camera tilt up to ")
         .nth(1)
