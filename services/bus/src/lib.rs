@@ -15,6 +15,7 @@
 //! sees, and counts what it could not recover ([`Bus::cached_publisher`],
 //! [`Bus::subscribe_recovering`]).
 
+pub mod exposure;
 pub mod throttle;
 
 use std::marker::PhantomData;
@@ -704,7 +705,13 @@ mod tests {
     #[test]
     fn the_shipped_zenoh_configs_load() {
         let deploy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy");
-        for f in ["zenohd.json5", "client.json5"] {
+        for f in [
+            "zenohd.json5",
+            "client.json5",
+            "remote-learner/host-a-router.json5",
+            "remote-learner/host-a-client.json5",
+            "remote-learner/host-b-client.json5",
+        ] {
             let o = ZenohOptions {
                 config: Some(deploy.join(f)),
                 ..ZenohOptions::default()

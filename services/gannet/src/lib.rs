@@ -11,6 +11,7 @@
 
 pub mod bench;
 pub mod bench_train;
+pub mod certs;
 pub mod checked;
 pub mod compare;
 pub mod config;
@@ -23,6 +24,7 @@ pub mod play;
 pub mod procs;
 pub mod reaching;
 pub mod robot_check;
+pub mod secure;
 pub mod setup;
 pub mod sweep;
 pub mod tools;

@@ -32,9 +32,14 @@ enum Command {
     /// how many start poses the profile's box gives (the rest counted by cause), and whether
     /// the wrist can hold the camera's axis down at the hand's speed; says what to change.
     Check(gannet::robot_check::CheckArgs),
+    /// Make a development certificate authority and a certificate per identity (router,
+    /// plant, vision, controller, learner, experiment, monitor) for mutual TLS: deploy/secure/.
+    Certs(gannet::certs::CertsArgs),
     #[command(flatten)]
     Service(gannet::procs::ServiceCommand),
-    /// Zenoh's router, for services on more than one host (upstream zenohd works too).
+    /// Zenoh's router, for services in more than one process or on more than one host
+    /// (upstream zenohd works too). It listens on tcp/127.0.0.1:7447, this machine only,
+    /// unless told otherwise (-l, --zenoh-config), and says at start who can reach it.
     Router(gannet::procs::ZenohArgs),
     /// Start the processes of a launch file (deploy/local.toml), restart any that dies, stop
     /// them all when the experiment finishes or on Ctrl-C.
@@ -89,6 +94,7 @@ fn main() -> anyhow::Result<()> {
         Command::Sweep(a) => gannet::sweep::sweep(a),
         Command::Compare(a) => gannet::compare::compare(a),
         Command::Check(a) => gannet::robot_check::check(a),
+        Command::Certs(a) => gannet::certs::certs(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),

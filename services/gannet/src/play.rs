@@ -123,6 +123,17 @@ pub async fn over_zenoh<T: Task>(
     };
     let mut router_opts = ZenohOptions::loopback_router(port);
     router_opts.listen.extend(listen.iter().cloned());
+    if listen.iter().any(|l| {
+        matches!(
+            gannet_bus::exposure::exposure(l),
+            gannet_bus::exposure::Exposure::Open { .. }
+        )
+    }) {
+        tracing::warn!(
+            "the run's router listens on {}",
+            gannet_bus::exposure::notice(listen)
+        );
+    }
     let router = zenoh::open(router_opts.to_config()?)
         .await
         .map_err(|e| anyhow!("opening the router on 127.0.0.1:{port}: {e}"))?;

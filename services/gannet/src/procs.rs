@@ -280,19 +280,24 @@ async fn experiment(
 }
 
 /// `gannet router`: a Zenoh session in router mode, listening where asked, until Ctrl-C.
+/// Where `gannet router` listens when told nothing: this machine only.
+pub const DEFAULT_ROUTER_LISTEN: &str = "tcp/127.0.0.1:7447";
+
 pub async fn run_router(z: ZenohArgs) -> Result<()> {
     let mut opts = z.options();
     opts.mode = Some("router".into());
     if opts.listen.is_empty() && opts.config.is_none() {
-        opts.listen = vec!["tcp/0.0.0.0:7447".into()];
+        opts.listen = vec![DEFAULT_ROUTER_LISTEN.into()];
     }
-    let session = zenoh::open(opts.to_config()?)
+    let config = opts.to_config()?;
+    let listen = gannet_bus::exposure::listen_endpoints(&config);
+    let session = zenoh::open(config)
         .await
         .map_err(|e| anyhow!("opening the router: {e}"))?;
     eprintln!(
-        "gannet router {} listening on {:?}",
+        "gannet router {} listening on {listen:?}: {}",
         session.zid(),
-        opts.listen
+        gannet_bus::exposure::notice(&listen)
     );
     let mut stop = ctrl_c();
     stop.wait().await;
