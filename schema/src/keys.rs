@@ -36,7 +36,8 @@ pub const STATE: Topic = Topic {
     publisher: "plant",
     name: "state",
     ty: "JointState",
-    readers: &["monitor"],
+    // The experiment watches it for a stalled loop.
+    readers: &["experiment", "monitor"],
 };
 pub const FRAME: Topic = Topic {
     publisher: "plant",
@@ -69,7 +70,8 @@ pub const COMMAND: Topic = Topic {
     publisher: "controller",
     name: "command",
     ty: "JointCommand",
-    readers: &["plant"],
+    // The experiment watches it for a stalled loop.
+    readers: &["plant", "experiment"],
 };
 pub const WEIGHTS: Topic = Topic {
     publisher: "learner",

@@ -55,6 +55,8 @@ fn zerr(e: impl std::fmt::Display) -> BusError {
 pub struct ZenohOptions {
     /// A Zenoh configuration file (json5); `ZENOH_CONFIG` is read when unset.
     pub config: Option<PathBuf>,
+    /// A Zenoh configuration as json5 text, taken instead of any file.
+    pub inline: Option<String>,
     /// `peer`, `client` or `router`.
     pub mode: Option<String>,
     pub connect: Vec<String>,
@@ -86,11 +88,13 @@ impl ZenohOptions {
     pub fn to_config(&self) -> Result<zenoh::Config, BusError> {
         let cfgerr =
             |what: &str, e: &dyn std::fmt::Display| BusError::Config(format!("{what}: {e}"));
-        let mut c = match &self.config {
-            Some(p) => {
+        let mut c = match (&self.inline, &self.config) {
+            (Some(text), _) => zenoh::Config::from_json5(text)
+                .map_err(|e| cfgerr("the run's Zenoh configuration", &e))?,
+            (None, Some(p)) => {
                 zenoh::Config::from_file(p).map_err(|e| cfgerr(&p.display().to_string(), &e))?
             }
-            None => match std::env::var_os("ZENOH_CONFIG") {
+            (None, None) => match std::env::var_os("ZENOH_CONFIG") {
                 Some(p) => zenoh::Config::from_file(&p)
                     .map_err(|e| cfgerr(&format!("ZENOH_CONFIG={}", p.to_string_lossy()), &e))?,
                 None => zenoh::Config::default(),
@@ -117,7 +121,7 @@ impl ZenohOptions {
         if !self.connect.is_empty() {
             c.insert_json5("connect/endpoints", &list(&self.connect))
                 .map_err(|e| cfgerr("connect", &e))?;
-            if self.config.is_none() {
+            if self.config.is_none() && self.inline.is_none() {
                 // A client started before its router waits for it (30 s) instead of failing
                 // at once, so the processes of a run can start in any order.
                 c.insert_json5(
@@ -131,7 +135,10 @@ impl ZenohOptions {
             c.insert_json5("listen/endpoints", &list(&self.listen))
                 .map_err(|e| cfgerr("listen", &e))?;
         }
-        if self.config.is_none() && matches!(self.mode.as_deref(), Some("peer" | "router")) {
+        if self.config.is_none()
+            && self.inline.is_none()
+            && matches!(self.mode.as_deref(), Some("peer" | "router"))
+        {
             // Peers linked to each other directly, found through a router: gossip goes every
             // hop, so that a peer that restarts finds all the others again (with one hop it
             // could miss some, and their caches' history with them).

@@ -23,6 +23,9 @@ pub struct How {
     pub quiet: bool,
     /// Where the bar goes when several runs play at once.
     pub multi: Option<MultiProgress>,
+    /// Over mutual TLS with access control, with the certificates of this folder
+    /// ([`crate::certs`]).
+    pub secure: Option<std::path::PathBuf>,
 }
 
 /// A progress bar over `total` goals, `label` before it; hidden when `quiet`.
@@ -93,7 +96,7 @@ pub async fn play<T: Task>(
             plant_refused: None,
         }
     } else {
-        over_zenoh(setup, services, task, &how.listen, progress).await?
+        over_zenoh(setup, services, task, how, progress).await?
     };
     pb.finish_and_clear();
     Ok(Run {
@@ -104,15 +107,18 @@ pub async fn play<T: Task>(
     })
 }
 
-/// Plays `task` over Zenoh: router, five services, each its own session. `listen` adds
-/// endpoints to the router so tools can attach.
+/// Plays `task` over Zenoh: router, five services, each its own session. `how.listen` adds
+/// endpoints to the router so tools can attach; with `how.secure`, the router takes only
+/// clients of its certificates' authority, each service holds its own certificate, and the
+/// router's access policy holds.
 pub async fn over_zenoh<T: Task>(
     setup: &Setup,
     services: Services,
     task: T,
-    listen: &[String],
+    how: &How,
     mut progress: impl FnMut(&T::Record),
 ) -> Result<gannet_experiment::Played<T::Record>> {
+    let listen = &how.listen;
     // Not a port the caller asked the router to listen on as well (a free port handed out
     // just before can come back).
     let port = loop {
@@ -123,6 +129,14 @@ pub async fn over_zenoh<T: Task>(
     };
     let mut router_opts = ZenohOptions::loopback_router(port);
     router_opts.listen.extend(listen.iter().cloned());
+    if let Some(certs) = &how.secure {
+        let mut at = vec![format!("tls/127.0.0.1:{port}")];
+        at.extend(listen.iter().cloned());
+        router_opts = ZenohOptions {
+            inline: Some(crate::secure::router(certs, &at).to_string()),
+            ..ZenohOptions::default()
+        };
+    }
     if listen.iter().any(|l| {
         matches!(
             gannet_bus::exposure::exposure(l),
@@ -137,10 +151,21 @@ pub async fn over_zenoh<T: Task>(
     let router = zenoh::open(router_opts.to_config()?)
         .await
         .map_err(|e| anyhow!("opening the router on 127.0.0.1:{port}: {e}"))?;
-    let client = ZenohOptions::loopback_client(port);
+    let client = |name: &str| match &how.secure {
+        Some(certs) => ZenohOptions {
+            inline: Some(
+                crate::secure::client(certs, name, &[format!("tls/localhost:{port}")]).to_string(),
+            ),
+            ..ZenohOptions::default()
+        },
+        None => ZenohOptions::loopback_client(port),
+    };
     let robot = setup.robot.as_str();
     let (stop, stopped) = shutdown();
-    let open = |name| Bus::open(&client, robot, name);
+    let open = |name: &'static str| {
+        let c = client(name);
+        async move { Bus::open(&c, robot, name).await }
+    };
     let (plant_bus, vision_bus, ctl_bus, learner_bus, exp_bus) = (
         open("plant").await?,
         open("vision").await?,

@@ -40,6 +40,7 @@ impl ZenohArgs {
     pub fn options(&self) -> ZenohOptions {
         ZenohOptions {
             config: self.config.clone(),
+            inline: None,
             mode: self.mode.clone(),
             connect: self.connect.clone(),
             listen: self.listen.clone(),
@@ -165,6 +166,7 @@ fn up_args(a: &ServiceArgs) -> UpArgs {
         out: None,
         listen: Vec::new(),
         no_bus: false,
+        secure: None,
         quiet: true,
     }
 }

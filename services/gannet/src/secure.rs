@@ -7,6 +7,9 @@ use std::path::Path;
 
 use serde_json::{json, Value};
 
+use gannet_schema::keys::TOPICS;
+use gannet_schema::SERVICES;
+
 use crate::certs::files;
 
 /// The TLS settings of `identity`, whose files are in `certs`: it proves who it is with its
@@ -29,13 +32,129 @@ fn tls(certs: &Path, identity: &str, listen: bool) -> Value {
     t
 }
 
-/// The router of a secure deployment: listens on `listen` (tls/… endpoints), mutual TLS.
+/// The router of a secure deployment: listens on `listen` (tls/… endpoints), mutual TLS,
+/// and the access policy of [`access_control`].
 pub fn router(certs: &Path, listen: &[String]) -> Value {
     json!({
         "mode": "router",
         "listen": { "endpoints": listen },
         "scouting": { "multicast": { "enabled": false } },
         "transport": { "link": { "tls": tls(certs, "router", true) } },
+        "access_control": access_control(),
+    })
+}
+
+/// Every kind of message the access control tells apart.
+const ALL: [&str; 9] = [
+    "put",
+    "delete",
+    "declare_subscriber",
+    "query",
+    "reply",
+    "declare_queryable",
+    "liveliness_token",
+    "liveliness_query",
+    "declare_liveliness_subscriber",
+];
+/// What a reader sends: interest, not data.
+const READ: [&str; 4] = [
+    "declare_subscriber",
+    "query",
+    "declare_liveliness_subscriber",
+    "liveliness_query",
+];
+
+/// A topic's key for any robot, and the keys its advanced publisher and subscribers use
+/// beside it (the cache, heartbeats and their liveliness tokens, under `@adv`, which
+/// wildcards do not match).
+fn topic_keys(publisher: &str, name: &str) -> [String; 2] {
+    let k = format!("gannet/*/{publisher}/{name}");
+    let adv = format!("{k}/@adv/**");
+    [k, adv]
+}
+
+/// The router's access policy, from the table of topics ([`TOPICS`]): by default nothing
+/// passes. A service (by its certificate's common name) may put, answer queries and declare
+/// liveliness on its own topics and its own liveliness token only, and subscribe to and query
+/// the topics it reads (and its own), and the services' liveliness; the monitor may
+/// subscribe to and query everything, and put nothing. Everything a subject may ask for is
+/// delivered to it.
+pub fn access_control() -> Value {
+    let mut rules = vec![json!({
+        "id": "deliver",
+        "permission": "allow",
+        "flows": ["egress"],
+        "messages": ALL,
+        "key_exprs": ["gannet/**", "gannet/*/*/*/@adv/**"],
+    })];
+    let mut policies = vec![];
+    let subjects: Vec<&str> = SERVICES.iter().copied().chain(["monitor"]).collect();
+    for &s in &subjects {
+        let own: Vec<String> = TOPICS
+            .iter()
+            .filter(|t| t.publisher == s)
+            .flat_map(|t| topic_keys(t.publisher, t.name))
+            .chain((s != "monitor").then(|| format!("gannet/*/alive/{s}")))
+            .collect();
+        let read: Vec<[String; 2]> = if s == "monitor" {
+            vec![["gannet/**".to_string(), "gannet/*/*/*/@adv/**".to_string()]]
+        } else {
+            TOPICS
+                .iter()
+                .filter(|t| t.publisher == s || t.readers.contains(&s))
+                .map(|t| topic_keys(t.publisher, t.name))
+                .chain([[
+                    "gannet/*/alive/*".to_string(),
+                    "gannet/*/alive/*".to_string(),
+                ]])
+                .collect()
+        };
+        let mut ids = vec![];
+        if !own.is_empty() {
+            rules.push(json!({
+                "id": format!("{s}-publishes"),
+                "permission": "allow",
+                "flows": ["ingress"],
+                "messages": ALL,
+                "key_exprs": own,
+            }));
+            ids.push(format!("{s}-publishes"));
+        }
+        let mut plain: Vec<&String> = read.iter().map(|[k, _]| k).collect();
+        plain.dedup();
+        rules.push(json!({
+            "id": format!("{s}-reads"),
+            "permission": "allow",
+            "flows": ["ingress"],
+            "messages": READ,
+            "key_exprs": plain,
+        }));
+        // A reader's advanced subscriber declares its own liveliness token under @adv.
+        let adv: Vec<&String> = read
+            .iter()
+            .map(|[_, a]| a)
+            .filter(|a| a.contains("@adv"))
+            .collect();
+        rules.push(json!({
+            "id": format!("{s}-reads-history"),
+            "permission": "allow",
+            "flows": ["ingress"],
+            "messages": READ.iter().copied().chain(["liveliness_token"]).collect::<Vec<_>>(),
+            "key_exprs": adv,
+        }));
+        ids.extend([format!("{s}-reads"), format!("{s}-reads-history")]);
+        policies.push(json!({ "rules": ids, "subjects": [s] }));
+    }
+    policies.push(json!({ "rules": ["deliver"], "subjects": subjects }));
+    json!({
+        "enabled": true,
+        "default_permission": "deny",
+        "rules": rules,
+        "subjects": subjects
+            .iter()
+            .map(|s| json!({ "id": s, "cert_common_names": [s] }))
+            .collect::<Vec<_>>(),
+        "policies": policies,
     })
 }
 

@@ -47,6 +47,10 @@ pub struct UpArgs {
     /// The same logic in lockstep in one thread, without Zenoh (the same report).
     #[arg(long)]
     pub no_bus: bool,
+    /// Over mutual TLS with the access policy of deploy/secure/, the certificates taken from
+    /// DIR (made by `gannet certs --out DIR`): each service holds its own.
+    #[arg(long, value_name = "DIR", conflicts_with = "no_bus")]
+    pub secure: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -91,6 +95,7 @@ impl UpArgs {
             listen: self.listen.clone(),
             quiet: self.quiet,
             multi: None,
+            secure: self.secure.clone(),
         }
     }
 }

@@ -39,13 +39,16 @@ async fn only_clients_of_the_deployments_authority_connect() {
         .unwrap();
     let at = [format!("tls/localhost:{port}")];
 
-    // Two of ours: one publishes, the other hears it.
+    // Two of ours: the plant publishes a frame, vision (which reads frames) hears it.
     let plant = open(client(&ours, "plant", &at)).await.unwrap();
     let vision = open(client(&ours, "vision", &at)).await.unwrap();
-    let sub = vision.declare_subscriber("gannet/test/mtls").await.unwrap();
+    let sub = vision
+        .declare_subscriber("gannet/test/plant/frame")
+        .await
+        .unwrap();
     let mut heard = None;
     for _ in 0..50 {
-        plant.put("gannet/test/mtls", "hello").await.unwrap();
+        plant.put("gannet/test/plant/frame", "hello").await.unwrap();
         if let Ok(Ok(s)) = tokio::time::timeout(Duration::from_millis(200), sub.recv_async()).await
         {
             heard = Some(s.payload().try_to_string().unwrap().to_string());
@@ -127,5 +130,156 @@ fn certs_are_made_once_with_private_keys_kept_private() {
     // With --force: new keys.
     assert!(run(&["--force"]).status.success());
     assert_ne!(std::fs::read(dir.join("router.key")).unwrap(), before);
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// While `gannet up --secure` plays, a client holding the vision certificate puts weights and
+/// commands and the monitor puts a goal and weights: the router's access policy drops them all
+/// (the services never see them: nothing is refused, and the records are the undisturbed
+/// run's). The vision identity cannot even subscribe to the weights, which the monitor reads.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn forged_messages_under_the_access_policy_never_reach_the_loop() {
+    use common::{report, spawn_logged, wait, Kill};
+    use gannet_schema::{encode, CommandKind, Goal, GoalResult, JointCommand, Weights};
+    const GOALS: u32 = 40;
+    const SEED: u64 = 5;
+    let dir = scratch("acl");
+    let certs = dir.join("certs");
+    gannet::certs::make(&certs, &[], 1, false).unwrap();
+    let port = free_port().unwrap();
+    let (out, log) = (dir.join("run"), dir.join("up.log"));
+    let listen = format!("tls/127.0.0.1:{port}");
+    let mut up = Kill(vec![spawn_logged(
+        &[
+            "up".as_ref(),
+            "--quiet".as_ref(),
+            "--seed".as_ref(),
+            SEED.to_string().as_ref(),
+            "--goals".as_ref(),
+            GOALS.to_string().as_ref(),
+            "--secure".as_ref(),
+            certs.as_os_str(),
+            "-l".as_ref(),
+            listen.as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        &log,
+    )]);
+    let at = [format!("tls/localhost:{port}")];
+    // The run's router may take a moment to listen.
+    let as_ = |id: &str| {
+        let v = client(&certs, id, &at);
+        async move {
+            let mut c = to_config(&v).unwrap();
+            c.insert_json5(
+                "connect/timeout_ms",
+                "{ router: 30000, peer: 30000, client: 30000 }",
+            )
+            .unwrap();
+            zenoh::open(c).await.unwrap()
+        }
+    };
+    let (monitor, forger) = (as_("monitor").await, as_("vision").await);
+    let keys = gannet_schema::Keys::new("oscar6").unwrap();
+    let results = monitor.declare_subscriber(keys.result()).await.unwrap();
+    let weights = monitor.declare_subscriber(keys.weights()).await.unwrap();
+    let goals = monitor.declare_subscriber(keys.goal()).await.unwrap();
+    let peeked = forger.declare_subscriber(keys.weights()).await.unwrap();
+    let decode = |s: &zenoh::sample::Sample| s.payload().to_bytes().to_vec();
+    let (mut w, mut g): (Option<Weights>, Option<Goal>) = (None, None);
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(120);
+    loop {
+        tokio::select! {
+            r = results.recv_async() => {
+                let r: GoalResult = gannet_schema::decode(&decode(&r.unwrap())).unwrap();
+                if r.index >= 6 && w.is_some() && g.is_some() {
+                    break;
+                }
+            }
+            s = weights.recv_async() => w = gannet_schema::decode(&decode(&s.unwrap())).ok(),
+            s = goals.recv_async() => g = gannet_schema::decode(&decode(&s.unwrap())).ok(),
+            _ = tokio::time::sleep_until(deadline) => panic!("the secure run never got to goal 6"),
+        }
+    }
+    let (w, g) = (w.unwrap(), g.unwrap());
+    // The learner has published weights by now (the monitor has them); the vision identity,
+    // which does not read them, was never given them.
+    assert!(
+        peeked.try_recv().ok().flatten().is_none(),
+        "the vision identity read the weights"
+    );
+    // Newer weights of the same learner and epoch, which the controller would take.
+    let mut forged = w.clone();
+    forged.version += 1000;
+    let cmd = JointCommand {
+        header: w.header,
+        goal: g.index,
+        step: 1,
+        kind: CommandKind::DeltaPosition,
+        values: vec![0.3, -0.3, 0.3],
+    };
+    let mut next = g.clone();
+    next.index += 1;
+    for _ in 0..20 {
+        forger
+            .put(keys.weights(), encode(&forged).unwrap())
+            .await
+            .unwrap();
+        forger
+            .put(keys.command(), encode(&cmd).unwrap())
+            .await
+            .unwrap();
+        monitor
+            .put(keys.weights(), encode(&forged).unwrap())
+            .await
+            .unwrap();
+        monitor
+            .put(keys.goal(), encode(&next).unwrap())
+            .await
+            .unwrap();
+        monitor
+            .put(keys.command(), encode(&cmd).unwrap())
+            .await
+            .unwrap();
+    }
+    let status = wait(&mut up.0[0], Duration::from_secs(300), "the secure run");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "the run finished; log:\n{text}");
+    let got = report(&out);
+    let want = serde_json::to_value(common::reach_lockstep(SEED, GOALS)).unwrap();
+    assert!(
+        got["goals"] == want,
+        "the records equal the undisturbed run's; log:\n{text}"
+    );
+    for refusal in ["refused weights", "plant refused", "refused an observation"] {
+        assert!(
+            !text.contains(refusal),
+            "{refusal:?}: a forged message got through; log:\n{text}"
+        );
+    }
+    std::fs::remove_dir_all(dir).ok();
+}
+
+/// Setup II over mutual TLS with the access policy: the records of lockstep.
+#[test]
+fn landing_over_mtls_plays_the_lockstep_records() {
+    let dir = scratch("mtls-land");
+    let certs = dir.join("certs");
+    gannet::certs::make(&certs, &[], 1, false).unwrap();
+    let out = dir.join("run");
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args([
+            "up", "--setup", "land", "--quiet", "--seed", "2", "--goals", "8", "--secure",
+        ])
+        .arg(&certs)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let got = common::report(&out);
+    let want = serde_json::to_value(common::land_lockstep(2, 8)).unwrap();
+    assert!(got["goals"] == want, "{}", got["goals"]);
     std::fs::remove_dir_all(dir).ok();
 }
