@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use gannet::lockstep;
-use gannet::play::over_zenoh;
+use gannet::play::{over_zenoh, How};
 use gannet::setup::Setup;
 use gannet_tests::land_setup;
 
@@ -15,7 +15,7 @@ async fn zenoh_run(
     progress: impl FnMut(&gannet_experiment::LandRecord),
 ) -> Vec<gannet_experiment::LandRecord> {
     let services = s.services(gannet::config::ControllerArg::Learned);
-    let played = over_zenoh(s, services, s.landing(goals), &[], progress)
+    let played = over_zenoh(s, services, s.landing(goals), &How::default(), progress)
         .await
         .unwrap();
     assert_eq!(played.stalled, None);

@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use gannet::play::over_zenoh;
+use gannet::play::{over_zenoh, How};
 use gannet::setup::ControllerArg;
 use gannet_bus::{shutdown, Bus};
 use gannet_experiment::Task;
@@ -19,9 +19,15 @@ async fn a_late_controller_gets_the_latest_weights_at_once() {
     // A short run leaves a learner state trained through goal 2.
     let mut services = s.services(ControllerArg::Learned);
     services.state_dir = Some(state.clone());
-    over_zenoh(&s, services, s.experiment(4, 100, 0.0), &[], |_| {})
-        .await
-        .unwrap();
+    over_zenoh(
+        &s,
+        services,
+        s.experiment(4, 100, 0.0),
+        &How::default(),
+        |_| {},
+    )
+    .await
+    .unwrap();
 
     let (router, client) = loopback_router().await;
     let (stop, stopped) = shutdown();

@@ -8,7 +8,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use gannet::lockstep;
-use gannet::play::over_zenoh;
+use gannet::play::{over_zenoh, How};
 use gannet::setup::ControllerArg;
 use gannet::setup::Setup;
 use gannet_bus::{free_port, ZenohOptions};
@@ -42,9 +42,18 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
         let listen = listen.clone();
         tokio::spawn(async move {
             let services = s.services(ControllerArg::Learned);
-            over_zenoh(&s, services, s.experiment(12, 8, 45.0), &listen, |_| {})
-                .await
-                .map(|p| p.records)
+            over_zenoh(
+                &s,
+                services,
+                s.experiment(12, 8, 45.0),
+                &How {
+                    listen,
+                    ..How::default()
+                },
+                |_| {},
+            )
+            .await
+            .map(|p| p.records)
         })
     };
     let monitor = loop {
@@ -94,10 +103,16 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
 
     // Same seed, same records: again over Zenoh, and without a bus.
     let services = s.services(ControllerArg::Learned);
-    let again = over_zenoh(&s, services, s.experiment(12, 8, 45.0), &[], |_| {})
-        .await
-        .unwrap()
-        .records;
+    let again = over_zenoh(
+        &s,
+        services,
+        s.experiment(12, 8, 45.0),
+        &How::default(),
+        |_| {},
+    )
+    .await
+    .unwrap()
+    .records;
     assert_eq!(on_bus, again);
     let direct = reach(&s, ControllerArg::Learned, 12, 8, 45.0);
     assert_eq!(on_bus, direct);
