@@ -32,6 +32,11 @@ pub struct CertsArgs {
     /// 127.0.0.1: the router's host as the others connect to it (comma-separated).
     #[arg(long, value_delimiter = ',', value_name = "HOST")]
     pub hosts: Vec<String>,
+    /// Where the services reach the router, HOST:PORT (HOST is added to the certificates'
+    /// names). The router listens on loopback when HOST is this machine, on every interface
+    /// otherwise.
+    #[arg(long, value_name = "HOST:PORT", default_value = "localhost:7447")]
+    pub router: String,
     /// Years the certificates are valid, from now.
     #[arg(long, default_value_t = 2)]
     pub years: u16,
@@ -49,16 +54,51 @@ pub fn files(dir: &Path, identity: &str) -> (PathBuf, PathBuf) {
 }
 
 pub fn certs(a: CertsArgs) -> Result<()> {
-    let written = make(&a.out, &a.hosts, a.years, a.force)?;
+    let (host, port) = a
+        .router
+        .rsplit_once(':')
+        .and_then(|(h, p)| Some((h.trim_matches(['[', ']']), p.parse::<u16>().ok()?)))
+        .with_context(|| format!("--router {:?}: want HOST:PORT", a.router))?;
+    let mut hosts = a.hosts.clone();
+    if !["localhost", "127.0.0.1"].contains(&host) && !hosts.iter().any(|h| h == host) {
+        hosts.push(host.to_string());
+    }
+    let written = make(&a.out, &hosts, a.years, a.force)?;
+    let connect = [format!("tls/{host}:{port}")];
+    let listen = match gannet_bus::exposure::exposure(&connect[0]) {
+        gannet_bus::exposure::Exposure::Loopback => format!("tls/127.0.0.1:{port}"),
+        _ => format!("tls/0.0.0.0:{port}"),
+    };
     println!(
-        "{:<11} {:<40} private key (0600)",
-        "identity", "certificate"
+        "{:<11} {:<36} {:<36} zenoh configuration",
+        "identity", "certificate", "private key (0600)"
     );
     for (id, cert, key) in &written {
-        println!("{id:<11} {:<40} {}", cert.display(), key.display());
+        let mut config = String::new();
+        if id != "ca" {
+            let v = if id == "router" {
+                crate::secure::router(&a.out, std::slice::from_ref(&listen))
+            } else {
+                crate::secure::client(&a.out, id, &connect)
+            };
+            let path = a.out.join(format!("{id}.json5"));
+            write(
+                &path,
+                (serde_json::to_string_pretty(&v)? + "\n").as_bytes(),
+                false,
+            )?;
+            config = path.display().to_string();
+        }
+        println!(
+            "{id:<11} {:<36} {:<36} {config}",
+            cert.display(),
+            key.display()
+        );
     }
     println!(
-        "a development authority: keep {} off the hosts that only run services",
+        "the router listens on {listen}, the others connect to {}; keep {} (the authority's \
+         key) off the hosts that only run services",
+        connect[0],
         files(&a.out, "ca").1.display()
     );
     Ok(())

@@ -162,7 +162,8 @@ pub fn access_control() -> Value {
 pub fn client(certs: &Path, identity: &str, connect: &[String]) -> Value {
     json!({
         "mode": "client",
-        "connect": { "endpoints": connect },
+        // Wait for the router (30 s) rather than fail at once: processes start in any order.
+        "connect": { "endpoints": connect, "timeout_ms": { "router": -1, "peer": -1, "client": 30000 } },
         "scouting": { "multicast": { "enabled": false } },
         "transport": { "link": { "tls": tls(certs, identity, false) } },
     })

@@ -283,3 +283,55 @@ fn landing_over_mtls_plays_the_lockstep_records() {
     assert!(got["goals"] == want, "{}", got["goals"]);
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// The five services and the router as processes, each with the configuration `gannet certs`
+/// wrote for it (mutual TLS, the access policy): the records of lockstep.
+#[test]
+fn five_processes_over_mtls_play_the_lockstep_records() {
+    use common::{reach_lockstep, records, spawn, wait, Kill};
+    let dir = scratch("mtls-procs");
+    let certs = dir.join("certs");
+    let port = free_port().unwrap();
+    let made = std::process::Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(["certs", "--router", &format!("localhost:{port}"), "--out"])
+        .arg(&certs)
+        .output()
+        .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let config = |id: &str| certs.join(format!("{id}.json5")).display().to_string();
+    let run = ["--seed", "3"];
+    let mut kids = Kill(vec![spawn(&[
+        "router",
+        "--zenoh-config",
+        &config("router"),
+    ])]);
+    for svc in ["plant", "vision", "controller", "learner"] {
+        let c = config(svc);
+        let mut a = vec![svc, "--zenoh-config", &c];
+        a.extend(run);
+        kids.0.push(spawn(&a));
+    }
+    let out = dir.join("run");
+    let c = config("experiment");
+    let mut a = vec![
+        "experiment",
+        "--goals",
+        "10",
+        "--quiet",
+        "--zenoh-config",
+        &c,
+        "--out",
+    ];
+    a.push(out.to_str().unwrap());
+    a.extend(run);
+    let mut exp = spawn(&a);
+    let status = wait(&mut exp, Duration::from_secs(120), "the experiment");
+    assert!(status.success());
+    drop(kids);
+    assert_eq!(records(&out), reach_lockstep(3, 10));
+    std::fs::remove_dir_all(dir).ok();
+}
