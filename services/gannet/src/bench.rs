@@ -372,9 +372,14 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
 
     let sizes = payload_sizes(a.seed)?;
 
-    let up =
-        |label: &str, dir: &Path, no_bus: bool| one_process(&exe, &a, levers, label, dir, no_bus);
-    paces.push(up("lockstep, no bus", &out.join("lockstep"), true)?);
+    let up = |label: &str, dir: &Path, extra: &[String]| {
+        one_process(&exe, &a, levers, label, dir, extra)
+    };
+    paces.push(up(
+        "lockstep, no bus",
+        &out.join("lockstep"),
+        &["--no-bus".into()],
+    )?);
     // A step films its move: this many frames go to vision before the settled one.
     let burst = (paces[0].frames as f64 / paces[0].steps.max(1) as f64).round() as usize;
     let sizes = [
@@ -400,7 +405,15 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     eprintln!("bench: ping-pong peer to peer ...");
     pings.extend(peer_ping_pong(&exe, &sizes, a.pings).await?);
 
-    paces.push(up("one process", &out.join("one-process"), false)?);
+    paces.push(up("one process", &out.join("one-process"), &[])?);
+    // The same over mutual TLS with the access policy, certificates made for the bench.
+    let certs = out.join("certs");
+    crate::certs::make(&certs, &[], 1, true)?;
+    paces.push(up(
+        "one process, mTLS + ACL",
+        &out.join("one-process-mtls"),
+        &["--secure".into(), certs.display().to_string()],
+    )?);
 
     paces.push(five_processes(&exe, &a, levers, &out)?);
 
@@ -437,7 +450,7 @@ fn one_process(
     levers: &[&str],
     label: &str,
     dir: &Path,
-    no_bus: bool,
+    extra: &[String],
 ) -> Result<Pace> {
     eprintln!("bench: {label} ...");
     let (goals, seed) = (a.goals.to_string(), a.seed.to_string());
@@ -452,10 +465,8 @@ fn one_process(
     .arg(dir)
     .args(["--goals", &goals, "--seed", &seed])
     .args(["--controller", a.controller.name()])
-    .args(levers);
-    if no_bus {
-        c.arg("--no-bus");
-    }
+    .args(levers)
+    .args(extra);
     run_to_end(quiet(c), &format!("gannet up ({label})"))?;
     pace(label, dir)
 }

@@ -173,3 +173,61 @@ pub fn client(certs: &Path, identity: &str, connect: &[String]) -> Value {
 pub fn to_config(v: &Value) -> anyhow::Result<zenoh::Config> {
     zenoh::Config::from_json5(&v.to_string()).map_err(|e| anyhow::anyhow!("{e}"))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The key expressions of `rule` in the policy.
+    fn keys_of(acl: &Value, rule: &str) -> Vec<String> {
+        acl["rules"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["id"] == rule)
+            .map(|r| {
+                r["key_exprs"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|k| k.as_str().unwrap().to_string())
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn the_policy_follows_the_table_of_topics() {
+        let acl = access_control();
+        assert_eq!(acl["default_permission"], "deny");
+        for t in TOPICS {
+            let [key, adv] = topic_keys(t.publisher, t.name);
+            for s in SERVICES {
+                let publishes = keys_of(&acl, &format!("{s}-publishes"));
+                assert_eq!(
+                    publishes.contains(&key) && publishes.contains(&adv),
+                    s == t.publisher,
+                    "{s} publishing {key}"
+                );
+                let reads = keys_of(&acl, &format!("{s}-reads"));
+                let history = keys_of(&acl, &format!("{s}-reads-history"));
+                let want = s == t.publisher || t.readers.contains(&s);
+                assert_eq!(reads.contains(&key), want, "{s} reading {key}");
+                assert_eq!(history.contains(&adv), want, "{s} reading {adv}");
+            }
+        }
+        // The monitor reads everything and publishes nothing.
+        assert!(keys_of(&acl, "monitor-publishes").is_empty());
+        assert_eq!(keys_of(&acl, "monitor-reads"), ["gannet/**"]);
+        // Each service, and only it, declares its own liveliness token.
+        for s in SERVICES {
+            let own = format!("gannet/*/alive/{s}");
+            for o in SERVICES {
+                assert_eq!(
+                    keys_of(&acl, &format!("{o}-publishes")).contains(&own),
+                    o == s
+                );
+            }
+        }
+    }
+}
