@@ -683,7 +683,7 @@ pub fn table(r: &LoopBench) -> String {
     );
     let _ = writeln!(
         s,
-        "{:<18} {:>7} {:>8} {:>9} {:>9} {:>12} {:>14}",
+        "{:<24} {:>7} {:>8} {:>9} {:>9} {:>12} {:>14}",
         "deployment", "steps", "wall s", "steps/s", "ms/step", "vs 1 process", "overhead ms"
     );
     let one = r
@@ -703,7 +703,7 @@ pub fn table(r: &LoopBench) -> String {
         let per = p.wall_s / p.steps.max(1) as f64;
         let _ = writeln!(
             s,
-            "{:<18} {:>7} {:>8.1} {:>9.1} {:>9.2} {:>12} {:>14}",
+            "{:<24} {:>7} {:>8.1} {:>9.1} {:>9.2} {:>12} {:>14}",
             p.deployment,
             p.steps,
             p.wall_s,
