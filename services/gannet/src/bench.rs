@@ -510,7 +510,7 @@ fn two_namespaces(
     let _kids = Kids(two_host_loop(
         exe,
         &hosts,
-        &ep,
+        &Link::Plain(&ep),
         &each,
         &["--controller", ctl],
         &[],
@@ -645,14 +645,14 @@ pub async fn ping_command(z: ZenohArgs, size: usize, burst: usize, count: usize)
 pub fn two_host_loop(
     exe: &Path,
     hosts: &TwoHosts,
-    ep: &str,
+    link: &Link,
     common: &[&str],
     controller_args: &[&str],
     learner_args: &[&str],
 ) -> Result<Vec<Child>> {
     let mut kids = Vec::new();
     let mut router = TwoHosts::command(&hosts.a, exe);
-    router.args(["router", "-l", ep, "--no-multicast-scouting"]);
+    router.arg("router").args(link.router_args());
     kids.push(quiet(router).spawn()?);
     for (ns, svc, extra) in [
         (&hosts.a, "plant", &[][..]),
@@ -661,10 +661,50 @@ pub fn two_host_loop(
         (&hosts.b, "learner", learner_args),
     ] {
         let mut c = TwoHosts::command(ns, exe);
-        c.arg(svc).args(client_args(ep)).args(common).args(extra);
+        c.arg(svc)
+            .args(link.client_args(svc))
+            .args(common)
+            .args(extra);
         kids.push(quiet(c).spawn()?);
     }
     Ok(kids)
+}
+
+/// How the processes of a loop reach its router: plain TCP at an endpoint, or mutual TLS with
+/// the configurations `gannet certs` wrote into a folder (one per identity).
+#[derive(Debug, Clone, Copy)]
+pub enum Link<'a> {
+    Plain(&'a str),
+    Secure(&'a Path),
+}
+
+impl Link<'_> {
+    /// The router's Zenoh options.
+    pub fn router_args(&self) -> Vec<String> {
+        match self {
+            Link::Plain(ep) => vec![
+                "-l".into(),
+                ep.to_string(),
+                "--no-multicast-scouting".into(),
+            ],
+            Link::Secure(dir) => self.config(dir, "router"),
+        }
+    }
+
+    /// The Zenoh options of `identity`, a client of the router.
+    pub fn client_args(&self, identity: &str) -> Vec<String> {
+        match self {
+            Link::Plain(ep) => client_args(ep).iter().map(|s| s.to_string()).collect(),
+            Link::Secure(dir) => self.config(dir, identity),
+        }
+    }
+
+    fn config(&self, dir: &Path, identity: &str) -> Vec<String> {
+        vec![
+            "--zenoh-config".into(),
+            dir.join(format!("{identity}.json5")).display().to_string(),
+        ]
+    }
 }
 
 /// Zenoh options of a client of the router at `ep`.

@@ -2,7 +2,8 @@
 //! vision, controller and experiment in one, the learner in the other, connected only by TCP
 //! through the router. The run learns, equals the in-thread run of its seed, survives its
 //! link going down for a moment without losing an observation, and `gannet echo` on host A
-//! sees the weights versions advance. Needs root and `ip`; skips with a message elsewhere.
+//! sees the weights versions advance; the same over mutual TLS with the access policy.
+//! Needs root and `ip`; skips with a message elsewhere.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -13,7 +14,7 @@ use std::process::Stdio;
 use std::time::Duration;
 
 use common::{reach_lockstep, records, root, spawn_with, wait, Kill};
-use gannet::bench::{client_args, two_host_loop};
+use gannet::bench::{two_host_loop, Link};
 use gannet::netns::TwoHosts;
 use gannet_experiment::report::mean_errors;
 
@@ -23,22 +24,54 @@ const SEED: &str = "9";
 
 #[test]
 fn the_learner_on_another_host_teaches_the_controller() {
+    learner_on_another_host(false);
+}
+
+#[test]
+fn the_learner_on_another_host_teaches_the_controller_over_mutual_tls() {
+    learner_on_another_host(true);
+}
+
+fn learner_on_another_host(secure: bool) {
     if let Some(why) = TwoHosts::unavailable() {
         eprintln!("skipped: {why}");
         return;
     }
-    let hosts = TwoHosts::create(std::process::id()).unwrap();
+    let tag = if secure { "mtls" } else { "tcp" };
+    // Distinct namespaces per test: the two tests of this file may run at once.
+    let hosts = TwoHosts::create(std::process::id() * 2 + u32::from(secure)).unwrap();
     let bin = Path::new(env!("CARGO_BIN_EXE_gannet"));
-    let dir = std::env::temp_dir().join(format!("gannet-two-hosts-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("gannet-two-hosts-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let endpoint = format!("tcp/{}:7447", hosts.addr_a);
+    let certs = dir.join("certs");
+    let link = if secure {
+        let made = std::process::Command::new(bin)
+            .args([
+                "certs",
+                "--router",
+                &format!("{}:7447", hosts.addr_a),
+                "--out",
+            ])
+            .arg(&certs)
+            .output()
+            .unwrap();
+        assert!(
+            made.status.success(),
+            "{}",
+            String::from_utf8_lossy(&made.stderr)
+        );
+        Link::Secure(&certs)
+    } else {
+        Link::Plain(&endpoint)
+    };
     let state = dir.join("learner");
     let mut kids = Kill(
         two_host_loop(
             bin,
             &hosts,
-            &endpoint,
+            &link,
             &["--seed", SEED],
             &[],
             &["--state-dir", state.to_str().unwrap()],
@@ -49,7 +82,7 @@ fn the_learner_on_another_host_teaches_the_controller() {
     let weights_log = dir.join("weights.jsonl");
     let mut echo = TwoHosts::command(&hosts.a, bin);
     echo.args(["echo", "gannet/oscar6/learner/weights", "--json"])
-        .args(client_args(&endpoint))
+        .args(link.client_args("monitor"))
         .stdout(std::fs::File::create(&weights_log).unwrap())
         .stderr(Stdio::inherit())
         .current_dir(root());
@@ -58,7 +91,7 @@ fn the_learner_on_another_host_teaches_the_controller() {
     let mut exp = TwoHosts::command(&hosts.a, bin);
     exp.args(["experiment", "--quiet", "--seed", SEED, "--goals"])
         .arg(GOALS.to_string())
-        .args(client_args(&endpoint))
+        .args(link.client_args("experiment"))
         .arg("--out")
         .arg(&out);
     let mut exp = Kill(vec![spawn_with(&mut exp)]);
