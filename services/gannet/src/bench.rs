@@ -415,7 +415,8 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
         &["--secure".into(), certs.display().to_string()],
     )?);
 
-    paces.push(five_processes(&exe, &a, levers, &out)?);
+    paces.push(five_processes(&exe, &a, levers, &out, false)?);
+    paces.push(five_processes(&exe, &a, levers, &out, true)?);
 
     match (a.no_netns, TwoHosts::unavailable()) {
         (true, _) => skipped.push("two namespaces: --no-netns".to_string()),
@@ -472,10 +473,25 @@ fn one_process(
 }
 
 /// The loop as five processes and a router (`gannet launch`).
-fn five_processes(exe: &Path, a: &LoopArgs, levers: &[&str], out: &Path) -> Result<Pace> {
-    eprintln!("bench: five processes ...");
-    let dir = out.join("five-processes");
-    let launch = five_process_launch(out, a.controller, levers)?;
+fn five_processes(
+    exe: &Path,
+    a: &LoopArgs,
+    levers: &[&str],
+    out: &Path,
+    secure: bool,
+) -> Result<Pace> {
+    let label = if secure {
+        "five processes, mTLS + ACL"
+    } else {
+        "five processes"
+    };
+    eprintln!("bench: {label} ...");
+    let dir = out.join(if secure {
+        "five-processes-mtls"
+    } else {
+        "five-processes"
+    });
+    let launch = five_process_launch(out, a.controller, levers, secure)?;
     let mut c = Command::new(exe);
     c.arg("launch")
         .arg(&launch)
@@ -488,7 +504,7 @@ fn five_processes(exe: &Path, a: &LoopArgs, levers: &[&str], out: &Path) -> Resu
         ])
         .arg(&dir);
     run_to_end(quiet(c), "gannet launch")?;
-    pace("five processes", &dir)
+    pace(label, &dir)
 }
 
 /// The loop with the learner in another network namespace, and a ping-pong across the link.
@@ -527,18 +543,31 @@ fn two_namespaces(
 
 /// deploy/local.toml on a free port, the controller as asked, `levers` for every service,
 /// written into `dir`.
-fn five_process_launch(dir: &Path, controller: ControllerArg, levers: &[&str]) -> Result<PathBuf> {
-    let text = include_str!("../../../deploy/local.toml");
-    let port = free_port()?.to_string();
-    let mut f: LaunchFile = toml::from_str(&text.replace("7447", &port))
-        .context("parsing the shipped deploy/local.toml")?;
+fn five_process_launch(
+    dir: &Path,
+    controller: ControllerArg,
+    levers: &[&str],
+    secure: bool,
+) -> Result<PathBuf> {
+    let port = free_port()?;
+    let text = if secure {
+        // The shipped secure deployment, with certificates made for the bench's port.
+        let certs = dir.join("certs-five");
+        crate::certs::deployment(&certs, &[], ("localhost", port), 1, true)?;
+        include_str!("../../../deploy/secure/local.toml")
+            .replace("deploy/secure/certs/", &format!("{}/", certs.display()))
+    } else {
+        include_str!("../../../deploy/local.toml").replace("7447", &port.to_string())
+    };
+    let mut f: LaunchFile =
+        toml::from_str(&text).context("parsing the shipped deploy/local.toml")?;
     f.common.extend(levers.iter().map(|s| s.to_string()));
     for p in &mut f.process {
         if p.args.first().map(String::as_str) == Some("controller") {
             set_flag(&mut p.args, "--controller", controller.name().into());
         }
     }
-    let path = dir.join("local.toml");
+    let path = dir.join(if secure { "secure.toml" } else { "local.toml" });
     std::fs::write(&path, toml::to_string(&f)?)
         .with_context(|| format!("writing {}", path.display()))?;
     Ok(path)

@@ -59,49 +59,99 @@ pub fn certs(a: CertsArgs) -> Result<()> {
         .rsplit_once(':')
         .and_then(|(h, p)| Some((h.trim_matches(['[', ']']), p.parse::<u16>().ok()?)))
         .with_context(|| format!("--router {:?}: want HOST:PORT", a.router))?;
-    let mut hosts = a.hosts.clone();
-    if !["localhost", "127.0.0.1"].contains(&host) && !hosts.iter().any(|h| h == host) {
-        hosts.push(host.to_string());
-    }
-    let written = make(&a.out, &hosts, a.years, a.force)?;
-    let connect = [format!("tls/{host}:{port}")];
-    let listen = match gannet_bus::exposure::exposure(&connect[0]) {
-        gannet_bus::exposure::Exposure::Loopback => format!("tls/127.0.0.1:{port}"),
-        _ => format!("tls/0.0.0.0:{port}"),
-    };
+    let made = deployment(&a.out, &a.hosts, (host, port), a.years, a.force)?;
     println!(
         "{:<11} {:<36} {:<36} zenoh configuration",
         "identity", "certificate", "private key (0600)"
     );
-    for (id, cert, key) in &written {
-        let mut config = String::new();
-        if id != "ca" {
-            let v = if id == "router" {
-                crate::secure::router(&a.out, std::slice::from_ref(&listen))
+    for m in &made.files {
+        println!(
+            "{:<11} {:<36} {:<36} {}",
+            m.identity,
+            m.cert.display(),
+            m.key.display(),
+            m.config
+                .as_ref()
+                .map_or(String::new(), |c| c.display().to_string())
+        );
+    }
+    println!(
+        "the router listens on {}, the others connect to {}; keep {} (the authority's key) \
+         off the hosts that only run services",
+        made.listen,
+        made.connect,
+        files(&a.out, "ca").1.display()
+    );
+    Ok(())
+}
+
+/// One identity's files.
+#[derive(Debug, Clone)]
+pub struct Made {
+    pub identity: String,
+    pub cert: PathBuf,
+    pub key: PathBuf,
+    /// Its Zenoh configuration (none for the authority).
+    pub config: Option<PathBuf>,
+}
+
+/// A secure deployment's files, and where its router listens and is reached.
+#[derive(Debug, Clone)]
+pub struct Deployment {
+    pub files: Vec<Made>,
+    pub listen: String,
+    pub connect: String,
+}
+
+/// The certificates of [`make`], plus each identity's Zenoh configuration: the services reach
+/// the router at `router` (host, port), which listens on loopback when the host is this
+/// machine and on every interface otherwise; the host is added to the certificates' names.
+pub fn deployment(
+    dir: &Path,
+    hosts: &[String],
+    (host, port): (&str, u16),
+    years: u16,
+    force: bool,
+) -> Result<Deployment> {
+    let mut hosts = hosts.to_vec();
+    if !["localhost", "127.0.0.1"].contains(&host) && !hosts.iter().any(|h| h == host) {
+        hosts.push(host.to_string());
+    }
+    let written = make(dir, &hosts, years, force)?;
+    let connect = format!("tls/{host}:{port}");
+    let listen = match gannet_bus::exposure::exposure(&connect) {
+        gannet_bus::exposure::Exposure::Loopback => format!("tls/127.0.0.1:{port}"),
+        _ => format!("tls/0.0.0.0:{port}"),
+    };
+    let mut files = Vec::new();
+    for (identity, cert, key) in written {
+        let mut config = None;
+        if identity != "ca" {
+            let v = if identity == "router" {
+                crate::secure::router(dir, std::slice::from_ref(&listen))
             } else {
-                crate::secure::client(&a.out, id, &connect)
+                crate::secure::client(dir, &identity, std::slice::from_ref(&connect))
             };
-            let path = a.out.join(format!("{id}.json5"));
+            let path = dir.join(format!("{identity}.json5"));
             write(
                 &path,
                 (serde_json::to_string_pretty(&v)? + "\n").as_bytes(),
                 false,
             )?;
-            config = path.display().to_string();
+            config = Some(path);
         }
-        println!(
-            "{id:<11} {:<36} {:<36} {config}",
-            cert.display(),
-            key.display()
-        );
+        files.push(Made {
+            identity,
+            cert,
+            key,
+            config,
+        });
     }
-    println!(
-        "the router listens on {listen}, the others connect to {}; keep {} (the authority's \
-         key) off the hosts that only run services",
-        connect[0],
-        files(&a.out, "ca").1.display()
-    );
-    Ok(())
+    Ok(Deployment {
+        files,
+        listen,
+        connect,
+    })
 }
 
 /// Writes the authority and every identity's certificate into `dir`; refuses to overwrite
