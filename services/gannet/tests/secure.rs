@@ -335,3 +335,33 @@ fn five_processes_over_mtls_play_the_lockstep_records() {
     assert_eq!(records(&out), reach_lockstep(3, 10));
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// The shipped `deploy/secure/local.toml`, with certificates made for a free port in place of
+/// `deploy/secure/certs/`: `gannet launch` plays lockstep's records over mutual TLS.
+#[test]
+fn the_shipped_secure_launch_file_plays_the_lockstep_records() {
+    use common::{reach_lockstep, records, root, wait, Kill};
+    let dir = scratch("mtls-launch");
+    let certs = dir.join("certs");
+    let port = free_port().unwrap();
+    gannet::certs::deployment(&certs, &[], ("localhost", port), 1, false).unwrap();
+    let shipped = std::fs::read_to_string(root().join("deploy/secure/local.toml")).unwrap();
+    assert!(shipped.contains("deploy/secure/certs/"));
+    let launch = dir.join("secure.toml");
+    std::fs::write(
+        &launch,
+        shipped.replace("deploy/secure/certs/", &format!("{}/", certs.display())),
+    )
+    .unwrap();
+    let out = dir.join("run");
+    let mut run = Kill(vec![common::spawn_with(
+        std::process::Command::new(env!("CARGO_BIN_EXE_gannet"))
+            .arg("launch")
+            .arg(&launch)
+            .args(["--seed", "3", "--goals", "10", "--out"])
+            .arg(&out),
+    )]);
+    assert!(wait(&mut run.0[0], Duration::from_secs(180), "the secure launch").success());
+    assert_eq!(records(&out), reach_lockstep(3, 10));
+    std::fs::remove_dir_all(dir).ok();
+}
