@@ -86,6 +86,20 @@ fn check(dir: &Path, args: &[&str]) -> (bool, String) {
     (out.status.success(), text)
 }
 
+/// `gannet up` of one goal in lockstep on `urdf`, from `dir`: how it ended, and its stderr.
+fn up_one_goal(dir: &Path, urdf: &Path) -> (std::process::Output, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_gannet"))
+        .args(["up", "--quiet", "--no-bus", "--goals", "1", "--robot"])
+        .arg(urdf)
+        .arg("--out")
+        .arg(dir.join("run"))
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    (out, stderr)
+}
+
 /// OSCAR-6 as files in `dir` (arm.urdf with its profile arm.toml beside it), each edited by
 /// one replacement that must apply.
 fn oscar(dir: &Path, urdf_edit: (&str, &str), profile_edit: (&str, &str)) -> PathBuf {
@@ -157,15 +171,7 @@ fn a_wrist_too_slow_for_the_hand_is_reported_with_its_margin() {
         .unwrap_or_else(|| panic!("an unslowed tilt in {finding}"));
     assert!(unslowed > 1.0, "{finding}");
     // gannet up says so in one line at start.
-    let out = Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["up", "--quiet", "--no-bus", "--goals", "1", "--robot"])
-        .arg(&urdf)
-        .arg("--out")
-        .arg(dir.join("run"))
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    let up = String::from_utf8_lossy(&out.stderr);
+    let (out, up) = up_one_goal(&dir, &urdf);
     let warned: Vec<_> = up.lines().filter(|l| l.contains("robot check:")).collect();
     assert!(
         out.status.success() && warned.len() == 1 && warned[0].contains("wrist margin 0."),
@@ -209,15 +215,7 @@ fn a_table_too_high_names_the_table() {
     let (ok, text) = check(&dir, &["--robot", urdf.to_str().unwrap()]);
     assert!(!ok, "no goal can start with the table that high:\n{text}");
     assert!(text.contains("lower table_z_m"), "{text}");
-    let out = Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["up", "--quiet", "--no-bus", "--goals", "1", "--robot"])
-        .arg(&urdf)
-        .arg("--out")
-        .arg(dir.join("run"))
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    let up = String::from_utf8_lossy(&out.stderr);
+    let (out, up) = up_one_goal(&dir, &urdf);
     assert!(
         !out.status.success() && up.contains("lower table_z_m") && up.contains("0.7 m"),
         "{up}"
