@@ -1,6 +1,6 @@
 //! `gannet launch FILE`: starts the processes a launch file names, prefixes their logs with
 //! their names, restarts one that dies (with backoff, saying so), and stops them all on
-//! Ctrl-C or when the experiment finishes.
+//! Ctrl-C (or SIGTERM) or when the experiment finishes.
 //!
 //! A launch file (TOML) has `common`, arguments appended to every process whose `common` is
 //! not false, and `[[process]]` tables with `name` and `args` (a gannet command line). The
@@ -187,7 +187,20 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
                 .build()
             {
                 rt.block_on(async {
-                    let _ = tokio::signal::ctrl_c().await;
+                    // Ctrl-C, or SIGTERM from a service manager or `kill`: either stops the
+                    // processes rather than leaving them behind.
+                    match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+                    {
+                        Ok(mut term) => {
+                            tokio::select! {
+                                _ = tokio::signal::ctrl_c() => {}
+                                _ = term.recv() => {}
+                            }
+                        }
+                        Err(_) => {
+                            let _ = tokio::signal::ctrl_c().await;
+                        }
+                    }
                 });
                 stop.store(true, Ordering::SeqCst);
             }

@@ -150,3 +150,84 @@ fn learner_on_another_host(secure: bool) {
     assert!(s.trained_through_goal >= Some(GOALS - 3));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The shipped `deploy/secure/remote-learner/` files as they are, but for where the
+/// certificates live: `gannet launch host-a.toml` in one namespace and `host-b.toml` in the
+/// other, certificates made for host A's address. The run equals lockstep's, and host B's
+/// launch stops its learner on SIGTERM.
+#[test]
+fn the_shipped_remote_learner_launch_files_run_on_two_hosts() {
+    if let Some(why) = TwoHosts::unavailable() {
+        eprintln!("skipped: {why}");
+        return;
+    }
+    const GOALS: u32 = 30;
+    let hosts = TwoHosts::create(std::process::id() * 2 + 7).unwrap();
+    let bin = Path::new(env!("CARGO_BIN_EXE_gannet"));
+    let dir = std::env::temp_dir().join(format!("gannet-shipped-hosts-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let certs = dir.join("certs");
+    gannet::certs::deployment(&certs, &[], (&hosts.addr_a, 7447), 1, false).unwrap();
+    // Each host's launch file, pointed at the certificates made here.
+    let file = |host: &str| {
+        let shipped = std::fs::read_to_string(
+            root().join(format!("deploy/secure/remote-learner/{host}.toml")),
+        )
+        .unwrap();
+        assert!(shipped.contains("deploy/secure/certs/"), "{host}.toml");
+        let path = dir.join(format!("{host}.toml"));
+        std::fs::write(
+            &path,
+            shipped.replace("deploy/secure/certs/", &format!("{}/", certs.display())),
+        )
+        .unwrap();
+        path
+    };
+    let (file_a, file_b) = (file("host-a"), file("host-b"));
+    let mut b = TwoHosts::command(&hosts.b, bin);
+    b.arg("launch")
+        .arg(&file_b)
+        .args(["--seed", SEED])
+        .current_dir(&dir) // its learner-state/ is made here
+        .stdout(Stdio::null())
+        .stderr(Stdio::inherit());
+    let mut host_b = Kill(vec![b.spawn().unwrap()]);
+    let out = dir.join("run");
+    let mut a = TwoHosts::command(&hosts.a, bin);
+    a.arg("launch")
+        .arg(&file_a)
+        .args(["--seed", SEED, "--goals", &GOALS.to_string(), "--out"])
+        .arg(&out);
+    let mut host_a = Kill(vec![spawn_with(&mut a)]);
+    assert!(wait(
+        &mut host_a.0[0],
+        Duration::from_secs(240),
+        "host A's launch"
+    )
+    .success());
+    // SIGTERM to host B's launch stops it and its learner.
+    let pid = host_b.0[0].id().to_string();
+    assert!(std::process::Command::new("kill")
+        .args(["-TERM", &pid])
+        .status()
+        .unwrap()
+        .success());
+    assert!(wait(&mut host_b.0[0], Duration::from_secs(30), "host B's launch").success());
+    host_b.0.clear();
+    let learners = std::process::Command::new("ip")
+        .args(["netns", "pids", &hosts.b])
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&learners.stdout).trim().is_empty(),
+        "processes left in host B: {}",
+        String::from_utf8_lossy(&learners.stdout)
+    );
+    assert_eq!(records(&out), reach_lockstep(SEED.parse().unwrap(), GOALS));
+    let (_, s) = gannet_learner::store::load(&dir.join("learner-state"))
+        .unwrap()
+        .unwrap();
+    assert!(s.trained_through_goal >= Some(GOALS - 3));
+    std::fs::remove_dir_all(&dir).ok();
+}
