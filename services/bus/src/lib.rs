@@ -16,6 +16,7 @@
 //! [`Bus::subscribe_recovering`]).
 
 pub mod exposure;
+pub mod raw;
 pub mod throttle;
 
 use std::marker::PhantomData;

@@ -97,7 +97,8 @@ impl LaunchFile {
     /// The command line of every process, with the overrides applied. The experiment writes
     /// into `out`; the services that keep state (plant, learner, experiment) keep it in
     /// `out/state/<process name>` unless their args name a `--state-dir`, so a process the
-    /// launch restarts resumes where it was.
+    /// launch restarts resumes where it was. A recorder (`record`) without an `--out` writes
+    /// `out/run.mcap`.
     pub fn command_lines(&self, a: &LaunchArgs, out: &Path) -> Vec<(String, Vec<String>, bool)> {
         self.process
             .iter()
@@ -115,6 +116,13 @@ impl LaunchFile {
                         set_flag(&mut args, "--goals", g.to_string());
                     }
                     set_flag(&mut args, "--out", out.display().to_string());
+                }
+                if args[0] == "record" && !args.iter().any(|x| x == "--out") {
+                    set_flag(
+                        &mut args,
+                        "--out",
+                        out.join("run.mcap").display().to_string(),
+                    );
                 }
                 let keeps = ["plant", "learner", "experiment"].contains(&args[0].as_str());
                 if keeps && !args.iter().any(|x| x == "--state-dir") {
@@ -175,6 +183,40 @@ struct Running {
     restart_at: Option<Instant>,
 }
 
+/// How long the processes have to stop after SIGTERM before they are killed.
+const STOP_GRACE: Duration = Duration::from_secs(5);
+
+/// Stops every process: SIGTERM first, so each can finish what it holds (a recorder writes
+/// the end of its file), then a kill for any still running after [`STOP_GRACE`].
+fn stop_all(procs: &mut [Running]) {
+    for p in procs.iter_mut() {
+        if matches!(p.child.try_wait(), Ok(None)) {
+            let _ = Command::new("kill")
+                .args(["-TERM", &p.child.id().to_string()])
+                .status();
+        }
+    }
+    let t0 = Instant::now();
+    while t0.elapsed() < STOP_GRACE
+        && procs
+            .iter_mut()
+            .any(|p| matches!(p.child.try_wait(), Ok(None)))
+    {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    for p in procs.iter_mut() {
+        if matches!(p.child.try_wait(), Ok(None)) {
+            eprintln!(
+                "[launch] {} did not stop within {} s of SIGTERM; killing it",
+                p.name,
+                STOP_GRACE.as_secs()
+            );
+            let _ = p.child.kill();
+        }
+        let _ = p.child.wait();
+    }
+}
+
 /// Runs a launch file to the end of its experiment (or Ctrl-C).
 pub fn launch(a: LaunchArgs) -> Result<()> {
     let file = LaunchFile::load(&a.file)?;
@@ -186,22 +228,7 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
                 .enable_all()
                 .build()
             {
-                rt.block_on(async {
-                    // Ctrl-C, or SIGTERM from a service manager or `kill`: either stops the
-                    // processes rather than leaving them behind.
-                    match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
-                    {
-                        Ok(mut term) => {
-                            tokio::select! {
-                                _ = tokio::signal::ctrl_c() => {}
-                                _ = term.recv() => {}
-                            }
-                        }
-                        Err(_) => {
-                            let _ = tokio::signal::ctrl_c().await;
-                        }
-                    }
-                });
+                rt.block_on(crate::procs::interrupted());
                 stop.store(true, Ordering::SeqCst);
             }
         });
@@ -259,10 +286,7 @@ pub fn launch(a: LaunchArgs) -> Result<()> {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
-    for p in procs.iter_mut() {
-        let _ = p.child.kill();
-        let _ = p.child.wait();
-    }
+    stop_all(&mut procs);
     match result {
         Some(s) if s.success() => Ok(()),
         None if !procs.iter().any(|p| p.experiment) => Ok(()), // a host without an experiment

@@ -23,6 +23,7 @@ pub mod noise_unit;
 pub mod play;
 pub mod procs;
 pub mod reaching;
+pub mod record;
 pub mod robot_check;
 pub mod secure;
 pub mod setup;

@@ -46,6 +46,10 @@ enum Command {
     Launch(gannet::launch::LaunchArgs),
     /// Print every gannet message on matching keys, decoded (--json: one object a line).
     Echo(gannet::tools::EchoArgs),
+    /// Record the bus into an MCAP file: every gannet message as its wire bytes on a
+    /// channel per key, and viewer channels for Foxglove (camera image, blob, joints,
+    /// transforms, errors); until Ctrl-C, SIGTERM or --until-experiment-ends.
+    Record(gannet::record::RecordArgs),
     /// Message rates per key, like `ros2 topic hz`.
     Hz(gannet::tools::HzArgs),
     /// A live view: services alive, rate and latency per key, weights, latest goals.
@@ -96,6 +100,7 @@ fn main() -> anyhow::Result<()> {
         Command::Check(a) => gannet::robot_check::check(a),
         Command::Certs(a) => gannet::certs::certs(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
+        Command::Record(a) => rt.block_on(gannet::record::record(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),
         Command::Config(ConfigCommand::Print { setup }) => {

@@ -26,6 +26,8 @@ pub struct How {
     /// Over mutual TLS with access control, with the certificates of this folder
     /// ([`crate::certs`]).
     pub secure: Option<std::path::PathBuf>,
+    /// Record the bus into this file as the run plays ([`crate::record`]).
+    pub record: Option<(PathBuf, crate::record::RecordOptions)>,
 }
 
 /// A progress bar over `total` goals, `label` before it; hidden when `quiet`.
@@ -160,6 +162,20 @@ pub async fn over_zenoh<T: Task>(
         },
         None => ZenohOptions::loopback_client(port),
     };
+    // The recorder subscribes before any service starts, so it misses nothing.
+    let recorder = match &how.record {
+        Some((path, opts)) => {
+            let keyexpr = format!("gannet/{}/**", setup.robot);
+            let rec =
+                gannet_recording::Recorder::create(path, opts.recorder(&keyexpr, Some(setup)))?;
+            let session = zenoh::open(client("monitor").to_config()?)
+                .await
+                .map_err(|e| anyhow!("opening the recorder's session: {e}"))?;
+            let attached = crate::record::attach(&session, &keyexpr, rec).await?;
+            Some((session, attached))
+        }
+        None => None,
+    };
     let robot = setup.robot.as_str();
     let (stop, stopped) = shutdown();
     let open = |name: &'static str| {
@@ -217,6 +233,13 @@ pub async fn over_zenoh<T: Task>(
         Ok(Err(e)) => tracing::warn!("learner task failed: {e}"),
         Err(_) => tracing::warn!("learner did not stop within 30 s"),
         _ => {}
+    }
+    if let Some((session, attached)) = recorder {
+        let summary = attached.finish().await?;
+        if !how.quiet {
+            print!("{}", crate::record::table(&summary));
+        }
+        session.close().await.ok();
     }
     router.close().await.ok();
     Ok(result?)

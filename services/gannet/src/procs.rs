@@ -153,6 +153,11 @@ impl ServiceCommand {
     }
 }
 
+/// The run a tool's service flags give (`gannet record` takes them as a service does).
+pub fn run_file_of(a: &ServiceArgs) -> Result<RunFile> {
+    up_args(a).run_file()
+}
+
 /// The flags of `gannet up` that a service's flags stand for.
 fn up_args(a: &ServiceArgs) -> UpArgs {
     UpArgs {
@@ -167,21 +172,41 @@ fn up_args(a: &ServiceArgs) -> UpArgs {
         listen: Vec::new(),
         no_bus: false,
         secure: None,
+        record: false,
+        recording: Default::default(),
         quiet: true,
     }
 }
 
-/// Fires on Ctrl-C.
+/// Returns on Ctrl-C or SIGTERM (from `kill`, a service manager, or `gannet launch`
+/// stopping its processes).
+pub async fn interrupted() {
+    use tokio::signal::unix::{signal, SignalKind};
+    match signal(SignalKind::terminate()) {
+        Ok(mut term) => {
+            tokio::select! {
+                _ = tokio::signal::ctrl_c() => {}
+                _ = term.recv() => {}
+            }
+        }
+        Err(_) => {
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
+}
+
+/// Fires on Ctrl-C or SIGTERM.
 fn ctrl_c() -> Shutdown {
     let (trigger, stopped) = shutdown();
     tokio::spawn(async move {
-        let _ = tokio::signal::ctrl_c().await;
+        interrupted().await;
         trigger.fire();
     });
     stopped
 }
 
-/// Runs one service in this process until Ctrl-C (the experiment: until the run is over).
+/// Runs one service in this process until Ctrl-C or SIGTERM (the experiment: until the run
+/// is over).
 pub async fn run_service(cmd: ServiceCommand) -> Result<()> {
     let (a, name) = cmd.parts();
     let run = cmd.run_file()?;

@@ -68,8 +68,13 @@ pub async fn up(how: &How, setup: &Setup, out: &Path) -> Result<()> {
         ControllerArg::Oracle => floor(records),
         _ if e.oracle_goals > 0 && run.stalled.is_none() => {
             let n = e.oracle_goals.min(e.rotate_camera_at.max(1));
+            // The oracle's floor is not part of the recording.
+            let how = How {
+                record: None,
+                ..how.clone()
+            };
             floor(
-                &play_with(how, setup, ControllerArg::Oracle, n, out)
+                &play_with(&how, setup, ControllerArg::Oracle, n, out)
                     .await?
                     .records,
             )

@@ -51,6 +51,12 @@ pub struct UpArgs {
     /// DIR (made by `gannet certs --out DIR`): each service holds its own.
     #[arg(long, value_name = "DIR", conflicts_with = "no_bus")]
     pub secure: Option<PathBuf>,
+    /// Record the bus into run.mcap in the run folder as the run plays (MCAP: every message
+    /// as its wire bytes, and viewer channels for Foxglove); see `gannet record`.
+    #[arg(long, conflicts_with_all = ["no_bus", "noise_sweep"])]
+    pub record: bool,
+    #[command(flatten)]
+    pub recording: crate::record::RecordOptions,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -96,6 +102,17 @@ impl UpArgs {
             quiet: self.quiet,
             multi: None,
             secure: self.secure.clone(),
+            record: None,
+        }
+    }
+
+    /// [`UpArgs::how`], recording into `out`/run.mcap with `--record`.
+    pub fn how_in(&self, out: &std::path::Path) -> How {
+        How {
+            record: self
+                .record
+                .then(|| (out.join("run.mcap"), self.recording.clone())),
+            ..self.how()
         }
     }
 }
@@ -109,7 +126,7 @@ pub async fn up(a: UpArgs) -> Result<()> {
     let out = a.out.clone().unwrap_or_else(default_run_folder);
     prepare_run_folder(&out)?;
     match run.setup {
-        SetupArg::Reach => reaching::up(&a.how(), &setup, &out).await,
+        SetupArg::Reach => reaching::up(&a.how_in(&out), &setup, &out).await,
         SetupArg::Land => {
             let sweep = a.noise_sweep.as_deref().map(|levels| landing::Sweep {
                 levels,
@@ -119,7 +136,7 @@ pub async fn up(a: UpArgs) -> Result<()> {
                     (None, true) => std::thread::available_parallelism().map_or(1, |n| n.get()),
                 },
             });
-            landing::up(&a.how(), &setup, sweep, &out).await
+            landing::up(&a.how_in(&out), &setup, sweep, &out).await
         }
     }
 }

@@ -1,0 +1,368 @@
+//! [`Recorder`]: takes what a subscriber receives, key by key, and writes a gannet recording
+//! ([`crate::format`]). It is synchronous and does its compression in the caller's thread:
+//! the shells run it on a thread of its own, beside the loop.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use foxglove::Encode;
+use gannet_schema::{
+    decode, CameraFrame, GoalResult, GroundTruth, JointState, Message, Observation,
+};
+
+use crate::format::*;
+use crate::{view, RecordingError};
+
+/// How to record.
+#[derive(Debug, Clone, Default)]
+pub struct RecorderOptions {
+    /// The key expression subscribed to (written in the metadata).
+    pub keyexpr: String,
+    /// Keep only the camera frames the arm had settled on; every other message is kept.
+    pub settled_frames_only: bool,
+    /// Leave out the viewer channels (the wire channels alone replay the run).
+    pub no_viewer: bool,
+    /// The run file (TOML) of the run, when known: `gannet learn --from` takes it from here.
+    pub run_file: Option<String>,
+    /// The robot's joint names, for the joints channel.
+    pub joint_names: Vec<String>,
+}
+
+/// What a recording holds, when it is finished.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Summary {
+    pub path: PathBuf,
+    /// Messages per channel topic (wire keys and viewer channels).
+    pub messages: BTreeMap<String, u64>,
+    /// Camera frames left out because the arm was moving (with `settled_frames_only`).
+    pub unsettled_frames_left_out: u64,
+    /// Payloads not recorded, by reason.
+    pub refused: BTreeMap<&'static str, u64>,
+    /// Simulated time covered, seconds.
+    pub sim_span_s: f64,
+    /// The file's size, bytes.
+    pub bytes: u64,
+}
+
+/// Writes one recording.
+pub struct Recorder {
+    path: PathBuf,
+    out: mcap::Writer<BufWriter<File>>,
+    opts: RecorderOptions,
+    /// Channel id per topic.
+    channels: HashMap<String, u16>,
+    /// Next sequence number per channel.
+    seq: HashMap<u16, u32>,
+    /// The newest simulated time received, nanoseconds.
+    clock_ns: u64,
+    first_ns: Option<u64>,
+    /// The camera's size, from the newest frame (for the blob's annotation).
+    image: Option<(u32, u32)>,
+    summary: Summary,
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.path)
+            .field("summary", &self.summary)
+            .finish_non_exhaustive()
+    }
+}
+
+fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> RecordingError + '_ {
+    move |source| RecordingError::Mcap {
+        path: path.display().to_string(),
+        source,
+    }
+}
+
+/// Why a payload is not recorded.
+const UNKNOWN_TYPE: &str = "not a gannet message type";
+const UNDECODABLE: &str = "does not decode as its type";
+
+impl Recorder {
+    /// Creates `path` (refusing to overwrite one that exists) and writes the header and
+    /// metadata.
+    pub fn create(path: &Path, opts: RecorderOptions) -> Result<Self, RecordingError> {
+        let io = |source| RecordingError::Io {
+            path: path.display().to_string(),
+            source,
+        };
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(path)
+            .map_err(io)?;
+        let mut out = mcap::WriteOptions::new()
+            .profile(PROFILE)
+            .library(format!("gannet {}", env!("CARGO_PKG_VERSION")))
+            .compression(Some(mcap::Compression::Zstd))
+            // In the caller's thread: the recorder's thread is already beside the loop.
+            .compression_threads(0)
+            .create(BufWriter::new(file))
+            .map_err(mcap_err(path))?;
+        let mut meta = BTreeMap::from([
+            (
+                META_VERSION.to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+            (
+                META_SCHEMA_VERSION.to_string(),
+                gannet_schema::SCHEMA_VERSION.to_string(),
+            ),
+            (META_KEYEXPR.to_string(), opts.keyexpr.clone()),
+            (
+                META_FRAMES.to_string(),
+                if opts.settled_frames_only {
+                    "settled"
+                } else {
+                    "all"
+                }
+                .to_string(),
+            ),
+        ]);
+        if let Some(run) = &opts.run_file {
+            meta.insert(META_RUN_FILE.to_string(), run.clone());
+        }
+        out.write_metadata(&mcap::records::Metadata {
+            name: METADATA.to_string(),
+            metadata: meta,
+        })
+        .map_err(mcap_err(path))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            out,
+            opts,
+            channels: HashMap::new(),
+            seq: HashMap::new(),
+            clock_ns: 0,
+            first_ns: None,
+            image: None,
+            summary: Summary {
+                path: path.to_path_buf(),
+                ..Summary::default()
+            },
+        })
+    }
+
+    fn channel(
+        &mut self,
+        topic: &str,
+        encoding: &str,
+        schema: (&str, &str, &[u8]),
+    ) -> Result<u16, RecordingError> {
+        if let Some(&id) = self.channels.get(topic) {
+            return Ok(id);
+        }
+        let err = mcap_err(&self.path);
+        let schema_id = self
+            .out
+            .add_schema(schema.0, schema.1, schema.2)
+            .map_err(&err)?;
+        let id = self
+            .out
+            .add_channel(schema_id, topic, encoding, &BTreeMap::new())
+            .map_err(&err)?;
+        self.channels.insert(topic.to_string(), id);
+        Ok(id)
+    }
+
+    fn write(
+        &mut self,
+        channel: u16,
+        topic: &str,
+        log_time: u64,
+        wall_ns: u64,
+        data: &[u8],
+    ) -> Result<(), RecordingError> {
+        let seq = self.seq.entry(channel).or_insert(0);
+        *seq = seq.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: *seq,
+            log_time,
+            publish_time: wall_ns,
+        };
+        self.out
+            .write_to_known_channel(&header, data)
+            .map_err(mcap_err(&self.path))?;
+        *self.summary.messages.entry(topic.to_string()).or_insert(0) += 1;
+        Ok(())
+    }
+
+    fn viewer<T: Encode>(
+        &mut self,
+        topic: &str,
+        msg: &T,
+        log_time: u64,
+        wall_ns: u64,
+    ) -> Result<(), RecordingError> {
+        let Some(schema) = T::get_schema() else {
+            return Ok(());
+        };
+        let id = self.channel(
+            topic,
+            &T::get_message_encoding(),
+            (&schema.name, &schema.encoding, &schema.data),
+        )?;
+        let mut buf = Vec::new();
+        if msg.encode(&mut buf).is_err() {
+            *self
+                .summary
+                .refused
+                .entry("a viewer message did not encode")
+                .or_insert(0) += 1;
+            return Ok(());
+        }
+        self.write(id, topic, log_time, wall_ns, &buf)
+    }
+
+    fn refuse(&mut self, why: &'static str) {
+        *self.summary.refused.entry(why).or_insert(0) += 1;
+    }
+
+    /// Records one payload received on `key`, its Zenoh encoding's schema `schema` (the type
+    /// is taken from it, else from the key's topic), at wall time `wall_ns`. A payload that
+    /// is not a gannet message of its type is counted in the summary, not written.
+    pub fn put(
+        &mut self,
+        key: &str,
+        schema: Option<&str>,
+        bytes: &[u8],
+        wall_ns: u64,
+    ) -> Result<(), RecordingError> {
+        let ty = match schema.and_then(parse_wire_schema).map(|(t, _)| t) {
+            Some(t) => t.to_string(),
+            None => match gannet_schema::topic_of(key) {
+                Some(t) => t.ty.to_string(),
+                None => {
+                    self.refuse(UNKNOWN_TYPE);
+                    return Ok(());
+                }
+            },
+        };
+        // The message's own simulated time, where it carries one; it decodes, or it is
+        // refused.
+        let sim = match ty.as_str() {
+            "CameraFrame" => match decode::<CameraFrame>(bytes) {
+                Ok(f) => {
+                    if self.opts.settled_frames_only && !f.settled {
+                        self.summary.unsettled_frames_left_out += 1;
+                        return Ok(());
+                    }
+                    Some(Decoded::Frame(Box::new(f)))
+                }
+                Err(_) => None,
+            },
+            "Observation" => decode::<Observation>(bytes)
+                .ok()
+                .map(|o| Decoded::Observation(Box::new(o))),
+            "JointState" => decode::<JointState>(bytes)
+                .ok()
+                .map(|s| Decoded::Joints(Box::new(s))),
+            "GroundTruth" => decode::<GroundTruth>(bytes)
+                .ok()
+                .map(|t| Decoded::Truth(Box::new(t))),
+            "GoalResult" => decode::<GoalResult>(bytes)
+                .ok()
+                .map(|r| Decoded::Result(Box::new(r))),
+            "Goal" => valid::<gannet_schema::Goal>(bytes),
+            "JointCommand" => valid::<gannet_schema::JointCommand>(bytes),
+            "Weights" => valid::<gannet_schema::Weights>(bytes),
+            _ => {
+                self.refuse(UNKNOWN_TYPE);
+                return Ok(());
+            }
+        };
+        let Some(decoded) = sim else {
+            self.refuse(UNDECODABLE);
+            return Ok(());
+        };
+        let log_time = match decoded.sim_time_s() {
+            Some(t) => {
+                let ns = view::sim_ns(t);
+                self.clock_ns = self.clock_ns.max(ns);
+                ns
+            }
+            None => self.clock_ns,
+        };
+        self.first_ns.get_or_insert(log_time);
+        let name = wire_schema_name(&ty);
+        let data = wire_schema_data(&ty);
+        let id = self.channel(key, WIRE_ENCODING, (&name, WIRE_SCHEMA_ENCODING, &data))?;
+        self.write(id, key, log_time, wall_ns, bytes)?;
+        if self.opts.no_viewer {
+            return Ok(());
+        }
+        match decoded {
+            Decoded::Frame(f) => {
+                self.image = Some((f.width, f.height));
+                self.viewer(IMAGE, &view::image(&f), log_time, wall_ns)?;
+            }
+            Decoded::Observation(o) => {
+                let own = gannet_schema::topic_of(key).is_some_and(|t| t.name == "observation");
+                if let (true, Some((w, h))) = (own, self.image) {
+                    self.viewer(BLOB, &view::blob(&o, w, h), log_time, wall_ns)?;
+                }
+            }
+            Decoded::Joints(s) => {
+                let names = std::mem::take(&mut self.opts.joint_names);
+                let r = self.viewer(JOINTS, &view::joints(&s, &names), log_time, wall_ns);
+                self.opts.joint_names = names;
+                r?;
+            }
+            Decoded::Truth(t) => self.viewer(TF, &view::transforms(&t), log_time, wall_ns)?,
+            Decoded::Result(r) => {
+                let id = self.channel(
+                    ERRORS,
+                    "json",
+                    ("gannet.GoalErrors", "jsonschema", ERRORS_SCHEMA.as_bytes()),
+                )?;
+                let json = view::errors(&r).to_string();
+                self.write(id, ERRORS, log_time, wall_ns, json.as_bytes())?;
+            }
+            Decoded::Other => {}
+        }
+        Ok(())
+    }
+
+    /// Writes the summary section and closes the file.
+    pub fn finish(mut self) -> Result<Summary, RecordingError> {
+        self.out.finish().map_err(mcap_err(&self.path))?;
+        drop(self.out);
+        self.summary.bytes = std::fs::metadata(&self.path).map_or(0, |m| m.len());
+        self.summary.sim_span_s =
+            self.clock_ns.saturating_sub(self.first_ns.unwrap_or(0)) as f64 / 1e9;
+        Ok(self.summary)
+    }
+}
+
+/// A payload decoded as far as the recorder needs it.
+enum Decoded {
+    Frame(Box<CameraFrame>),
+    Observation(Box<Observation>),
+    Joints(Box<JointState>),
+    Truth(Box<GroundTruth>),
+    Result(Box<GoalResult>),
+    /// A valid message that carries no simulated time.
+    Other,
+}
+
+impl Decoded {
+    fn sim_time_s(&self) -> Option<f64> {
+        match self {
+            Decoded::Frame(f) => Some(f.sim_time_s),
+            Decoded::Observation(o) => Some(o.sim_time_s),
+            Decoded::Joints(s) => Some(s.sim_time_s),
+            Decoded::Truth(t) => Some(t.sim_time_s),
+            Decoded::Result(_) | Decoded::Other => None,
+        }
+    }
+}
+
+fn valid<M: Message>(bytes: &[u8]) -> Option<Decoded> {
+    decode::<M>(bytes).ok().map(|_| Decoded::Other)
+}
