@@ -117,6 +117,11 @@ impl RawPublisher {
         Ok(Self(p))
     }
 
+    /// Whether a subscriber of its key exists.
+    pub async fn matched(&self) -> bool {
+        self.0.matching_status().await.is_ok_and(|m| m.matching())
+    }
+
     pub async fn put(&self, bytes: &[u8]) -> Result<(), BusError> {
         self.0.put(bytes.to_vec()).await.map_err(zerr)
     }

@@ -504,19 +504,27 @@ impl RunFile {
             ),
             None => (String::new(), "the defaults".to_string()),
         };
+        let mut run = Self::from_text(&text, &name, sets)?;
+        if let Some(dir) = path.and_then(Path::parent) {
+            run.rebase(dir);
+        }
+        run.check()?;
+        Ok(run)
+    }
+
+    /// The run file `text` (called `name` in errors), with `sets` applied over it; paths in
+    /// it are taken as they are.
+    pub fn from_text(text: &str, name: &str, sets: &[String]) -> Result<Self> {
         let mut run: Self =
-            toml::from_str(&text).with_context(|| format!("{name}: not a valid run file"))?;
+            toml::from_str(text).with_context(|| format!("{name}: not a valid run file"))?;
         if !sets.is_empty() {
-            let mut table: toml::Table = toml::from_str(&text)?;
+            let mut table: toml::Table = toml::from_str(text)?;
             for s in sets {
                 set(&mut table, s)?;
             }
             let merged = toml::to_string(&table)?;
             run = toml::from_str(&merged)
                 .with_context(|| format!("{name} with --set {}", sets.join(" --set ")))?;
-        }
-        if let Some(dir) = path.and_then(Path::parent) {
-            run.rebase(dir);
         }
         run.check()?;
         Ok(run)

@@ -50,6 +50,12 @@ enum Command {
     /// channel per key, and viewer channels for Foxglove (camera image, blob, joints,
     /// transforms, errors); until Ctrl-C, SIGTERM or --until-experiment-ends.
     Record(gannet::record::RecordArgs),
+    /// Put a recording's messages back on the bus, on their keys, paced by their simulated
+    /// times (--rate) or as fast as possible: e.g. `--keys observation` feeds a learner.
+    Replay(gannet::replay::ReplayArgs),
+    /// A learner fed a recording's observations, without a bus (offline learning): with the
+    /// recorded run's settings it makes the run's own weights, and says whether they are.
+    Learn(gannet::learn::LearnArgs),
     /// Message rates per key, like `ros2 topic hz`.
     Hz(gannet::tools::HzArgs),
     /// A live view: services alive, rate and latency per key, weights, latest goals.
@@ -101,6 +107,8 @@ fn main() -> anyhow::Result<()> {
         Command::Certs(a) => gannet::certs::certs(a),
         Command::Echo(a) => rt.block_on(gannet::tools::echo(a)),
         Command::Record(a) => rt.block_on(gannet::record::record(a)),
+        Command::Replay(a) => rt.block_on(gannet::replay::replay(a)),
+        Command::Learn(a) => gannet::learn::learn(a),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),
         Command::Config(ConfigCommand::Print { setup }) => {
