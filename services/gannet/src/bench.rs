@@ -406,6 +406,12 @@ pub async fn bench_loop(a: LoopArgs) -> Result<()> {
     pings.extend(peer_ping_pong(&exe, &sizes, a.pings).await?);
 
     paces.push(up("one process", &out.join("one-process"), &[])?);
+    // The same with a recorder attached (`--record`: run.mcap with the viewer channels).
+    paces.push(up(
+        "one process, recorded",
+        &out.join("one-process-recorded"),
+        &["--record".into()],
+    )?);
     // The same over mutual TLS with the access policy, certificates made for the bench.
     let certs = out.join("certs");
     crate::certs::make(&certs, &[], 1, true)?;

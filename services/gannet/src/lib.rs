@@ -32,3 +32,4 @@ pub mod setup;
 pub mod sweep;
 pub mod tools;
 pub mod up;
+pub mod view;

@@ -56,6 +56,10 @@ enum Command {
     /// A learner fed a recording's observations, without a bus (offline learning): with the
     /// recorded run's settings it makes the run's own weights, and says whether they are.
     Learn(gannet::learn::LearnArgs),
+    /// A live view in Foxglove: a Foxglove WebSocket server (default ws://127.0.0.1:8765)
+    /// serving the camera image with the blob, the joints, the camera's and target's poses
+    /// and each goal's errors from the bus; deploy/foxglove-layout.json sets up the panels.
+    View(gannet::view::ViewArgs),
     /// Message rates per key, like `ros2 topic hz`.
     Hz(gannet::tools::HzArgs),
     /// A live view: services alive, rate and latency per key, weights, latest goals.
@@ -109,6 +113,7 @@ fn main() -> anyhow::Result<()> {
         Command::Record(a) => rt.block_on(gannet::record::record(a)),
         Command::Replay(a) => rt.block_on(gannet::replay::replay(a)),
         Command::Learn(a) => gannet::learn::learn(a),
+        Command::View(a) => rt.block_on(gannet::view::view(a)),
         Command::Hz(a) => rt.block_on(gannet::tools::hz(a)),
         Command::Monitor(a) => rt.block_on(gannet::tools::monitor(a)),
         Command::Config(ConfigCommand::Print { setup }) => {

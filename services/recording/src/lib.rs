@@ -5,6 +5,7 @@
 //! - [`format`]: what a gannet recording is: its profile, channels, schemas and metadata.
 //! - [`write`]: [`Recorder`], which takes what a subscriber receives and writes the file.
 //! - [`read`]: [`Recording`], the file read back: its wire messages in order, its metadata.
+//! - [`wire`]: a received payload's type, its decoding and its simulated time.
 //! - [`view`]: the viewer channels' messages made from gannet messages, for the file and for
 //!   `gannet view`'s live server alike.
 //!
@@ -13,6 +14,7 @@
 pub mod format;
 pub mod read;
 pub mod view;
+pub mod wire;
 pub mod write;
 
 pub use read::{Recording, WireMessage};

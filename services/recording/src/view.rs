@@ -8,7 +8,69 @@ use foxglove::schemas::{
 };
 use gannet_schema::{CameraFrame, GoalResult, GroundTruth, JointState as Joints, Observation};
 
-use crate::format::{CAMERA_FRAME, TARGET_FRAME, WORLD_FRAME};
+use crate::format::{BLOB, CAMERA_FRAME, ERRORS, IMAGE, JOINTS, TARGET_FRAME, TF, WORLD_FRAME};
+use crate::wire::Wire;
+
+/// One viewer message, for its channel.
+#[derive(Debug, Clone)]
+pub enum Viewed {
+    Image(RawImage),
+    Blob(ImageAnnotations),
+    Joints(JointStates),
+    Transforms(FrameTransforms),
+    /// JSON ([`crate::format::ERRORS_SCHEMA`]).
+    Errors(serde_json::Value),
+}
+
+impl Viewed {
+    /// Its channel's topic.
+    pub fn topic(&self) -> &'static str {
+        match self {
+            Viewed::Image(_) => IMAGE,
+            Viewed::Blob(_) => BLOB,
+            Viewed::Joints(_) => JOINTS,
+            Viewed::Transforms(_) => TF,
+            Viewed::Errors(_) => ERRORS,
+        }
+    }
+}
+
+/// Makes the viewer messages of a stream of wire messages: it remembers the camera's size
+/// (for the blob) and knows the joints' names.
+#[derive(Debug, Clone, Default)]
+pub struct Viewer {
+    image: Option<(u32, u32)>,
+    joint_names: Vec<String>,
+}
+
+impl Viewer {
+    pub fn new(joint_names: Vec<String>) -> Self {
+        Self {
+            image: None,
+            joint_names,
+        }
+    }
+
+    /// What `w`, received on `key`, shows. The blob is drawn from the observation key only
+    /// (the settled key repeats its observations), once a frame has told the image's size.
+    pub fn view(&mut self, key: &str, w: &Wire) -> Option<Viewed> {
+        match w {
+            Wire::Frame(f) => {
+                self.image = Some((f.width, f.height));
+                Some(Viewed::Image(image(f)))
+            }
+            Wire::Observation(o) => {
+                let own = gannet_schema::topic_of(key).is_some_and(|t| t.name == "observation");
+                let (w, h) = self.image.filter(|_| own)?;
+                Some(Viewed::Blob(blob(o, w, h)))
+            }
+            Wire::Joints(s) => Some(Viewed::Joints(joints(s, &self.joint_names))),
+            Wire::Truth(t) => Some(Viewed::Transforms(transforms(t))),
+            Wire::Result(r) => Some(Viewed::Errors(errors(r))),
+            Wire::Other => None,
+        }
+    }
+}
 
 /// A simulated time, seconds, as a Foxglove timestamp (and in nanoseconds, the log time).
 pub fn stamp(sim_time_s: f64) -> Timestamp {

@@ -7,13 +7,11 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use foxglove::Encode;
-use gannet_schema::{
-    decode, CameraFrame, GoalResult, GroundTruth, JointState, Message, Observation,
-};
-
 use crate::format::*;
-use crate::{view, RecordingError};
+use crate::view::{self, Viewed, Viewer};
+use crate::wire::{decode_wire, type_of, Refusal, Wire};
+use crate::RecordingError;
+use foxglove::Encode;
 
 /// How to record.
 #[derive(Debug, Clone, Default)]
@@ -58,8 +56,7 @@ pub struct Recorder {
     /// The newest simulated time received, nanoseconds.
     clock_ns: u64,
     first_ns: Option<u64>,
-    /// The camera's size, from the newest frame (for the blob's annotation).
-    image: Option<(u32, u32)>,
+    viewer: Viewer,
     summary: Summary,
 }
 
@@ -78,10 +75,6 @@ fn mcap_err(path: &Path) -> impl Fn(mcap::McapError) -> RecordingError + '_ {
         source,
     }
 }
-
-/// Why a payload is not recorded.
-const UNKNOWN_TYPE: &str = "not a gannet message type";
-const UNDECODABLE: &str = "does not decode as its type";
 
 impl Recorder {
     /// Creates `path` (refusing to overwrite one that exists) and writes the header and
@@ -135,12 +128,12 @@ impl Recorder {
         Ok(Self {
             path: path.to_path_buf(),
             out,
+            viewer: Viewer::new(opts.joint_names.clone()),
             opts,
             channels: HashMap::new(),
             seq: HashMap::new(),
             clock_ns: 0,
             first_ns: None,
-            image: None,
             summary: Summary {
                 path: path.to_path_buf(),
                 ..Summary::default()
@@ -193,7 +186,7 @@ impl Recorder {
         Ok(())
     }
 
-    fn viewer<T: Encode>(
+    fn viewer_message<T: Encode>(
         &mut self,
         topic: &str,
         msg: &T,
@@ -220,10 +213,6 @@ impl Recorder {
         self.write(id, topic, log_time, wall_ns, &buf)
     }
 
-    fn refuse(&mut self, why: &'static str) {
-        *self.summary.refused.entry(why).or_insert(0) += 1;
-    }
-
     /// Records one payload received on `key`, its Zenoh encoding's schema `schema` (the type
     /// is taken from it, else from the key's topic), at wall time `wall_ns`. A payload that
     /// is not a gannet message of its type is counted in the summary, not written.
@@ -234,54 +223,23 @@ impl Recorder {
         bytes: &[u8],
         wall_ns: u64,
     ) -> Result<(), RecordingError> {
-        let ty = match schema.and_then(parse_wire_schema).map(|(t, _)| t) {
-            Some(t) => t.to_string(),
-            None => match gannet_schema::topic_of(key) {
-                Some(t) => t.ty.to_string(),
-                None => {
-                    self.refuse(UNKNOWN_TYPE);
-                    return Ok(());
-                }
-            },
-        };
-        // The message's own simulated time, where it carries one; it decodes, or it is
-        // refused.
-        let sim = match ty.as_str() {
-            "CameraFrame" => match decode::<CameraFrame>(bytes) {
-                Ok(f) => {
-                    if self.opts.settled_frames_only && !f.settled {
-                        self.summary.unsettled_frames_left_out += 1;
-                        return Ok(());
-                    }
-                    Some(Decoded::Frame(Box::new(f)))
-                }
-                Err(_) => None,
-            },
-            "Observation" => decode::<Observation>(bytes)
-                .ok()
-                .map(|o| Decoded::Observation(Box::new(o))),
-            "JointState" => decode::<JointState>(bytes)
-                .ok()
-                .map(|s| Decoded::Joints(Box::new(s))),
-            "GroundTruth" => decode::<GroundTruth>(bytes)
-                .ok()
-                .map(|t| Decoded::Truth(Box::new(t))),
-            "GoalResult" => decode::<GoalResult>(bytes)
-                .ok()
-                .map(|r| Decoded::Result(Box::new(r))),
-            "Goal" => valid::<gannet_schema::Goal>(bytes),
-            "JointCommand" => valid::<gannet_schema::JointCommand>(bytes),
-            "Weights" => valid::<gannet_schema::Weights>(bytes),
-            _ => {
-                self.refuse(UNKNOWN_TYPE);
+        let decoded = type_of(key, schema)
+            .ok_or(Refusal::UnknownType)
+            .and_then(|ty| decode_wire(&ty, bytes).map(|w| (ty, w)));
+        let (ty, wire) = match decoded {
+            Ok(d) => d,
+            Err(r) => {
+                *self.summary.refused.entry(r.reason()).or_insert(0) += 1;
                 return Ok(());
             }
         };
-        let Some(decoded) = sim else {
-            self.refuse(UNDECODABLE);
-            return Ok(());
-        };
-        let log_time = match decoded.sim_time_s() {
+        if let Wire::Frame(f) = &wire {
+            if self.opts.settled_frames_only && !f.settled {
+                self.summary.unsettled_frames_left_out += 1;
+                return Ok(());
+            }
+        }
+        let log_time = match wire.sim_time_s() {
             Some(t) => {
                 let ns = view::sim_ns(t);
                 self.clock_ns = self.clock_ns.max(ns);
@@ -297,36 +255,21 @@ impl Recorder {
         if self.opts.no_viewer {
             return Ok(());
         }
-        match decoded {
-            Decoded::Frame(f) => {
-                self.image = Some((f.width, f.height));
-                self.viewer(IMAGE, &view::image(&f), log_time, wall_ns)?;
-            }
-            Decoded::Observation(o) => {
-                let own = gannet_schema::topic_of(key).is_some_and(|t| t.name == "observation");
-                if let (true, Some((w, h))) = (own, self.image) {
-                    self.viewer(BLOB, &view::blob(&o, w, h), log_time, wall_ns)?;
-                }
-            }
-            Decoded::Joints(s) => {
-                let names = std::mem::take(&mut self.opts.joint_names);
-                let r = self.viewer(JOINTS, &view::joints(&s, &names), log_time, wall_ns);
-                self.opts.joint_names = names;
-                r?;
-            }
-            Decoded::Truth(t) => self.viewer(TF, &view::transforms(&t), log_time, wall_ns)?,
-            Decoded::Result(r) => {
+        match self.viewer.view(key, &wire) {
+            Some(Viewed::Image(m)) => self.viewer_message(IMAGE, &m, log_time, wall_ns),
+            Some(Viewed::Blob(m)) => self.viewer_message(BLOB, &m, log_time, wall_ns),
+            Some(Viewed::Joints(m)) => self.viewer_message(JOINTS, &m, log_time, wall_ns),
+            Some(Viewed::Transforms(m)) => self.viewer_message(TF, &m, log_time, wall_ns),
+            Some(Viewed::Errors(v)) => {
                 let id = self.channel(
                     ERRORS,
                     "json",
                     ("gannet.GoalErrors", "jsonschema", ERRORS_SCHEMA.as_bytes()),
                 )?;
-                let json = view::errors(&r).to_string();
-                self.write(id, ERRORS, log_time, wall_ns, json.as_bytes())?;
+                self.write(id, ERRORS, log_time, wall_ns, v.to_string().as_bytes())
             }
-            Decoded::Other => {}
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// Writes the summary section and closes the file.
@@ -338,31 +281,4 @@ impl Recorder {
             self.clock_ns.saturating_sub(self.first_ns.unwrap_or(0)) as f64 / 1e9;
         Ok(self.summary)
     }
-}
-
-/// A payload decoded as far as the recorder needs it.
-enum Decoded {
-    Frame(Box<CameraFrame>),
-    Observation(Box<Observation>),
-    Joints(Box<JointState>),
-    Truth(Box<GroundTruth>),
-    Result(Box<GoalResult>),
-    /// A valid message that carries no simulated time.
-    Other,
-}
-
-impl Decoded {
-    fn sim_time_s(&self) -> Option<f64> {
-        match self {
-            Decoded::Frame(f) => Some(f.sim_time_s),
-            Decoded::Observation(o) => Some(o.sim_time_s),
-            Decoded::Joints(s) => Some(s.sim_time_s),
-            Decoded::Truth(t) => Some(t.sim_time_s),
-            Decoded::Result(_) | Decoded::Other => None,
-        }
-    }
-}
-
-fn valid<M: Message>(bytes: &[u8]) -> Option<Decoded> {
-    decode::<M>(bytes).ok().map(|_| Decoded::Other)
 }
