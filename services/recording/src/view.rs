@@ -41,6 +41,7 @@ impl Viewed {
 pub struct Viewer {
     image: Option<(u32, u32)>,
     joint_names: Vec<String>,
+    settled_only: bool,
 }
 
 impl Viewer {
@@ -48,6 +49,16 @@ impl Viewer {
         Self {
             image: None,
             joint_names,
+            settled_only: false,
+        }
+    }
+
+    /// Draws the blob of settled observations only (when only settled frames are kept, the
+    /// others have no image to be drawn on).
+    pub fn settled_only(self, yes: bool) -> Self {
+        Self {
+            settled_only: yes,
+            ..self
         }
     }
 
@@ -61,7 +72,8 @@ impl Viewer {
             }
             Wire::Observation(o) => {
                 let own = gannet_schema::topic_of(key).is_some_and(|t| t.name == "observation");
-                let (w, h) = self.image.filter(|_| own)?;
+                let shown = own && (o.settled || !self.settled_only);
+                let (w, h) = self.image.filter(|_| shown)?;
                 Some(Viewed::Blob(blob(o, w, h)))
             }
             Wire::Joints(s) => Some(Viewed::Joints(joints(s, &self.joint_names))),

@@ -128,7 +128,7 @@ impl Recorder {
         Ok(Self {
             path: path.to_path_buf(),
             out,
-            viewer: Viewer::new(opts.joint_names.clone()),
+            viewer: Viewer::new(opts.joint_names.clone()).settled_only(opts.settled_frames_only),
             opts,
             channels: HashMap::new(),
             seq: HashMap::new(),
