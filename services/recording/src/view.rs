@@ -101,13 +101,15 @@ pub fn sim_ns(sim_time_s: f64) -> u64 {
 
 /// The camera's binary image as an 8-bit grey image: the object white on black.
 pub fn image(f: &CameraFrame) -> RawImage {
-    let (w, h) = (f.width as usize, f.height as usize);
-    let mut data = vec![0u8; w * h];
-    for (i, px) in data.iter_mut().enumerate() {
-        if f.bits.get(i / 8).is_some_and(|b| b >> (i % 8) & 1 == 1) {
-            *px = 255;
+    let n = f.width as usize * f.height as usize;
+    // Eight pixels a byte, least significant bit first: each byte spreads into eight.
+    let mut data = vec![0u8; n.div_ceil(8) * 8];
+    for (out, &b) in data.chunks_exact_mut(8).zip(&f.bits) {
+        for (k, px) in out.iter_mut().enumerate() {
+            *px = 0u8.wrapping_sub((b >> k) & 1);
         }
     }
+    data.truncate(n);
     RawImage {
         timestamp: Some(stamp(f.sim_time_s)),
         frame_id: CAMERA_FRAME.into(),

@@ -92,7 +92,13 @@ impl Recorder {
         let mut out = mcap::WriteOptions::new()
             .profile(PROFILE)
             .library(format!("gannet {}", env!("CARGO_PKG_VERSION")))
+            // zstd's fastest level: a run's images compress well at any level, and the
+            // recorder shares the machine with the loop.
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            // Chunk CRCs are over the uncompressed bytes, most of them images; the file's
+            // data and summary sections keep theirs.
+            .calculate_chunk_crcs(false)
             // In the caller's thread: the recorder's thread is already beside the loop.
             .compression_threads(0)
             .create(BufWriter::new(file))
