@@ -180,6 +180,9 @@ pub fn table(s: &Summary) -> String {
 pub async fn record(a: RecordArgs) -> Result<()> {
     let run = crate::procs::run_file_of(&a.args)?;
     let setup = Setup::load(&run).ok();
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
     let recorder = Recorder::create(&a.out, a.opts.recorder(&a.keyexpr, setup.as_ref()))?;
     let session = zenoh::open(a.args.zenoh.options().to_config()?)
         .await

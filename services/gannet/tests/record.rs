@@ -257,3 +257,47 @@ fn a_replay_into_a_fresh_learner_gives_the_runs_final_weights() {
     assert_eq!(content(&mine), content(last));
     assert!(last.net.is_some());
 }
+
+/// The shipped deploy/local.toml with its recorder uncommented (on a free port): the launch
+/// gives the recorder run.mcap in the run folder, and it holds the whole run when the launch
+/// ends.
+#[test]
+fn a_recorder_in_a_launch_file_records_the_run_into_its_folder() {
+    let port = gannet_bus::free_port().unwrap();
+    let shipped = std::fs::read_to_string(root().join("deploy/local.toml")).unwrap();
+    let commented = "# [[process]]\n# name = \"recorder\"\n# args = [\"record\"]\n";
+    assert!(shipped.contains(commented));
+    let file = shipped
+        .replace(
+            commented,
+            "[[process]]\nname = \"recorder\"\nargs = [\"record\"]\n",
+        )
+        .replace("127.0.0.1:7447", &format!("127.0.0.1:{port}"));
+    let dir = std::env::temp_dir().join(format!("gannet-record-launch-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let launch = dir.join("local.toml");
+    std::fs::write(&launch, file).unwrap();
+    let out = dir.join("run");
+    let mut run = Kill(vec![common::spawn_with(
+        Command::new(env!("CARGO_BIN_EXE_gannet"))
+            .arg("launch")
+            .arg(&launch)
+            .args(["--seed", "2", "--goals", "6", "--out"])
+            .arg(&out),
+    )]);
+    assert!(wait(&mut run.0[0], Duration::from_secs(180), "the launch").success());
+    let rec = Recording::open(&out.join("run.mcap")).unwrap();
+    let n = |topic: &str| rec.wire(Some(&[topic.to_string()])).unwrap().len();
+    assert_eq!((n("goal"), n("result")), (6, 6));
+    assert_eq!(
+        n("command") as u64,
+        report(&out)["goals"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|g| g["steps"].as_u64().unwrap())
+            .sum::<u64>()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
