@@ -45,20 +45,10 @@ pub struct CertsArgs {
     pub force: bool,
 }
 
-/// The files of one identity, or of the authority (`ca`), in `dir`.
-pub fn files(dir: &Path, identity: &str) -> (PathBuf, PathBuf) {
-    (
-        dir.join(format!("{identity}.pem")),
-        dir.join(format!("{identity}.key")),
-    )
-}
+pub use crate::secure::files;
 
 pub fn certs(a: CertsArgs) -> Result<()> {
-    let (host, port) = a
-        .router
-        .rsplit_once(':')
-        .and_then(|(h, p)| Some((h.trim_matches(['[', ']']), p.parse::<u16>().ok()?)))
-        .with_context(|| format!("--router {:?}: want HOST:PORT", a.router))?;
+    let (host, port) = crate::procs::host_port("--router", &a.router)?;
     let made = deployment(&a.out, &a.hosts, (host, port), a.years, a.force)?;
     println!(
         "{:<11} {:<36} {:<36} zenoh configuration",

@@ -25,6 +25,7 @@ pub mod play;
 pub mod procs;
 pub mod reaching;
 pub mod record;
+pub mod recorder;
 pub mod replay;
 pub mod robot_check;
 pub mod secure;

@@ -26,8 +26,8 @@ pub struct How {
     /// Over mutual TLS with access control, with the certificates of this folder
     /// ([`crate::certs`]).
     pub secure: Option<std::path::PathBuf>,
-    /// Record the bus into this file as the run plays ([`crate::record`]).
-    pub record: Option<(PathBuf, crate::record::RecordOptions)>,
+    /// Record the bus into this file as the run plays ([`crate::recorder`]).
+    pub record: Option<(PathBuf, crate::recorder::RecordOptions)>,
 }
 
 /// A progress bar over `total` goals, `label` before it; hidden when `quiet`.
@@ -171,7 +171,7 @@ pub async fn over_zenoh<T: Task>(
             let session = zenoh::open(client("monitor").to_config()?)
                 .await
                 .map_err(|e| anyhow!("opening the recorder's session: {e}"))?;
-            let attached = crate::record::attach(&session, &keyexpr, rec).await?;
+            let attached = crate::recorder::attach(&session, &keyexpr, rec).await?;
             Some((session, attached))
         }
         None => None,
@@ -237,7 +237,7 @@ pub async fn over_zenoh<T: Task>(
     if let Some((session, attached)) = recorder {
         let summary = attached.finish().await?;
         if !how.quiet {
-            print!("{}", crate::record::table(&summary));
+            print!("{}", crate::recorder::table(&summary));
         }
         session.close().await.ok();
     }

@@ -153,6 +153,15 @@ impl ServiceCommand {
     }
 }
 
+/// HOST and PORT of an address flag (`flag` names it in the error), e.g. 127.0.0.1:8765 or
+/// [::1]:7447.
+pub fn host_port<'a>(flag: &str, s: &'a str) -> Result<(&'a str, u16)> {
+    s.rsplit_once(':')
+        .and_then(|(h, p)| Some((h.trim_matches(['[', ']']), p.parse::<u16>().ok()?)))
+        .filter(|(h, _)| !h.is_empty())
+        .ok_or_else(|| anyhow!("{flag} {s:?}: want HOST:PORT, e.g. 127.0.0.1:8765"))
+}
+
 /// The run a tool's service flags give (`gannet record` takes them as a service does).
 pub fn run_file_of(a: &ServiceArgs) -> Result<RunFile> {
     up_args(a).run_file()
@@ -330,4 +339,22 @@ pub async fn run_router(z: ZenohArgs) -> Result<()> {
     stop.wait().await;
     session.close().await.map_err(|e| anyhow!("{e}"))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_address_is_host_and_port_and_a_bad_one_is_named() {
+        assert_eq!(
+            host_port("--listen", "127.0.0.1:8765").unwrap(),
+            ("127.0.0.1", 8765)
+        );
+        assert_eq!(host_port("--router", "[::1]:9").unwrap(), ("::1", 9));
+        for bad in ["localhost", ":8765", "host:port", "h:70000"] {
+            let e = host_port("--listen", bad).unwrap_err().to_string();
+            assert!(e.contains(&format!("--listen {bad:?}")), "{e}");
+        }
+    }
 }

@@ -10,7 +10,14 @@ use serde_json::{json, Value};
 use gannet_schema::keys::TOPICS;
 use gannet_schema::SERVICES;
 
-use crate::certs::files;
+/// The files of one identity, or of the authority (`ca`), in `dir`: its certificate and its
+/// key.
+pub fn files(dir: &Path, identity: &str) -> (std::path::PathBuf, std::path::PathBuf) {
+    (
+        dir.join(format!("{identity}.pem")),
+        dir.join(format!("{identity}.key")),
+    )
+}
 
 /// The TLS settings of `identity`, whose files are in `certs`: it proves who it is with its
 /// certificate, and trusts only the authority's.

@@ -56,7 +56,7 @@ pub struct UpArgs {
     #[arg(long, conflicts_with_all = ["no_bus", "noise_sweep"])]
     pub record: bool,
     #[command(flatten)]
-    pub recording: crate::record::RecordOptions,
+    pub recording: crate::recorder::RecordOptions,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,

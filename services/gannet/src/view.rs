@@ -102,15 +102,6 @@ impl Live {
     }
 }
 
-/// HOST and PORT of `--listen`.
-fn host_port(listen: &str) -> Result<(&str, u16)> {
-    listen
-        .rsplit_once(':')
-        .and_then(|(h, p)| Some((h.trim_matches(['[', ']']), p.parse::<u16>().ok()?)))
-        .filter(|(h, _)| !h.is_empty())
-        .ok_or_else(|| anyhow!("--listen {listen:?}: want HOST:PORT, e.g. 127.0.0.1:8765"))
-}
-
 /// Serves `keyexpr` of `session` on `listen` (HOST:PORT).
 pub async fn serve(
     session: &zenoh::Session,
@@ -118,7 +109,7 @@ pub async fn serve(
     listen: &str,
     joint_names: Vec<String>,
 ) -> Result<Live> {
-    let (host, port) = host_port(listen)?;
+    let (host, port) = crate::procs::host_port("--listen", listen)?;
     let ctx = foxglove::Context::new();
     let channels = Channels::new(&ctx)?;
     let server = WebSocketServer::new()
@@ -209,16 +200,6 @@ mod tests {
             format::JOINTS,
         ] {
             assert!(text.contains(&format!("\"{topic}")), "{topic}");
-        }
-    }
-
-    #[test]
-    fn a_listen_address_is_host_and_port() {
-        assert_eq!(host_port("127.0.0.1:8765").unwrap(), ("127.0.0.1", 8765));
-        assert_eq!(host_port("[::1]:9").unwrap(), ("::1", 9));
-        for bad in ["localhost", ":8765", "host:port", "h:70000"] {
-            let e = host_port(bad).unwrap_err().to_string();
-            assert!(e.contains(&format!("--listen {bad:?}")), "{e}");
         }
     }
 }
