@@ -36,7 +36,7 @@ pub struct LearnArgs {
 
 /// Weights with what differs between two learners of the same samples left out: the header
 /// (sequence and wall-clock stamp) and the incarnation's epoch.
-fn content(w: &Weights) -> Weights {
+pub fn content(w: &Weights) -> Weights {
     let mut w = w.clone();
     w.header = gannet_schema::Header {
         version: w.header.version,

@@ -33,16 +33,7 @@ impl RecordOptions {
             settled_frames_only: self.settled_frames_only,
             no_viewer: self.no_viewer,
             run_file: setup.and_then(|s| toml::to_string(&s.run).ok()),
-            joint_names: setup
-                .map(|s| {
-                    s.model
-                        .chain
-                        .joints
-                        .iter()
-                        .map(|j| j.name.clone())
-                        .collect()
-                })
-                .unwrap_or_default(),
+            joint_names: setup.map(Setup::joint_names).unwrap_or_default(),
         }
     }
 }

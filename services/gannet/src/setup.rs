@@ -45,6 +45,16 @@ pub struct Setup {
 }
 
 impl Setup {
+    /// The arm's joints by name, in the order of the joint vectors on the wire.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.model
+            .chain
+            .joints
+            .iter()
+            .map(|j| j.name.clone())
+            .collect()
+    }
+
     /// Loads the run's robot and checks the run against it.
     pub fn load(run: &RunFile) -> Result<Self> {
         let r = &run.robot;

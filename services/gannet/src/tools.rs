@@ -26,16 +26,8 @@ pub fn decode_any(
             .map(|v| (M::TYPE, v))
             .map_err(|e| e.to_string())
     }
-    let ty = match schema
-        .and_then(|s| s.strip_prefix("gannet."))
-        .and_then(|s| s.split('.').next())
-    {
-        Some(t) => t.to_string(),
-        None => match gannet_schema::topic_of(key) {
-            Some(t) => t.ty.to_string(),
-            None => return Err("no gannet encoding and no known topic".into()),
-        },
-    };
+    let ty = gannet_recording::wire::type_of(key, schema)
+        .ok_or("no gannet encoding and no known topic")?;
     match ty.as_str() {
         "Goal" => one::<Goal>(bytes),
         "JointState" => one::<JointState>(bytes),

@@ -152,14 +152,7 @@ pub async fn serve(
 pub async fn view(a: ViewArgs) -> Result<()> {
     let run = crate::procs::run_file_of(&a.args)?;
     let names = Setup::load(&run)
-        .map(|s| {
-            s.model
-                .chain
-                .joints
-                .iter()
-                .map(|j| j.name.clone())
-                .collect()
-        })
+        .map(|s| s.joint_names())
         .unwrap_or_default();
     if a.keyexpr.is_empty() {
         bail!("--keyexpr is empty");

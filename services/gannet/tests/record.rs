@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use common::{default_setup, report, root, spawn, spawn_logged, wait, Kill};
 use gannet::config::{ControllerArg, SetupArg};
+use gannet::learn::content;
 use gannet_recording::Recording;
 use gannet_schema::{decode, Weights};
 
@@ -47,15 +48,6 @@ fn recorded_weights(file: &Path) -> Vec<Weights> {
         .iter()
         .map(|m| decode::<Weights>(&m.data).unwrap())
         .collect()
-}
-
-/// Weights but for what two learners of the same samples do not share (header, epoch).
-fn content(w: &Weights) -> Weights {
-    let mut w = w.clone();
-    w.header.seq = 0;
-    w.header.stamp_ns = 0;
-    w.epoch = 0;
-    w
 }
 
 fn python_mcap() -> Option<String> {

@@ -292,16 +292,7 @@ fn five_processes_over_mtls_play_the_lockstep_records() {
     let dir = scratch("mtls-procs");
     let certs = dir.join("certs");
     let port = free_port().unwrap();
-    let made = std::process::Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args(["certs", "--router", &format!("localhost:{port}"), "--out"])
-        .arg(&certs)
-        .output()
-        .unwrap();
-    assert!(
-        made.status.success(),
-        "{}",
-        String::from_utf8_lossy(&made.stderr)
-    );
+    gannet::certs::deployment(&certs, &[], ("localhost", port), 1, false).unwrap();
     let config = |id: &str| certs.join(format!("{id}.json5")).display().to_string();
     let run = ["--seed", "3"];
     let mut kids = Kill(vec![spawn(&[
