@@ -173,8 +173,6 @@ impl Default for ControllerSection {
 #[serde(default, deny_unknown_fields)]
 pub struct LearnerSection {
     pub hidden: Hidden,
-    pub weight_decay: NonNegative,
-    pub decay_samples: NonNegative,
     pub train_iters: u64,
     pub optimizer: OptimizerArg,
     pub lbfgs_memory: Count,
@@ -185,8 +183,6 @@ impl Default for LearnerSection {
     fn default() -> Self {
         Self {
             hidden: Hidden::new(40).unwrap_or_else(|_| unreachable!()),
-            weight_decay: nn(1e-4),
-            decay_samples: nn(1000.0),
             train_iters: 25,
             optimizer: OptimizerArg::Cg,
             lbfgs_memory: Count::new(7).unwrap_or_else(|_| unreachable!()),
@@ -313,6 +309,9 @@ pub struct ReachLearner {
     pub after_change_goals: u32,
     pub after_change_iters: Count,
     pub fine_after_change_goals: u32,
+    pub weight_decay: NonNegative,
+    pub decay_samples: NonNegative,
+    pub decay_over_kept: bool,
 }
 
 impl Default for ReachLearner {
@@ -337,6 +336,9 @@ impl Default for ReachLearner {
             after_change_goals: 0,
             after_change_iters: count(25),
             fine_after_change_goals: 100,
+            weight_decay: nn(3e-5),
+            decay_samples: nn(4000.0),
+            decay_over_kept: true,
         }
     }
 }
@@ -430,6 +432,8 @@ pub struct LandLearner {
     pub train_iters_clean: u64,
     pub within_work: u64,
     pub line_curvature: Fraction,
+    pub weight_decay: NonNegative,
+    pub decay_samples: NonNegative,
     pub relabel: NonNegative,
     pub bins_now: Count,
     pub bins_after: Count,
@@ -445,6 +449,8 @@ impl Default for LandLearner {
             train_iters_clean: 80,
             within_work: 10_000,
             line_curvature: Fraction::new(0.1).unwrap_or_else(|_| unreachable!()),
+            weight_decay: nn(1e-4),
+            decay_samples: nn(1000.0),
             relabel: nn(2.0),
             bins_now: count(8),
             bins_after: count(8),

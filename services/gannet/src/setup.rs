@@ -247,6 +247,7 @@ impl Setup {
             after_change_goals: t.after_change_goals,
             after_change_iters: u64::from(t.after_change_iters.get()),
             fine_after_change_goals: t.fine_after_change_goals,
+            decay_over_kept: t.decay_over_kept,
             step_limit: StepLimit {
                 min_rad: t.step_min_rad.get(),
                 growth: t.step_growth.get(),
@@ -373,16 +374,22 @@ impl Setup {
 
 /// Setup I's training as the run file says.
 pub fn reach_train_config(run: &RunFile) -> TrainConfig {
+    let t = &run.reach.learner;
     TrainConfig {
-        line_curvature: run.reach.learner.line_curvature.get(),
+        line_curvature: t.line_curvature.get(),
+        weight_decay: t.weight_decay.get(),
+        decay_samples: t.decay_samples.get(),
         ..train_config(run)
     }
 }
 
 /// Setup II's training as the run file says.
 pub fn land_train_config(run: &RunFile) -> TrainConfig {
+    let t = &run.land.learner;
     TrainConfig {
-        line_curvature: run.land.learner.line_curvature.get(),
+        line_curvature: t.line_curvature.get(),
+        weight_decay: t.weight_decay.get(),
+        decay_samples: t.decay_samples.get(),
         ..train_config(run)
     }
 }
@@ -399,8 +406,6 @@ fn train_config(run: &RunFile) -> TrainConfig {
         },
         max_iters: l.train_iters,
         threads: l.threads.get(),
-        weight_decay: l.weight_decay.get(),
-        decay_samples: l.decay_samples.get(),
         ..TrainConfig::default()
     }
 }

@@ -361,6 +361,7 @@ mod tests {
             after_change_goals: 0,
             after_change_iters: 5,
             fine_after_change_goals: 0,
+            decay_over_kept: false,
             step_limit: StepLimit {
                 min_rad: 0.01,
                 growth: 1.5,
@@ -594,6 +595,41 @@ mod tests {
                 o
             })
             .collect()
+    }
+
+    #[test]
+    fn the_reach_decay_is_reckoned_on_the_samples_kept_when_told_to() {
+        // Weights (and the cost) after 12 goals, the decay reckoned on the samples one
+        // retrain fits or on those kept.
+        let trained = |over_kept: bool, train_samples: usize| {
+            let mut c = reach_cfg();
+            c.train.weight_decay = 0.05;
+            c.train.decay_samples = 1000.0;
+            c.train_samples = train_samples;
+            c.decay_over_kept = over_kept;
+            let mut l = Learner::new(LearnerConfig::Reach(c), None).unwrap();
+            let mut r = None;
+            for g in 0..12 {
+                r = Some(l.learn(g, &world(g, 0.0)));
+            }
+            let (w, r) = r.unwrap();
+            (
+                w.net.unwrap().params,
+                r.samples,
+                l.state.kept.bins.samples().count(),
+                r.cost,
+            )
+        };
+        // All kept samples fitted: the two counts are one.
+        let (a, b) = (trained(false, 1000), trained(true, 1000));
+        assert_eq!(a.1, a.2);
+        assert_eq!(a.0, b.0);
+        // 10 of the kept fitted: reckoned on the kept, the decay is weaker.
+        let (a, b) = (trained(false, 10), trained(true, 10));
+        assert!(a.1 == 10 && a.2 > 30, "{} of {}", a.1, a.2);
+        let norm = |p: &[f64]| p.iter().map(|v| v * v).sum::<f64>();
+        assert!(norm(&b.0) > norm(&a.0), "{} {}", norm(&b.0), norm(&a.0));
+        assert!(b.3 < a.3, "{} {}", b.3, a.3);
     }
 
     #[test]

@@ -73,6 +73,9 @@ pub struct ReachLearnerConfig {
     /// refill faster, and the finer samples stay until newer ones or the oldest-first limit
     /// take their bins.
     pub fine_after_change_goals: u32,
+    /// Reckon the weight decay's λ on the samples kept rather than on those one retrain
+    /// fits: it goes on falling as the bins fill.
+    pub decay_over_kept: bool,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
@@ -184,6 +187,9 @@ impl ReachLearner {
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
         let mut cfg = self.cfg.train;
+        if self.cfg.decay_over_kept {
+            cfg.decay_count = Some(kept.bins.len());
+        }
         let c = &self.memory.change;
         if c.changes > 0 && goal < c.since_goal + self.cfg.after_change_goals {
             cfg.max_iters = self.cfg.after_change_iters;

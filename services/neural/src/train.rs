@@ -48,6 +48,8 @@ pub struct TrainConfig {
     /// linear model, and lets the data speak as they grow.
     pub weight_decay: f64,
     pub decay_samples: f64,
+    /// The n of the decay's λ; `None`: the samples trained on.
+    pub decay_count: Option<usize>,
 }
 
 impl Default for TrainConfig {
@@ -62,6 +64,7 @@ impl Default for TrainConfig {
             target_cost: 0.0,
             weight_decay: 0.0,
             decay_samples: 0.0,
+            decay_count: None,
         }
     }
 }
@@ -70,6 +73,7 @@ impl Default for TrainConfig {
 pub struct TrainReport {
     pub cost_before: f64,
     pub cost_after: f64,
+    /// Iterations of the optimiser's runs that ended without a failed line search.
     pub iterations: u64,
     pub evaluations: u64,
 }
@@ -84,6 +88,8 @@ struct Problem<'a> {
     /// The last point evaluated: (parameters, cost, gradient).
     cache: RefCell<Option<Evaluated>>,
     evaluations: RefCell<u64>,
+    /// The lowest cost evaluated and its parameters: what a run that fails midway found.
+    lowest: RefCell<Option<(f64, Vec<f64>)>>,
     decay: f64,
 }
 
@@ -112,6 +118,10 @@ impl Problem<'_> {
             }
         }
         *self.cache.borrow_mut() = Some((p.to_vec(), c, g.clone()));
+        let mut lowest = self.lowest.borrow_mut();
+        if c.is_finite() && lowest.as_ref().is_none_or(|(l, _)| c < *l) {
+            *lowest = Some((c, p.to_vec()));
+        }
         (c, g)
     }
 }
@@ -145,7 +155,9 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
             helper: RefCell::new(helper),
             cache: RefCell::new(None),
             evaluations: RefCell::new(0),
-            decay: cfg.weight_decay * (1.0 + cfg.decay_samples / x.ncols().max(1) as f64),
+            lowest: RefCell::new(None),
+            decay: cfg.weight_decay
+                * (1.0 + cfg.decay_samples / cfg.decay_count.unwrap_or(x.ncols()).max(1) as f64),
         };
         minimise(&problem, &net.params, cfg)
     };
@@ -191,7 +203,16 @@ fn minimise(problem: &Problem<'_>, start: &[f64], cfg: &TrainConfig) -> (Vec<f64
                 .run()
                 .map(|r| r.state().clone()),
         };
-        let Ok(st) = run else { break };
+        let Ok(st) = run else {
+            // A line search that fails ends the run without its state: keep the lowest
+            // point it evaluated.
+            if let Some((c, p)) = problem.lowest.borrow_mut().take() {
+                if c < best.0 {
+                    best = (c, p);
+                }
+            }
+            break;
+        };
         iterations += st.get_iter().max(1);
         let improved = match (st.get_best_param(), st.get_best_cost()) {
             (Some(p), c) if c < best.0 => {
@@ -307,6 +328,39 @@ mod tests {
             .iter()
             .zip(&two.1)
             .all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+
+    #[test]
+    fn the_decay_is_reckoned_on_the_count_it_is_given() {
+        // A linear network on a linear target: the decay pulls the weights to zero, as
+        // strongly as λ = decay·(1 + decay_samples / n) says for the n it is reckoned on.
+        let ins: Vec<Vec<f64>> = (0..20)
+            .map(|i| vec![i as f64, (i * i % 7) as f64])
+            .collect();
+        let outs: Vec<Vec<f64>> = ins.iter().map(|v| vec![3.0 * v[0] - 2.0 * v[1]]).collect();
+        let fitted = |decay_count: Option<usize>| {
+            let mut net = Mlp::new(&[2, 1], 0).unwrap();
+            net.fit_normalisation(&ins, &outs);
+            let x = net.normalise_inputs(&ins);
+            let t = net.normalise_outputs(&outs);
+            let cfg = TrainConfig {
+                weight_decay: 0.01,
+                decay_samples: 1000.0,
+                decay_count,
+                ..TrainConfig::default()
+            };
+            train(&mut net, &x, &t, &cfg);
+            let miss = net.cost_and_gradient(&net.params, &x, &t).0;
+            (net.params.iter().map(|v| v * v).sum::<f64>(), miss)
+        };
+        let (trained_on, told_20) = (fitted(None), fitted(Some(20)));
+        assert_eq!(trained_on.0.to_bits(), told_20.0.to_bits());
+        // Reckoned on many more samples than the 20 trained on, λ is 0.01·1.05 instead of
+        // 0.01·51: the weights stay larger and fit the data closer. (On this problem a line
+        // search fails after some iterations: what they found is kept.)
+        let many = fitted(Some(20_000));
+        assert!(many.0 > 2.0 * trained_on.0, "{many:?} {trained_on:?}");
+        assert!(many.1 < 0.1 * trained_on.1, "{many:?} {trained_on:?}");
     }
 
     #[test]
