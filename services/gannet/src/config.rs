@@ -337,7 +337,7 @@ impl Default for ReachLearner {
             after_change_iters: count(25),
             fine_after_change_goals: 100,
             weight_decay: nn(3e-5),
-            decay_samples: nn(4000.0),
+            decay_samples: nn(8000.0),
             decay_over_kept: true,
         }
     }
