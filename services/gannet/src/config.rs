@@ -311,7 +311,8 @@ pub struct ReachLearner {
     pub fine_after_change_goals: u32,
     pub weight_decay: NonNegative,
     pub decay_samples: NonNegative,
-    pub decay_over_kept: bool,
+    pub late_decay: NonNegative,
+    pub late_decay_samples: NonNegative,
 }
 
 impl Default for ReachLearner {
@@ -336,9 +337,10 @@ impl Default for ReachLearner {
             after_change_goals: 0,
             after_change_iters: count(25),
             fine_after_change_goals: 100,
-            weight_decay: nn(3e-5),
-            decay_samples: nn(8000.0),
-            decay_over_kept: true,
+            weight_decay: nn(1e-4),
+            decay_samples: nn(1000.0),
+            late_decay: nn(3e-5),
+            late_decay_samples: nn(8000.0),
         }
     }
 }

@@ -10,7 +10,7 @@ use gannet_controller::{
 };
 use gannet_experiment::{Experiment, GoalMaker, GoalSpec, LandTask, ReachTask, Task};
 use gannet_learner::{
-    BinKey, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit, Thresholds,
+    BinKey, LateDecay, LearnerConfig, ReachLearnerConfig, SetpointLimit, StepLimit, Thresholds,
 };
 use gannet_neural::{AreaFeature, BinAxis, Method, Reach, TrainConfig};
 use gannet_plant::Plant;
@@ -247,7 +247,10 @@ impl Setup {
             after_change_goals: t.after_change_goals,
             after_change_iters: u64::from(t.after_change_iters.get()),
             fine_after_change_goals: t.fine_after_change_goals,
-            decay_over_kept: t.decay_over_kept,
+            late_decay: LateDecay {
+                weight_decay: t.late_decay.get(),
+                decay_samples: t.late_decay_samples.get(),
+            },
             step_limit: StepLimit {
                 min_rad: t.step_min_rad.get(),
                 growth: t.step_growth.get(),

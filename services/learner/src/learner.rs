@@ -361,7 +361,10 @@ mod tests {
             after_change_goals: 0,
             after_change_iters: 5,
             fine_after_change_goals: 0,
-            decay_over_kept: false,
+            late_decay: crate::reaching::LateDecay {
+                weight_decay: 0.0,
+                decay_samples: 0.0,
+            },
             step_limit: StepLimit {
                 min_rad: 0.01,
                 growth: 1.5,
@@ -598,15 +601,17 @@ mod tests {
     }
 
     #[test]
-    fn the_reach_decay_is_reckoned_on_the_samples_kept_when_told_to() {
-        // Weights (and the cost) after 12 goals, the decay reckoned on the samples one
-        // retrain fits or on those kept.
-        let trained = |over_kept: bool, train_samples: usize| {
+    fn the_late_decay_takes_over_where_it_is_the_weaker() {
+        // Weights (and the cost) after 12 goals, with the late decay (w, n) or without it.
+        let trained = |late: (f64, f64), train_samples: usize| {
             let mut c = reach_cfg();
             c.train.weight_decay = 0.05;
             c.train.decay_samples = 1000.0;
             c.train_samples = train_samples;
-            c.decay_over_kept = over_kept;
+            c.late_decay = crate::reaching::LateDecay {
+                weight_decay: late.0,
+                decay_samples: late.1,
+            };
             let mut l = Learner::new(LearnerConfig::Reach(c), None).unwrap();
             let mut r = None;
             for g in 0..12 {
@@ -620,16 +625,20 @@ mod tests {
                 r.cost,
             )
         };
-        // All kept samples fitted: the two counts are one.
-        let (a, b) = (trained(false, 1000), trained(true, 1000));
+        let off = (0.0, 0.0);
+        // All kept samples fitted: the same λ either way, and the same weights.
+        let (a, b) = (trained(off, 1000), trained((0.05, 1000.0), 1000));
         assert_eq!(a.1, a.2);
         assert_eq!(a.0, b.0);
-        // 10 of the kept fitted: reckoned on the kept, the decay is weaker.
-        let (a, b) = (trained(false, 10), trained(true, 10));
+        // 10 of the kept fitted: reckoned on the kept, the late decay is the weaker and is
+        // taken: the weights grow, and the cost falls.
+        let (a, b) = (trained(off, 10), trained((0.05, 1000.0), 10));
         assert!(a.1 == 10 && a.2 > 30, "{} of {}", a.1, a.2);
         let norm = |p: &[f64]| p.iter().map(|v| v * v).sum::<f64>();
         assert!(norm(&b.0) > norm(&a.0), "{} {}", norm(&b.0), norm(&a.0));
         assert!(b.3 < a.3, "{} {}", b.3, a.3);
+        // A late decay stronger than the training's is not taken.
+        assert_eq!(trained((1.0, 1000.0), 10).0, a.0);
     }
 
     #[test]

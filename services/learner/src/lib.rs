@@ -32,7 +32,7 @@ pub mod store;
 
 pub use landing::{LandLearner, LandLearnerConfig};
 pub use learner::{Learner, LearnerConfig, LearnerState, Mismatch};
-pub use reaching::{BinKey, ReachLearner, ReachLearnerConfig, SetpointLimit, StepLimit};
+pub use reaching::{BinKey, LateDecay, ReachLearner, ReachLearnerConfig, SetpointLimit, StepLimit};
 pub use retrain::{Kept, Limits, Retrain, Retrainer};
 
 use std::collections::VecDeque;

@@ -73,9 +73,9 @@ pub struct ReachLearnerConfig {
     /// refill faster, and the finer samples stay until newer ones or the oldest-first limit
     /// take their bins.
     pub fine_after_change_goals: u32,
-    /// Reckon the weight decay's λ on the samples kept rather than on those one retrain
-    /// fits: it goes on falling as the bins fill.
-    pub decay_over_kept: bool,
+    /// The decay once the bins hold many samples: where its λ, reckoned on the samples kept,
+    /// is below the training's (reckoned on the samples one retrain fits), a retrain takes it.
+    pub late_decay: LateDecay,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
@@ -103,6 +103,13 @@ pub struct ReachLearner {
     /// With [`BinKey::StartAndEnd`]: the partition of the end ξ[k], whose cell number becomes
     /// one more entry of the bin key.
     end_bins: Option<Bins>,
+}
+
+/// λ = `weight_decay` · (1 + `decay_samples` / samples kept); a `weight_decay` of 0: none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LateDecay {
+    pub weight_decay: f64,
+    pub decay_samples: f64,
 }
 
 impl ReachLearner {
@@ -187,7 +194,14 @@ impl ReachLearner {
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
         let mut cfg = self.cfg.train;
-        if self.cfg.decay_over_kept {
+        let lambda = |w: f64, n: f64, count: usize| w * (1.0 + n / count.max(1) as f64);
+        let late = self.cfg.late_decay;
+        if late.weight_decay > 0.0
+            && lambda(late.weight_decay, late.decay_samples, kept.bins.len())
+                < lambda(cfg.weight_decay, cfg.decay_samples, samples.len())
+        {
+            cfg.weight_decay = late.weight_decay;
+            cfg.decay_samples = late.decay_samples;
             cfg.decay_count = Some(kept.bins.len());
         }
         let c = &self.memory.change;
