@@ -73,8 +73,9 @@ pub struct ReachLearnerConfig {
     /// refill faster, and the finer samples stay until newer ones or the oldest-first limit
     /// take their bins.
     pub fine_after_change_goals: u32,
-    /// The decay once the bins hold many samples: where its λ, reckoned on the samples kept,
-    /// is below the training's (reckoned on the samples one retrain fits), a retrain takes it.
+    /// The decay once the bins hold more samples than one retrain fits: where its λ, reckoned
+    /// on the samples kept, is below the training's (reckoned on the samples fitted), a
+    /// retrain takes it.
     pub late_decay: LateDecay,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
@@ -197,6 +198,7 @@ impl ReachLearner {
         let lambda = |w: f64, n: f64, count: usize| w * (1.0 + n / count.max(1) as f64);
         let late = self.cfg.late_decay;
         if late.weight_decay > 0.0
+            && kept.bins.len() > samples.len()
             && lambda(late.weight_decay, late.decay_samples, kept.bins.len())
                 < lambda(cfg.weight_decay, cfg.decay_samples, samples.len())
         {

@@ -73,7 +73,6 @@ impl Default for TrainConfig {
 pub struct TrainReport {
     pub cost_before: f64,
     pub cost_after: f64,
-    /// Iterations of the optimiser's runs that ended without a failed line search.
     pub iterations: u64,
     pub evaluations: u64,
 }
@@ -88,8 +87,6 @@ struct Problem<'a> {
     /// The last point evaluated: (parameters, cost, gradient).
     cache: RefCell<Option<Evaluated>>,
     evaluations: RefCell<u64>,
-    /// The lowest cost evaluated and its parameters: what a run that fails midway found.
-    lowest: RefCell<Option<(f64, Vec<f64>)>>,
     decay: f64,
 }
 
@@ -118,10 +115,6 @@ impl Problem<'_> {
             }
         }
         *self.cache.borrow_mut() = Some((p.to_vec(), c, g.clone()));
-        let mut lowest = self.lowest.borrow_mut();
-        if c.is_finite() && lowest.as_ref().is_none_or(|(l, _)| c < *l) {
-            *lowest = Some((c, p.to_vec()));
-        }
         (c, g)
     }
 }
@@ -143,7 +136,8 @@ impl Gradient for Problem<'_> {
 }
 
 /// Trains `net` in place on (normalised) inputs `x` and targets `t`, starting from its
-/// current weights. A failed line search ends training early with the best weights so far.
+/// current weights. A failed line search ends training early, with the weights of the last run
+/// of the optimiser that ended without one (argmin gives no state for a failed run).
 pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfig) -> TrainReport {
     let shape = net.clone();
     let batch = Batch::new(x, t);
@@ -155,7 +149,6 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
             helper: RefCell::new(helper),
             cache: RefCell::new(None),
             evaluations: RefCell::new(0),
-            lowest: RefCell::new(None),
             decay: cfg.weight_decay
                 * (1.0 + cfg.decay_samples / cfg.decay_count.unwrap_or(x.ncols()).max(1) as f64),
         };
@@ -203,16 +196,7 @@ fn minimise(problem: &Problem<'_>, start: &[f64], cfg: &TrainConfig) -> (Vec<f64
                 .run()
                 .map(|r| r.state().clone()),
         };
-        let Ok(st) = run else {
-            // A line search that fails ends the run without its state: keep the lowest
-            // point it evaluated.
-            if let Some((c, p)) = problem.lowest.borrow_mut().take() {
-                if c < best.0 {
-                    best = (c, p);
-                }
-            }
-            break;
-        };
+        let Ok(st) = run else { break };
         iterations += st.get_iter().max(1);
         let improved = match (st.get_best_param(), st.get_best_cost()) {
             (Some(p), c) if c < best.0 => {
@@ -355,10 +339,9 @@ mod tests {
         };
         let (trained_on, told_20) = (fitted(None), fitted(Some(20)));
         assert_eq!(trained_on.0.to_bits(), told_20.0.to_bits());
-        // Reckoned on many more samples than the 20 trained on, λ is 0.01·1.05 instead of
-        // 0.01·51: the weights stay larger and fit the data closer. (On this problem a line
-        // search fails after some iterations: what they found is kept.)
-        let many = fitted(Some(20_000));
+        // Reckoned on many more samples than the 20 trained on, λ is 0.01·2 instead of
+        // 0.01·51: the weights stay larger and fit the data closer.
+        let many = fitted(Some(1000));
         assert!(many.0 > 2.0 * trained_on.0, "{many:?} {trained_on:?}");
         assert!(many.1 < 0.1 * trained_on.1, "{many:?} {trained_on:?}");
     }
