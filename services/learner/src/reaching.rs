@@ -195,16 +195,17 @@ impl ReachLearner {
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
         let mut cfg = self.cfg.train;
-        let lambda = |w: f64, n: f64, count: usize| w * (1.0 + n / count.max(1) as f64);
-        let late = self.cfg.late_decay;
+        let late = TrainConfig {
+            weight_decay: self.cfg.late_decay.weight_decay,
+            decay_samples: self.cfg.late_decay.decay_samples,
+            decay_count: Some(kept.bins.len()),
+            ..cfg
+        };
         if late.weight_decay > 0.0
             && kept.bins.len() > samples.len()
-            && lambda(late.weight_decay, late.decay_samples, kept.bins.len())
-                < lambda(cfg.weight_decay, cfg.decay_samples, samples.len())
+            && late.decay(samples.len()) < cfg.decay(samples.len())
         {
-            cfg.weight_decay = late.weight_decay;
-            cfg.decay_samples = late.decay_samples;
-            cfg.decay_count = Some(kept.bins.len());
+            cfg = late;
         }
         let c = &self.memory.change;
         if c.changes > 0 && goal < c.since_goal + self.cfg.after_change_goals {

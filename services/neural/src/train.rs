@@ -69,6 +69,14 @@ impl Default for TrainConfig {
     }
 }
 
+impl TrainConfig {
+    /// The decay's λ for a retrain that fits `fitted` samples.
+    pub fn decay(&self, fitted: usize) -> f64 {
+        let n = self.decay_count.unwrap_or(fitted).max(1);
+        self.weight_decay * (1.0 + self.decay_samples / n as f64)
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainReport {
     pub cost_before: f64,
@@ -149,8 +157,7 @@ pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfi
             helper: RefCell::new(helper),
             cache: RefCell::new(None),
             evaluations: RefCell::new(0),
-            decay: cfg.weight_decay
-                * (1.0 + cfg.decay_samples / cfg.decay_count.unwrap_or(x.ncols()).max(1) as f64),
+            decay: cfg.decay(x.ncols()),
         };
         minimise(&problem, &net.params, cfg)
     };
