@@ -77,7 +77,8 @@ pub const WEIGHTS: Topic = Topic {
     publisher: "learner",
     name: "weights",
     ty: "Weights",
-    readers: &["controller"],
+    // The experiment notes in each goal's record what the learner's change detection found.
+    readers: &["controller", "experiment"],
 };
 
 /// Every data topic of the loop.

@@ -47,7 +47,9 @@ pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message}
 /// - 7: [`JointState`] ends with `refused`, what the plant has refused by reason.
 /// - 8: vision also puts each settled [`Observation`] on `vision/settled`, which the
 ///   controller and the experiment read in step mode instead of every observation.
-pub const SCHEMA_VERSION: u16 = 8;
+/// - 9: [`Weights`] end with `world` ([`World`]), what the learner's change detection has
+///   found; the experiment reads it too, into each goal's record.
+pub const SCHEMA_VERSION: u16 = 9;
 
 /// Frames a message may lie ahead of the last one of its goal a reader took (a goal has tens
 /// to hundreds of frames, and a reader that missed some skips them): further than this is no

@@ -359,6 +359,20 @@ pub struct Weights {
     /// afresh, kept when it resumes its state. Versions count within an epoch; a controller
     /// follows a new epoch only when a learner has (re)appeared.
     pub epoch: u64,
+    /// What the learner's change detection has found.
+    pub world: World,
+}
+
+/// What a learner's change detection has found of the world: it forgets the samples of the
+/// world before each change it finds (Setup I; a learner that looks for none keeps the
+/// default).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct World {
+    /// Changes found so far.
+    pub changes: u32,
+    /// The first goal whose samples are kept, where the world now learnt began (0 until a
+    /// change is found).
+    pub from_goal: u32,
 }
 
 /// experiment → monitors: how a goal went.

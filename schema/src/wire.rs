@@ -216,6 +216,24 @@ message!(Weights, |m| {
             "a frame of no goal (trained_through_goal is None)".into(),
         ));
     }
+    let w = m.world;
+    if w.changes == 0 && w.from_goal != 0 {
+        return Err(out_of_range(
+            "Weights",
+            "world.from_goal",
+            format!("{}, but no change was found", w.from_goal),
+        ));
+    }
+    if w.from_goal > 0 && m.trained_through_goal.is_none_or(|g| w.from_goal > g) {
+        return Err(out_of_range(
+            "Weights",
+            "world.from_goal",
+            format!(
+                "{}, after the goals trained through ({:?})",
+                w.from_goal, m.trained_through_goal
+            ),
+        ));
+    }
     if let Some(n) = &m.net {
         let sizes: Vec<usize> = n.layer_sizes.iter().map(|&s| s as usize).collect();
         if sizes.len() < 2 || sizes.contains(&0) {
@@ -300,7 +318,7 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = enc(&command());
         let want: Vec<u8> = [
-            vec![8, 0xac, 0x02, 5], // header: version 8, seq 300 (varint), stamp 5
+            vec![9, 0xac, 0x02, 5], // header: version 9, seq 300 (varint), stamp 5
             vec![2, 1, 0],          // goal, step, kind DeltaPosition
             vec![2],                // two values
             0.5f64.to_le_bytes().to_vec(),
@@ -374,6 +392,10 @@ mod tests {
             missed_frames: 2,
             missed_goals: 0,
             epoch: 7,
+            world: World {
+                changes: 1,
+                from_goal: 2,
+            },
         }
     }
 
@@ -381,7 +403,7 @@ mod tests {
     fn golden_bytes_of_an_observation() {
         let obs = observation();
         let want: Vec<u8> = [
-            vec![8, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![9, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),
@@ -462,11 +484,11 @@ mod tests {
     #[test]
     fn unknown_version_is_rejected_before_the_body() {
         let mut bytes = enc(&command());
-        bytes[0] = 9;
+        bytes[0] = 10;
         bytes.truncate(4); // the header alone: the body is not even there
         assert!(matches!(
             decode::<JointCommand>(&bytes),
-            Err(DecodeError::UnknownVersion { found: 9, .. })
+            Err(DecodeError::UnknownVersion { found: 10, .. })
         ));
     }
 
@@ -544,6 +566,35 @@ mod tests {
         let w = Weights {
             trained_through_goal: Some(3),
             ..w
+        };
+        assert_eq!(decode::<Weights>(&enc(&w)).unwrap(), w);
+    }
+
+    #[test]
+    fn a_world_is_refused_that_began_after_the_goals_trained_on_or_without_a_change() {
+        for (changes, from_goal) in [(1, 4), (0, 2)] {
+            let w = Weights {
+                world: World { changes, from_goal },
+                ..weights()
+            };
+            assert!(
+                matches!(
+                    decode::<Weights>(&enc(&w)),
+                    Err(DecodeError::OutOfRange {
+                        field: "world.from_goal",
+                        ..
+                    })
+                ),
+                "{changes} changes, the world from goal {from_goal}"
+            );
+        }
+        // The world may begin at the last goal trained through.
+        let w = Weights {
+            world: World {
+                changes: 1,
+                from_goal: 3,
+            },
+            ..weights()
         };
         assert_eq!(decode::<Weights>(&enc(&w)).unwrap(), w);
     }

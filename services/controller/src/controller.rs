@@ -526,6 +526,7 @@ mod tests {
             missed_frames: 0,
             missed_goals: 0,
             epoch: 1,
+            world: Default::default(),
         }
     }
 

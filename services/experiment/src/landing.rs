@@ -11,7 +11,7 @@ use gannet_schema::{
     Disc, EndReason, Goal, GoalResult, GroundTruth, Header, Landing, Observation, Scene,
 };
 
-use crate::task::{Indexed, Part, Score};
+use crate::task::{Indexed, Learnt, Part, Score};
 use crate::TaskError;
 use gannet_sim::{Profile, RobotModel};
 
@@ -179,6 +179,9 @@ impl Indexed for LandRecord {
         self.index
     }
 }
+
+/// Setup II's learner looks for no change of the world.
+impl Learnt for LandRecord {}
 
 /// One landing goal's result.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -30,7 +30,7 @@ pub mod task;
 pub use land_report::{LandReport, NoiseLevel, NoiseReport};
 pub use landing::{LandMaker, LandRecord, LandScoring, LandSpec, LandTask};
 pub use reaching::ReachTask;
-pub use report::{Floor, Report, Timing};
+pub use report::{ChangeFound, Floor, Report, Timing};
 pub use robot_check::{check_robot, RobotCheck};
 pub use scene::{GoalMaker, GoalSpec};
 pub use score::{GoalRecord, Scoring};
@@ -41,7 +41,8 @@ use std::time::Duration;
 
 use gannet_bus::{Bus, BusError, Reask, Shutdown};
 use gannet_schema::{
-    Goal, GoalResult, GroundTruth, JointCommand, JointState, Observation, Refused, SERVICES,
+    Goal, GoalResult, GroundTruth, JointCommand, JointState, Observation, Refused, Weights,
+    SERVICES,
 };
 pub use gannet_store::Keep;
 use gannet_store::{StateFile, StoreError};
@@ -138,7 +139,8 @@ pub async fn wait_for_services(bus: &Bus, timeout: Duration) -> Result<(), BusEr
 pub const STATE: StateFile = StateFile {
     file: "experiment-state.postcard",
     what: "experiment",
-    format: 1,
+    // 2: a reaching record ends with what the learner had found of the world.
+    format: 2,
     sync: false,
 };
 
@@ -191,6 +193,7 @@ pub async fn run<T: Task>(
         .presence(&format!("gannet/{}/alive/*", keys.robot()))
         .await?;
     let mut states = bus.subscribe::<JointState>(&keys.state()).await?;
+    let mut weights = bus.subscribe::<Weights>(&keys.weights()).await?;
     let mut refused = None;
     let goals = bus
         .cached_publisher::<Goal>(&keys.goal(), GOAL_CACHE)
@@ -275,6 +278,7 @@ pub async fn run<T: Task>(
             },
             c = cmds.recv() => match c { Some(c) => { watch.on_command(&c); Vec::new() } None => break },
             s = states.recv() => match s { Some(s) => { refused = Some(s.refused); Vec::new() } None => break },
+            w = weights.recv() => match w { Some(w) => { exp.on_world(w.world); Vec::new() } None => break },
             a = alive.recv_keyed() => match a {
                 Some((key, up)) => {
                     watch.on_alive(key.rsplit('/').next().unwrap_or(""), up);

@@ -1,11 +1,11 @@
 //! Setup I's part of the experiment: goals from a [`GoalMaker`] (the camera turned from a
 //! chosen goal on), each scored step by step by a [`Scoring`].
 
-use gannet_schema::{Goal, GoalResult, Header};
+use gannet_schema::{Goal, GoalResult, Header, World};
 
 use crate::scene::GoalMaker;
 use crate::score::{GoalRecord, Scoring};
-use crate::task::{Indexed, Part};
+use crate::task::{Indexed, Learnt, Part};
 use crate::TaskError;
 
 #[derive(Debug)]
@@ -47,5 +47,14 @@ impl Part for ReachTask {
 impl Indexed for GoalRecord {
     fn index(&self) -> u32 {
         self.index
+    }
+}
+
+impl Learnt for GoalRecord {
+    fn world(&self) -> World {
+        self.learner_world
+    }
+    fn set_world(&mut self, w: World) {
+        self.learner_world = w;
     }
 }

@@ -43,6 +43,42 @@ pub struct Figures {
     /// run's moves, degrees, and the goal (1-based) it was seen in.
     #[serde(default)]
     pub max_camera_tilt: Option<(f64, u32)>,
+    /// The changes of the world the learner found, as the goals' records show them.
+    #[serde(default)]
+    pub changes_found: Vec<ChangeFound>,
+}
+
+/// A change of the world the learner found: it forgot the samples of the world before.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ChangeFound {
+    /// The first goal (1-based) whose record shows it: the first that ended with weights
+    /// that had forgotten the world before.
+    pub seen_at_goal: u32,
+    /// The first goal (1-based) whose samples the learner kept.
+    pub world_from_goal: u32,
+    /// The changes the learner had found by then (one more than the change before, unless
+    /// the records missed one).
+    pub changes: u32,
+}
+
+/// The changes of the world the records show, in order: wherever the learner's count of
+/// changes rises from one record to the next.
+pub fn changes_found(goals: &[GoalRecord]) -> Vec<ChangeFound> {
+    let mut seen = 0;
+    let mut out = Vec::new();
+    for g in goals {
+        let w = g.learner_world;
+        if w.changes > seen {
+            out.push(ChangeFound {
+                seen_at_goal: g.index + 1,
+                world_from_goal: w.from_goal + 1,
+                changes: w.changes,
+            });
+        }
+        // A learner that started afresh counts from 0 again.
+        seen = w.changes;
+    }
+    out
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -115,6 +151,7 @@ pub fn figures(goals: &[GoalRecord], max_steps: u32) -> Figures {
             .iter()
             .map(|g| (g.max_tilt_deg, g.index + 1))
             .max_by(|a, b| a.0.total_cmp(&b.0)),
+        changes_found: changes_found(goals),
     }
 }
 
@@ -189,6 +226,12 @@ pub fn summary_table(r: &Report, block: usize) -> String {
             r.rotate_camera_at + 1
         ));
     }
+    for c in &r.figures.changes_found {
+        s.push_str(&format!(
+            "the learner found a change: from goal {} on, its network learns from goal {} on only\n",
+            c.seen_at_goal, c.world_from_goal
+        ));
+    }
     s
 }
 
@@ -199,10 +242,10 @@ pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), ReportError> {
         source,
     })?;
     write(&dir.join("report.json"), serde_json::to_string_pretty(r)?)?;
-    let mut csv = String::from("index,steps,end,camera_rotation_deg,start_error_m,error_step1_m,error_step2_m,error_step3_m,final_error_m\n");
+    let mut csv = String::from("index,steps,end,camera_rotation_deg,start_error_m,error_step1_m,error_step2_m,error_step3_m,final_error_m,learner_changes,learner_world_from\n");
     for g in &r.goals {
         csv.push_str(&format!(
-            "{},{},{:?},{},{},{},{},{},{}\n",
+            "{},{},{:?},{},{},{},{},{},{},{},{}\n",
             g.index + 1,
             g.steps,
             g.end,
@@ -211,7 +254,9 @@ pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), ReportError> {
             g.error_after(1),
             g.error_after(2),
             g.error_after(3),
-            g.errors_m.last().copied().unwrap_or(g.start_error_m)
+            g.errors_m.last().copied().unwrap_or(g.start_error_m),
+            g.learner_world.changes,
+            g.learner_world.from_goal + 1
         ));
     }
     write(&dir.join("goals.csv"), csv)?;
@@ -283,7 +328,7 @@ pub fn fig8(path: &Path, r: &Report) -> Result<(), Box<dyn std::error::Error>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gannet_schema::EndReason;
+    use gannet_schema::{EndReason, World};
 
     fn rec(index: u32, errors: &[f64]) -> GoalRecord {
         GoalRecord {
@@ -295,7 +340,38 @@ mod tests {
             camera_rotation_deg: 0.0,
             frames: 1,
             max_tilt_deg: 0.0,
+            learner_world: World::default(),
         }
+    }
+
+    #[test]
+    fn a_change_is_where_the_learners_count_rises_and_a_fresh_learner_counts_again() {
+        let world = |changes, from_goal| World { changes, from_goal };
+        let mut goals: Vec<GoalRecord> = (0..8).map(|i| rec(i, &[0.01])).collect();
+        for (g, w) in goals.iter_mut().zip([
+            world(0, 0),
+            world(0, 0),
+            world(1, 1),
+            world(1, 1),
+            // The records missed a change: one entry, the count says two.
+            world(3, 3),
+            // A learner that started afresh, and then found a change.
+            world(0, 0),
+            world(1, 5),
+            world(1, 5),
+        ]) {
+            g.learner_world = w;
+        }
+        let found = |seen_at_goal, world_from_goal, changes| ChangeFound {
+            seen_at_goal,
+            world_from_goal,
+            changes,
+        };
+        assert_eq!(
+            changes_found(&goals),
+            vec![found(3, 2, 1), found(5, 4, 3), found(7, 6, 1)]
+        );
+        assert!(changes_found(&goals[..2]).is_empty());
     }
 
     #[test]

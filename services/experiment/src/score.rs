@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use gannet_schema::{EndReason, Goal, GroundTruth, Observation};
+use gannet_schema::{EndReason, Goal, GroundTruth, Observation, World};
 use gannet_sim::oracle::grasp_point;
 
 /// How one goal went.
@@ -27,6 +27,10 @@ pub struct GoalRecord {
     /// degrees.
     #[serde(default)]
     pub max_tilt_deg: f64,
+    /// What the learner's change detection had found when the goal ended, as its newest
+    /// weights said.
+    #[serde(default)]
+    pub learner_world: World,
 }
 
 impl GoalRecord {
@@ -122,6 +126,7 @@ impl Scoring {
                     camera_rotation_deg: rot.to_degrees(),
                     frames: o.frame + 1,
                     max_tilt_deg: self.max_tilt_rad.to_degrees(),
+                    learner_world: World::default(),
                 });
             }
             self.next_step += 1;

@@ -98,7 +98,9 @@ pub struct SweepReport {
 /// (the README's figure for the default turn),
 /// and, where the camera turned at goal T + 1 (`rotate_camera_at` = T), the error after step
 /// 2 over goals T + 11 … T + 100 (while it recovers) and T + 40 … T + 90 (once it should
-/// have), and the goals lost.
+/// have); the changes the learner found before goal T + 1, and how many turned goals ended
+/// before one found after it showed (none: the turn was not found, or the run never turned);
+/// and the goals lost.
 pub fn reach_figures(r: &Report) -> RunFigures {
     let f = &r.figures;
     let mm = |v: Option<f64>| v.map(|v| v * 1e3);
@@ -111,6 +113,17 @@ pub fn reach_figures(r: &Report) -> RunFigures {
             .then(|| mean(goals.iter().map(|g| g.error_after(2))))
             .flatten())
     };
+    let changes = &f.changes_found;
+    let before = changes
+        .iter()
+        .filter(|c| c.seen_at_goal <= turn + 1)
+        .count();
+    let turned = r.goals.len() as u32 > turn;
+    let found = changes
+        .iter()
+        .find(|c| c.seen_at_goal > turn + 1)
+        .filter(|_| turned)
+        .map(|c| f64::from(c.seen_at_goal - turn - 1));
     let lost = r
         .goals
         .iter()
@@ -139,6 +152,16 @@ pub fn reach_figures(r: &Report) -> RunFigures {
             format!("step 2, goals {}-{} (turned)", turn + 40, turn + 90),
             "mm",
             step2(turn + 40, turn + 90),
+        ),
+        (
+            "changes found before the turn".into(),
+            "changes",
+            Some(before as f64),
+        ),
+        (
+            "turned goals until the turn is found".into(),
+            "goals",
+            found,
         ),
         ("goals lost".into(), "goals", Some(lost as f64)),
     ]
@@ -489,6 +512,7 @@ mod tests {
     fn a_turn_at_goal_60_is_scored_over_the_goals_after_it() {
         use crate::report::{figures, Timing};
         use crate::GoalRecord;
+        use gannet_schema::World;
         let goals: Vec<GoalRecord> = (0..160)
             .map(|i| GoalRecord {
                 index: i,
@@ -504,6 +528,19 @@ mod tests {
                 camera_rotation_deg: 0.0,
                 frames: 1,
                 max_tilt_deg: 0.0,
+                // A change found before the turn (its records from goal 30 on), and the
+                // turn found after goals 61 and 62 (its records from goal 63 on).
+                learner_world: match i {
+                    0..29 => World::default(),
+                    29..62 => World {
+                        changes: 1,
+                        from_goal: 27,
+                    },
+                    _ => World {
+                        changes: 2,
+                        from_goal: 60,
+                    },
+                },
             })
             .collect();
         let r = Report {
@@ -535,6 +572,15 @@ mod tests {
         let recovered = get("step 2, goals 100-150 (turned)").flatten().unwrap();
         assert!((recovered - 3.0).abs() < 1e-9, "{recovered}");
         assert_eq!(get("goals lost"), Some(Some(1.0)));
+        assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
+        assert_eq!(get("turned goals until the turn is found"), Some(Some(2.0)));
+        // Without the change after the turn, the turn is not found.
+        let mut r = r;
+        r.figures.changes_found.pop();
+        let f = reach_figures(&r);
+        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        assert_eq!(get("turned goals until the turn is found"), Some(None));
+        assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
     }
 
     #[test]

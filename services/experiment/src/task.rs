@@ -3,7 +3,7 @@
 //! under way, when the run is over, the records — and a setup's [`Part`] makes its goals
 //! and scores them ([`crate::reaching::ReachTask`], [`crate::landing::LandTask`]).
 
-use gannet_schema::{Goal, GoalResult, GroundTruth, Observation};
+use gannet_schema::{Goal, GoalResult, GroundTruth, Observation, World};
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::TaskError;
@@ -28,6 +28,9 @@ pub trait Task {
     fn resume(&mut self, records: Vec<Self::Record>) -> Result<Option<Goal>, TaskError>;
     fn on_observation(&mut self, o: Observation) -> Result<Progress<Self::Record>, TaskError>;
     fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<Self::Record>, TaskError>;
+    /// The learner's newest weights say what its change detection has found; the goals that
+    /// end from now on note it in their records.
+    fn on_world(&mut self, w: World);
     /// What monitors see of a record, on the result key (header filled in by the caller).
     fn result(&self, rec: &Self::Record) -> GoalResult;
     fn records(&self) -> &[Self::Record];
@@ -47,9 +50,18 @@ pub trait Indexed {
     fn index(&self) -> u32;
 }
 
+/// What a record notes of the learner: what its change detection had found when the goal
+/// ended (by default nothing, for a setup whose learner looks for no change).
+pub trait Learnt {
+    fn world(&self) -> World {
+        World::default()
+    }
+    fn set_world(&mut self, _w: World) {}
+}
+
 /// One setup's part of the experiment: its goals, and how one is scored.
 pub trait Part {
-    type Record: Clone + Indexed + Serialize + DeserializeOwned;
+    type Record: Clone + Indexed + Learnt + Serialize + DeserializeOwned;
     type Scoring: Score<Self::Record>;
     /// Scored on every frame (stream mode), not on each step's settled one.
     const STREAM: bool;
@@ -66,6 +78,8 @@ pub struct Experiment<P: Part> {
     pub part: P,
     scoring: Option<P::Scoring>,
     pub records: Vec<P::Record>,
+    /// What the learner's newest weights say of the world.
+    world: World,
 }
 
 impl<P: Part> Experiment<P> {
@@ -75,6 +89,7 @@ impl<P: Part> Experiment<P> {
             part,
             scoring: None,
             records: Vec::new(),
+            world: World::default(),
         }
     }
 
@@ -85,9 +100,10 @@ impl<P: Part> Experiment<P> {
     }
 
     fn after(&mut self, rec: Option<P::Record>) -> Result<Progress<P::Record>, TaskError> {
-        let Some(rec) = rec else {
+        let Some(mut rec) = rec else {
             return Ok(Progress::Nothing);
         };
+        rec.set_world(self.world);
         self.records.push(rec.clone());
         let next = rec.index() + 1;
         let next = (next < self.goals).then(|| self.goal(next)).transpose()?;
@@ -112,6 +128,7 @@ impl<P: Part> Task for Experiment<P> {
         for i in 0..next.min(self.goals) {
             self.part.goal(i)?;
         }
+        self.world = records.last().map(Learnt::world).unwrap_or_default();
         self.records = records;
         (next < self.goals).then(|| self.goal(next)).transpose()
     }
@@ -122,6 +139,9 @@ impl<P: Part> Task for Experiment<P> {
     fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<P::Record>, TaskError> {
         let rec = self.scoring.as_mut().and_then(|s| s.on_truth(t));
         self.after(rec)
+    }
+    fn on_world(&mut self, w: World) {
+        self.world = w;
     }
     fn result(&self, rec: &P::Record) -> GoalResult {
         self.part.result(rec)

@@ -213,6 +213,7 @@ mod tests {
             missed_frames: 0,
             missed_goals: 0,
             epoch,
+            world: Default::default(),
         }
     }
 

@@ -43,7 +43,7 @@ pub fn run<T: Task>(
                 Out::Truth(t) => task.on_truth(t)?,
                 Out::Frame(f) => {
                     let obs: Observation = observe(&f, f.header);
-                    let mut cmds = learn(&mut learner, &mut ctl, &obs)?;
+                    let mut cmds = learn(&mut learner, &mut ctl, &mut task, &obs)?;
                     let p = task.on_observation(obs.clone())?;
                     if matches!(p, Progress::Nothing) {
                         cmds.extend(ctl.on_observation(obs));
@@ -63,11 +63,12 @@ pub fn run<T: Task>(
     Ok(task.records().to_vec())
 }
 
-/// The learner takes `obs`; the weights it makes go to the controller. Returns the commands
-/// they made possible.
-fn learn(
+/// The learner takes `obs`; the weights it makes go to the controller, and what they say of
+/// the world to the experiment. Returns the commands they made possible.
+fn learn<T: Task>(
     learner: &mut Learner,
     ctl: &mut Controller,
+    task: &mut T,
     obs: &Observation,
 ) -> Result<Vec<JointCommand>> {
     let mut cmds = Vec::new();
@@ -81,6 +82,7 @@ fn learn(
         weights.push(w);
     }
     for w in weights {
+        task.on_world(w.world);
         cmds.extend(ctl.on_weights(w).map_err(|e| anyhow!("{e:?}"))?);
     }
     Ok(cmds)

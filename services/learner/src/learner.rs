@@ -319,6 +319,7 @@ impl Learner {
             missed_frames: s.missed_frames,
             missed_goals: s.missed_goals,
             epoch: s.epoch,
+            world: self.retrainer.world(),
         }
     }
 }
@@ -328,7 +329,7 @@ mod tests {
     use super::*;
     use crate::reaching::{BinKey, SetpointLimit, StepLimit};
     use gannet_neural::{AreaFeature, BinAxis, Mlp, Reach, TrainConfig};
-    use gannet_schema::Xi;
+    use gannet_schema::{World, Xi};
 
     fn cfg() -> LearnerConfig {
         LearnerConfig::Reach(reach_cfg())
@@ -658,6 +659,7 @@ mod tests {
             let m: crate::reaching::ReachMemory = postcard::from_bytes(&l.state.memory).unwrap();
             m.change.usual().unwrap().mean
         };
+        assert_eq!(l.weights().world, World::default());
         let before = kept(&l);
         let u = usual(&l);
         let (_, r) = l.learn(20, &world(20, 0.8));
@@ -670,6 +672,12 @@ mod tests {
         let goals: std::collections::BTreeSet<u32> =
             l.state.kept.bins.samples().map(|s| s.goal).collect();
         assert_eq!(goals, [20, 21].into());
+        // The weights say so: one change, the world from goal 20.
+        let found = World {
+            changes: 1,
+            from_goal: 20,
+        };
+        assert_eq!(l.weights().world, found);
         // An outlier in a world that stays: held for a goal, then kept with the others.
         for g in 22..120 {
             l.learn(g, &world(g, 0.8));
@@ -682,6 +690,7 @@ mod tests {
         let (_, r) = l.learn(121, &world(121, 0.8));
         assert!(!r.changed, "{r:?}");
         assert!(l.state.kept.bins.samples().any(|s| s.goal == 120));
+        assert_eq!(l.weights().world, found);
     }
 
     #[test]

@@ -14,7 +14,7 @@ use crate::change::{ChangeDetector, Surprise, Thresholds};
 use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
-use gannet_schema::{NetParams, Observation};
+use gannet_schema::{NetParams, Observation, World};
 
 /// How far the controller may step: `growth` times the largest rotation the samples hold
 /// per joint, between `min_rad` and `max_rad`. The network is not trusted far outside what
@@ -308,6 +308,13 @@ impl Retrainer for ReachLearner {
             samples,
             cost,
             iterations,
+        }
+    }
+
+    fn world(&self) -> World {
+        World {
+            changes: self.memory.change.changes,
+            from_goal: self.memory.change.since_goal,
         }
     }
 

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::change::Surprise;
 use gannet_neural::{Bins, Mlp};
-use gannet_schema::{NetParams, Observation};
+use gannet_schema::{NetParams, Observation, World};
 
 /// What the learner keeps of its learning, saved with its state: the samples and the newest
 /// network.
@@ -75,4 +75,9 @@ pub trait Retrainer: Send + std::fmt::Debug {
     }
     /// The limits the weights carry now.
     fn limits(&self, kept: &Kept) -> Limits;
+    /// What change detection has found (nothing, by default: a setup that looks for no
+    /// change).
+    fn world(&self) -> World {
+        World::default()
+    }
 }
