@@ -158,3 +158,27 @@ fn learns_the_kuka_kr6_as_it_is() {
     assert!(last < 0.01, "goals 61-80: {last} m");
     assert!(last < first / 3.0, "{first} -> {last}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn the_change_the_learner_finds_is_in_the_records_over_zenoh_as_in_lockstep() {
+    // The camera turns at goal 40 (0-based), once the network has learnt the world.
+    let s = setup("oscar6", 3);
+    let services = s.services(ControllerArg::Learned);
+    let on_bus = over_zenoh(
+        &s,
+        services,
+        s.experiment(48, 40, 45.0),
+        &How::default(),
+        |_| {},
+    )
+    .await
+    .unwrap()
+    .records;
+    let direct = reach(&s, ControllerArg::Learned, 48, 40, 45.0);
+    let found = gannet_experiment::report::changes_found(&direct);
+    assert!(
+        found.len() == 1 && found[0].world_from_goal > 40,
+        "the turn is found, and nothing before it: {found:?}"
+    );
+    assert_eq!(on_bus, direct);
+}

@@ -12,6 +12,7 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::report::{mean, median, range, Report};
+use crate::score::GoalRecord;
 use crate::{plot, write, LandReport, ReportError};
 
 /// One figure over the seeds.
@@ -93,14 +94,30 @@ pub struct SweepReport {
     pub failed: Vec<Failed>,
 }
 
+/// Goals a network must be within the paper's accuracy over to be said to work, and that
+/// accuracy after step 2.
+const WORKS_OVER: usize = 10;
+const WORKS_BELOW_M: f64 = 0.005;
+
+/// The first goal (1-based) by which the network works, if one before goal `before` + 1
+/// (0-based `before`) does: the median error after step 2 over it and the goals just before
+/// it ([`WORKS_OVER`] in all) is under 5 mm.
+pub fn works_from(goals: &[GoalRecord], before: u32) -> Option<u32> {
+    let goals: Vec<&GoalRecord> = goals.iter().filter(|g| g.index < before).collect();
+    goals.windows(WORKS_OVER).find_map(|w| {
+        let m = median(w.iter().map(|g| g.error_after(2)).collect())?;
+        (m < WORKS_BELOW_M).then(|| w[WORKS_OVER - 1].index + 1)
+    })
+}
+
 /// A Setup I run's figures, in mm and steps: the errors after steps 1–3 over goals 701–800,
 /// the median steps to 0.5 cm over goals 11–50, the error after step 2 over goals 851–900
 /// (the README's figure for the default turn),
 /// and, where the camera turned at goal T + 1 (`rotate_camera_at` = T), the error after step
 /// 2 over goals T + 11 … T + 100 (while it recovers) and T + 40 … T + 90 (once it should
-/// have); the changes the learner found before goal T + 1, and how many turned goals ended
-/// before one found after it showed (none: the turn was not found, or the run never turned);
-/// and the goals lost.
+/// have); the goal the network works from before the turn ([`works_from`]), the changes the
+/// learner found before goal T + 1, and how many turned goals ended before one found after it
+/// showed (none: the turn was not found, or the run never turned); and the goals lost.
 pub fn reach_figures(r: &Report) -> RunFigures {
     let f = &r.figures;
     let mm = |v: Option<f64>| v.map(|v| v * 1e3);
@@ -152,6 +169,11 @@ pub fn reach_figures(r: &Report) -> RunFigures {
             format!("step 2, goals {}-{} (turned)", turn + 40, turn + 90),
             "mm",
             step2(turn + 40, turn + 90),
+        ),
+        (
+            "network under 5 mm (median of 10) from goal".into(),
+            "goal",
+            works_from(&r.goals, turn).map(f64::from),
         ),
         (
             "changes found before the turn".into(),
@@ -581,6 +603,32 @@ mod tests {
         let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
         assert_eq!(get("turned goals until the turn is found"), Some(None));
         assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
+    }
+
+    #[test]
+    fn a_network_works_from_the_goal_whose_last_ten_have_a_median_under_5_mm() {
+        // 10 mm after step 2 on goals 1–15, 1 mm from goal 16 on.
+        let goals: Vec<GoalRecord> = (0..40)
+            .map(|i| GoalRecord {
+                index: i,
+                errors_m: vec![0.02, if i < 15 { 0.01 } else { 0.001 }],
+                steps: 2,
+                end: gannet_schema::EndReason::Reached,
+                start_error_m: 0.1,
+                camera_rotation_deg: 0.0,
+                frames: 1,
+                max_tilt_deg: 0.0,
+                learner_world: Default::default(),
+            })
+            .collect();
+        // Goals 12–21 are the first ten with six under 5 mm (five give a median of 5.5 mm).
+        assert_eq!(works_from(&goals, 40), Some(21));
+        assert_eq!(works_from(&goals, 21), Some(21));
+        assert_eq!(
+            works_from(&goals, 20),
+            None,
+            "only goals before the turn count"
+        );
     }
 
     #[test]
