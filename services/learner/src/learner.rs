@@ -21,12 +21,12 @@ pub enum LearnerConfig {
 
 impl LearnerConfig {
     /// Whose state a learner of this configuration keeps, on `robot`.
-    pub fn identity(&self, robot: &str) -> crate::store::Identity {
+    pub fn identity(&self, robot: &str) -> gannet_store::Identity {
         let (setup, seed) = match self {
             Self::Reach(c) => ("reach", c.seed),
             Self::Land(c) => ("land", c.seed),
         };
-        crate::store::Identity::new(robot, setup, seed, &format!("{self:?}"))
+        gannet_store::Identity::new(robot, setup, seed, &format!("{self:?}"))
     }
 
     /// The retrainer this configuration describes.
