@@ -153,3 +153,122 @@ impl<P: Part> Task for Experiment<P> {
         P::STREAM
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_schema::{Header, Tolerance, Xi};
+    use serde::Deserialize;
+
+    /// A goal that ends on its first observation.
+    #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+    struct Rec {
+        index: u32,
+        world: World,
+    }
+    impl Indexed for Rec {
+        fn index(&self) -> u32 {
+            self.index
+        }
+    }
+    impl Learnt for Rec {
+        fn world(&self) -> World {
+            self.world
+        }
+        fn set_world(&mut self, w: World) {
+            self.world = w;
+        }
+    }
+    struct Once(u32);
+    impl Score<Rec> for Once {
+        fn on_observation(&mut self, _o: Observation) -> Option<Rec> {
+            Some(Rec {
+                index: self.0,
+                world: World::default(),
+            })
+        }
+        fn on_truth(&mut self, _t: GroundTruth) -> Option<Rec> {
+            None
+        }
+    }
+    struct Quick;
+    impl Part for Quick {
+        type Record = Rec;
+        type Scoring = Once;
+        const STREAM: bool = false;
+        fn goal(&mut self, index: u32) -> Result<(Goal, Once), TaskError> {
+            let xi = Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 1.0,
+            };
+            let goal = Goal {
+                header: Header::now(0),
+                index,
+                desired: xi,
+                tolerance: Tolerance {
+                    centroid_px: 1.0,
+                    area_frac: 0.1,
+                },
+                max_steps: 5,
+                scene: None,
+                landing: None,
+            };
+            Ok((goal, Once(index)))
+        }
+        fn result(&self, rec: &Rec) -> GoalResult {
+            GoalResult {
+                header: Header::now(0),
+                index: rec.index,
+                steps: 0,
+                errors_m: vec![],
+                end: gannet_schema::EndReason::Reached,
+            }
+        }
+    }
+
+    fn obs(goal: u32) -> Observation {
+        Observation {
+            header: Header::now(0),
+            goal,
+            step: 0,
+            frame: 0,
+            settled: true,
+            sim_time_s: 0.0,
+            joints_rad: vec![],
+            visible: true,
+            touches_border: false,
+            xi: Xi {
+                x_px: 0.0,
+                y_px: 0.0,
+                area_px: 1.0,
+            },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
+            edge: None,
+            land_at_s: None,
+            learn_every: 0,
+        }
+    }
+
+    #[test]
+    fn a_record_notes_the_world_of_the_newest_weights_and_a_resumed_run_goes_on_from_it() {
+        let found = World {
+            changes: 1,
+            from_goal: 1,
+        };
+        let mut e = Experiment::new(4, Quick);
+        e.start().unwrap();
+        e.on_observation(obs(0)).unwrap();
+        e.on_world(found);
+        e.on_observation(obs(1)).unwrap();
+        let worlds: Vec<World> = e.records().iter().map(|r| r.world).collect();
+        assert_eq!(worlds, [World::default(), found]);
+        // Restarted on its records, before any weights come: the world of the last record.
+        let mut again = Experiment::new(4, Quick);
+        let next = again.resume(e.records().to_vec()).unwrap();
+        assert_eq!(next.map(|g| g.index), Some(2));
+        again.on_observation(obs(2)).unwrap();
+        assert_eq!(again.records()[2].world, found);
+    }
+}
