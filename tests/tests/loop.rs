@@ -27,6 +27,26 @@ fn reach(
     lockstep::run(s, s.services(which), s.experiment(goals, at, deg), |_| {}).unwrap()
 }
 
+/// The same over Zenoh, with the learned controller.
+async fn reach_over_zenoh(
+    s: &Setup,
+    goals: u32,
+    at: u32,
+    deg: f64,
+) -> Vec<gannet_experiment::GoalRecord> {
+    let services = s.services(ControllerArg::Learned);
+    over_zenoh(
+        s,
+        services,
+        s.experiment(goals, at, deg),
+        &How::default(),
+        |_| {},
+    )
+    .await
+    .unwrap()
+    .records
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     let s = setup("oscar6", 7);
@@ -102,17 +122,7 @@ async fn services_talk_over_zenoh_and_a_run_is_reproducible() {
     }
 
     // Same seed, same records: again over Zenoh, and without a bus.
-    let services = s.services(ControllerArg::Learned);
-    let again = over_zenoh(
-        &s,
-        services,
-        s.experiment(12, 8, 45.0),
-        &How::default(),
-        |_| {},
-    )
-    .await
-    .unwrap()
-    .records;
+    let again = reach_over_zenoh(&s, 12, 8, 45.0).await;
     assert_eq!(on_bus, again);
     let direct = reach(&s, ControllerArg::Learned, 12, 8, 45.0);
     assert_eq!(on_bus, direct);
@@ -163,17 +173,7 @@ fn learns_the_kuka_kr6_as_it_is() {
 async fn the_change_the_learner_finds_is_in_the_records_over_zenoh_as_in_lockstep() {
     // The camera turns at goal 40 (0-based), once the network has learnt the world.
     let s = setup("oscar6", 3);
-    let services = s.services(ControllerArg::Learned);
-    let on_bus = over_zenoh(
-        &s,
-        services,
-        s.experiment(48, 40, 45.0),
-        &How::default(),
-        |_| {},
-    )
-    .await
-    .unwrap()
-    .records;
+    let on_bus = reach_over_zenoh(&s, 48, 40, 45.0).await;
     let direct = reach(&s, ControllerArg::Learned, 48, 40, 45.0);
     let found = gannet_experiment::report::changes_found(&direct);
     assert!(

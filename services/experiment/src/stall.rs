@@ -95,12 +95,14 @@ impl Watch {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use gannet_schema::{CommandKind, Header, Xi};
 
-    fn obs(goal: u32, step: u32) -> Observation {
+    /// A settled observation of `goal`'s step `step`, the object in view (the experiment's
+    /// tests share it).
+    pub(crate) fn obs(goal: u32, step: u32) -> Observation {
         Observation {
             header: Header::now(0),
             goal,

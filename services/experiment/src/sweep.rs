@@ -103,8 +103,7 @@ const WORKS_BELOW_M: f64 = 0.005;
 /// (0-based `before`) does: the median error after step 2 over it and the goals just before
 /// it ([`WORKS_OVER`] in all) is under 5 mm.
 pub fn works_from(goals: &[GoalRecord], before: u32) -> Option<u32> {
-    let goals: Vec<&GoalRecord> = goals.iter().filter(|g| g.index < before).collect();
-    goals.windows(WORKS_OVER).find_map(|w| {
+    range(goals, 1, before).windows(WORKS_OVER).find_map(|w| {
         let m = median(w.iter().map(|g| g.error_after(2)).collect())?;
         (m < WORKS_BELOW_M).then(|| w[WORKS_OVER - 1].index + 1)
     })
@@ -135,11 +134,9 @@ pub fn reach_figures(r: &Report) -> RunFigures {
         .iter()
         .filter(|c| c.seen_at_goal <= turn + 1)
         .count();
-    let turned = r.goals.len() as u32 > turn;
     let found = changes
         .iter()
         .find(|c| c.seen_at_goal > turn + 1)
-        .filter(|_| turned)
         .map(|c| f64::from(c.seen_at_goal - turn - 1));
     let lost = r
         .goals

@@ -157,6 +157,7 @@ impl<P: Part> Task for Experiment<P> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stall::tests::obs as settled;
     use gannet_schema::{Header, Tolerance, Xi};
     use serde::Deserialize;
 
@@ -227,30 +228,6 @@ mod tests {
         }
     }
 
-    fn obs(goal: u32) -> Observation {
-        Observation {
-            header: Header::now(0),
-            goal,
-            step: 0,
-            frame: 0,
-            settled: true,
-            sim_time_s: 0.0,
-            joints_rad: vec![],
-            visible: true,
-            touches_border: false,
-            xi: Xi {
-                x_px: 0.0,
-                y_px: 0.0,
-                area_px: 1.0,
-            },
-            velocities_rad_s: vec![],
-            accelerations_rad_s2: vec![],
-            edge: None,
-            land_at_s: None,
-            learn_every: 0,
-        }
-    }
-
     #[test]
     fn a_record_notes_the_world_of_the_newest_weights_and_a_resumed_run_goes_on_from_it() {
         let found = World {
@@ -259,16 +236,16 @@ mod tests {
         };
         let mut e = Experiment::new(4, Quick);
         e.start().unwrap();
-        e.on_observation(obs(0)).unwrap();
+        e.on_observation(settled(0, 0)).unwrap();
         e.on_world(found);
-        e.on_observation(obs(1)).unwrap();
+        e.on_observation(settled(1, 0)).unwrap();
         let worlds: Vec<World> = e.records().iter().map(|r| r.world).collect();
         assert_eq!(worlds, [World::default(), found]);
         // Restarted on its records, before any weights come: the world of the last record.
         let mut again = Experiment::new(4, Quick);
         let next = again.resume(e.records().to_vec()).unwrap();
         assert_eq!(next.map(|g| g.index), Some(2));
-        again.on_observation(obs(2)).unwrap();
+        again.on_observation(settled(2, 0)).unwrap();
         assert_eq!(again.records()[2].world, found);
     }
 }
