@@ -242,6 +242,7 @@ impl Setup {
                 mean: t.surprise.get(),
                 median: t.surprise_median.get(),
                 median_alone: t.surprise_median_alone.get(),
+                askew_deg: t.askew_deg.get(),
             },
             train: reach_train_config(&self.run),
             after_change_goals: t.after_change_goals,

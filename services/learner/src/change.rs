@@ -13,8 +13,14 @@
 //! the moment [`USUAL_MIN`] goals have been judged, and after a change the count starts
 //! again (and no other change is told for [`QUIET_AFTER_CHANGE`] goals). One surprising goal
 //! alone is taken for an outlier.
+//!
+//! A network too young to be surprised by a changed world still shows it in how the image
+//! moves: the steps of the goals since go askew of the way to the centre ([`crate::askew`]).
+//! That is a change too, from the first askew goal on.
 
 use serde::{Deserialize, Serialize};
+
+use crate::askew::AskewHistory;
 
 /// Goals over which the usual surprise is the median.
 pub const USUAL_GOALS: usize = 10;
@@ -46,6 +52,9 @@ pub struct Thresholds {
     /// A goal whose median sample alone is this many times its usual surprises whatever its
     /// mean (0: never).
     pub median_alone: f64,
+    /// How far (degrees) the steps of goals in a row must go askew of the usual to tell a
+    /// change ([`crate::askew`]; 0: never).
+    pub askew_deg: f64,
 }
 
 /// What the detector remembers.
@@ -59,6 +68,8 @@ pub struct ChangeDetector {
     pub surprised_in_a_row: u32,
     /// The surprise of the last goals judged, oldest first, at most [`USUAL_GOALS`].
     pub recent: Vec<Surprise>,
+    /// The step angles of the last goals ([`crate::askew`]).
+    pub askew: AskewHistory,
 }
 
 /// The median of `v` (not empty).
@@ -86,9 +97,27 @@ impl ChangeDetector {
     }
 
     /// Goal `goal` surprised the network by `surprise` (a mean of 0: no network yet, not
-    /// judged). Returns the goal from which samples are kept when this is a change, `None`
-    /// otherwise.
-    pub fn observe(&mut self, t: Thresholds, goal: u32, surprise: Surprise) -> Option<u32> {
+    /// judged), and its steps went off the way to the centre by `angles`
+    /// ([`crate::askew::step_angles`]). Returns the goal from which samples are kept when
+    /// this is a change, `None` otherwise.
+    pub fn observe(
+        &mut self,
+        t: Thresholds,
+        goal: u32,
+        surprise: Surprise,
+        angles: Vec<f64>,
+    ) -> Option<u32> {
+        let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
+        let askew_deg = if quiet { 0.0 } else { t.askew_deg };
+        if let Some((from, shift_deg)) = self.askew.observe(askew_deg, goal, angles) {
+            tracing::info!(
+                goal,
+                from,
+                shift_deg,
+                "learner: the image moves askew of the way to the centre"
+            );
+            return Some(self.change_from(from));
+        }
         let Surprise { mean, median } = surprise;
         if !(mean > 0.0 && mean.is_finite() && median >= 0.0 && median.is_finite()) {
             self.surprised_in_a_row = 0;
@@ -97,7 +126,6 @@ impl ChangeDetector {
         let above = |v: f64, threshold: f64, usual: f64| {
             threshold <= 0.0 || v > threshold * usual.max(f64::MIN_POSITIVE)
         };
-        let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
         let surprising = (t.mean > 0.0 || t.median > 0.0)
             && !quiet
             && self.usual().is_some_and(|u| {
@@ -116,12 +144,17 @@ impl ChangeDetector {
         if self.surprised_in_a_row < 2 {
             return None;
         }
-        let from = goal.saturating_sub(1);
+        Some(self.change_from(goal.saturating_sub(1)))
+    }
+
+    /// A change: samples are kept from goal `from` on, and both measures start again.
+    fn change_from(&mut self, from: u32) -> u32 {
         self.since_goal = from;
         self.surprised_in_a_row = 0;
         self.recent.clear();
+        self.askew = AskewHistory::default();
         self.changes += 1;
-        Some(from)
+        from
     }
 }
 
@@ -133,6 +166,7 @@ mod tests {
         mean: 50.0,
         median: 0.0,
         median_alone: 0.0,
+        askew_deg: 0.0,
     };
 
     /// A surprise whose mean and median are the same.
@@ -144,7 +178,7 @@ mod tests {
     fn judged(goals: u32, v: f64) -> ChangeDetector {
         let mut d = ChangeDetector::default();
         for g in 0..goals {
-            assert_eq!(d.observe(T, g, s(v)), None);
+            assert_eq!(d.observe(T, g, s(v), vec![]), None);
         }
         d
     }
@@ -154,11 +188,11 @@ mod tests {
         let mut d = judged(10, 0.2);
         assert_eq!(d.usual(), Some(s(0.2)));
         // One surprising goal is an outlier.
-        assert_eq!(d.observe(T, 10, s(100.0)), None);
-        assert_eq!(d.observe(T, 11, s(0.3)), None);
+        assert_eq!(d.observe(T, 10, s(100.0), vec![]), None);
+        assert_eq!(d.observe(T, 11, s(0.3), vec![]), None);
         // Two in a row: forget before the first of them.
-        assert_eq!(d.observe(T, 12, s(100.0)), None);
-        assert_eq!(d.observe(T, 13, s(100.0)), Some(12));
+        assert_eq!(d.observe(T, 12, s(100.0), vec![]), None);
+        assert_eq!(d.observe(T, 13, s(100.0), vec![]), Some(12));
         assert_eq!((d.since_goal, d.changes), (12, 1));
         // The count starts again: the network of the new world is judged afresh.
         assert_eq!(d.usual(), None);
@@ -168,26 +202,26 @@ mod tests {
     fn the_measure_is_relative_to_how_surprised_the_network_usually_is() {
         // A young network, usually surprised 20-fold: 100 is not a change...
         let mut young = judged(6, 20.0);
-        assert_eq!(young.observe(T, 6, s(100.0)), None);
-        assert_eq!(young.observe(T, 7, s(100.0)), None);
+        assert_eq!(young.observe(T, 6, s(100.0), vec![]), None);
+        assert_eq!(young.observe(T, 7, s(100.0), vec![]), None);
         // ...but for one that has learnt (usually 0.5), far smaller surprises are.
         let mut learnt = judged(6, 0.5);
-        assert_eq!(learnt.observe(T, 6, s(30.0)), None);
-        assert_eq!(learnt.observe(T, 7, s(30.0)), Some(6));
+        assert_eq!(learnt.observe(T, 6, s(30.0), vec![]), None);
+        assert_eq!(learnt.observe(T, 7, s(30.0), vec![]), Some(6));
     }
 
     #[test]
     fn a_change_can_be_told_early_but_not_before_the_usual_is_known() {
         // Fewer than USUAL_MIN goals judged: never.
         let mut d = judged(USUAL_MIN as u32 - 2, 0.1);
-        assert_eq!(d.observe(T, 3, s(1e6)), None);
-        assert_eq!(d.observe(T, 4, s(1e6)), None);
+        assert_eq!(d.observe(T, 3, s(1e6), vec![]), None);
+        assert_eq!(d.observe(T, 4, s(1e6), vec![]), None);
         // Goals without a network are not judged and break a run.
         let mut d = judged(USUAL_MIN as u32, 0.1);
-        assert_eq!(d.observe(T, 5, s(1e6)), None);
-        assert_eq!(d.observe(T, 6, s(0.0)), None);
-        assert_eq!(d.observe(T, 7, s(1e6)), None);
-        assert_eq!(d.observe(T, 8, s(1e6)), Some(7));
+        assert_eq!(d.observe(T, 5, s(1e6), vec![]), None);
+        assert_eq!(d.observe(T, 6, s(0.0), vec![]), None);
+        assert_eq!(d.observe(T, 7, s(1e6), vec![]), None);
+        assert_eq!(d.observe(T, 8, s(1e6), vec![]), Some(7));
         // Off.
         let mut off = judged(10, 0.1);
         for g in 10..20 {
@@ -197,9 +231,11 @@ mod tests {
                         mean: 0.0,
                         median: 0.0,
                         median_alone: 0.0,
+                        askew_deg: 0.0,
                     },
                     g,
-                    s(1e9)
+                    s(1e9),
+                    vec![],
                 ),
                 None
             );
@@ -212,26 +248,27 @@ mod tests {
             mean: 30.0,
             median: 60.0,
             median_alone: 0.0,
+            askew_deg: 0.0,
         };
         let mut d = ChangeDetector::default();
         for g in 0..10 {
-            assert_eq!(d.observe(t, g, s(0.1)), None);
+            assert_eq!(d.observe(t, g, s(0.1), vec![]), None);
         }
         // A few samples far off (novelty): the mean jumps, the median sample does not.
         let novel = Surprise {
             mean: 30.0,
             median: 0.5,
         };
-        assert_eq!(d.observe(t, 10, novel), None);
-        assert_eq!(d.observe(t, 11, novel), None);
+        assert_eq!(d.observe(t, 10, novel, vec![]), None);
+        assert_eq!(d.observe(t, 11, novel, vec![]), None);
         assert_eq!(d.surprised_in_a_row, 0);
         // Most samples wrong (a changed world): both jump.
         let changed = Surprise {
             mean: 30.0,
             median: 20.0,
         };
-        assert_eq!(d.observe(t, 12, changed), None);
-        assert_eq!(d.observe(t, 13, changed), Some(12));
+        assert_eq!(d.observe(t, 12, changed, vec![]), None);
+        assert_eq!(d.observe(t, 13, changed, vec![]), Some(12));
         // The median alone is not enough either.
         let mut d = judged(10, 0.1);
         let only_median = Surprise {
@@ -239,8 +276,8 @@ mod tests {
             median: 20.0,
         };
         let t = Thresholds { mean: 30.0, ..t };
-        assert_eq!(d.observe(t, 10, only_median), None);
-        assert_eq!(d.observe(t, 11, only_median), None);
+        assert_eq!(d.observe(t, 10, only_median, vec![]), None);
+        assert_eq!(d.observe(t, 11, only_median, vec![]), None);
     }
 
     #[test]
@@ -249,6 +286,7 @@ mod tests {
             mean: 30.0,
             median: 60.0,
             median_alone: 100.0,
+            askew_deg: 0.0,
         };
         // The mean under its threshold, the median sample 200 times its usual.
         let changed = Surprise {
@@ -256,8 +294,8 @@ mod tests {
             median: 20.0,
         };
         let mut d = judged(10, 0.1);
-        assert_eq!(d.observe(t, 10, changed), None);
-        assert_eq!(d.observe(t, 11, changed), Some(10));
+        assert_eq!(d.observe(t, 10, changed, vec![]), None);
+        assert_eq!(d.observe(t, 11, changed, vec![]), Some(10));
         // Off (0), or under it: the mean must be surprising too.
         for alone in [0.0, 300.0] {
             let mut d = judged(10, 0.1);
@@ -265,28 +303,66 @@ mod tests {
                 median_alone: alone,
                 ..t
             };
-            assert_eq!(d.observe(t, 10, changed), None);
-            assert_eq!(d.observe(t, 11, changed), None);
+            assert_eq!(d.observe(t, 10, changed, vec![]), None);
+            assert_eq!(d.observe(t, 11, changed, vec![]), None);
         }
     }
 
     #[test]
     fn no_second_change_is_told_soon_after_one() {
         let mut d = judged(10, 0.1);
-        assert_eq!(d.observe(T, 10, s(100.0)), None);
-        assert_eq!(d.observe(T, 11, s(100.0)), Some(10));
+        assert_eq!(d.observe(T, 10, s(100.0), vec![]), None);
+        assert_eq!(d.observe(T, 11, s(100.0), vec![]), Some(10));
         for g in 12..20 {
-            assert_eq!(d.observe(T, g, s(0.1)), None);
+            assert_eq!(d.observe(T, g, s(0.1), vec![]), None);
         }
         // Goals 20 and 21 surprise as much: within the quiet goals, no change.
-        assert_eq!(d.observe(T, 20, s(100.0)), None);
-        assert_eq!(d.observe(T, 21, s(100.0)), None);
+        assert_eq!(d.observe(T, 20, s(100.0), vec![]), None);
+        assert_eq!(d.observe(T, 21, s(100.0), vec![]), None);
         assert_eq!(d.changes, 1);
         for g in 22..30 {
-            assert_eq!(d.observe(T, g, s(0.1)), None);
+            assert_eq!(d.observe(T, g, s(0.1), vec![]), None);
         }
         // From goal 10 + QUIET_AFTER_CHANGE on, a change is told again.
-        assert_eq!(d.observe(T, 30, s(100.0)), None);
-        assert_eq!(d.observe(T, 31, s(100.0)), Some(30));
+        assert_eq!(d.observe(T, 30, s(100.0), vec![]), None);
+        assert_eq!(d.observe(T, 31, s(100.0), vec![]), Some(30));
+    }
+
+    #[test]
+    fn steps_gone_askew_are_a_change_that_starts_both_measures_again() {
+        let t = Thresholds {
+            askew_deg: 30.0,
+            ..T
+        };
+        let mut d = ChangeDetector::default();
+        // A young network, usually surprised 20-fold; its steps scatter a little.
+        for g in 0..12 {
+            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
+            assert_eq!(d.observe(t, g, s(20.0), vec![side, side]), None);
+        }
+        // Not surprising enough for the surprise, but askew three goals in a row.
+        assert_eq!(d.observe(t, 12, s(40.0), vec![-45.0, -45.0]), None);
+        assert_eq!(d.observe(t, 13, s(40.0), vec![-45.0, -45.0]), None);
+        assert_eq!(d.observe(t, 14, s(40.0), vec![-45.0, -45.0]), Some(12));
+        assert_eq!((d.since_goal, d.changes), (12, 1));
+        assert_eq!(d.usual(), None);
+        assert_eq!(d.askew, AskewHistory::default());
+        // Within the quiet goals, askew steps tell no change.
+        for g in 15..28 {
+            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
+            assert_eq!(d.observe(t, g, s(20.0), vec![side, side]), None);
+        }
+        for g in 28..31 {
+            assert_eq!(d.observe(t, g, s(20.0), vec![45.0, 45.0]), None);
+        }
+        assert_eq!(d.changes, 1);
+        // Off: never.
+        let mut d = ChangeDetector::default();
+        for g in 0..12 {
+            assert_eq!(d.observe(T, g, s(20.0), vec![3.0, -3.0]), None);
+        }
+        for g in 12..20 {
+            assert_eq!(d.observe(T, g, s(20.0), vec![-45.0, -45.0]), None);
+        }
     }
 }

@@ -354,6 +354,7 @@ mod tests {
                 mean: 30.0,
                 median: 60.0,
                 median_alone: 0.0,
+                askew_deg: 0.0,
             },
             train: TrainConfig {
                 max_iters: 5,

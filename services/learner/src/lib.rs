@@ -18,9 +18,11 @@
 //!
 //! - [`learner`]: the shell, pure — goals, replays, gaps, versions, the state — over a
 //!   [`Retrainer`] per setup ([`retrain`]): Setup I's [`reaching`] (samples by
-//!   [`interpolation`], [`change`] detection) and Setup II's [`landing`].
+//!   [`interpolation`], [`change`] detection, by surprise and by steps gone [`askew`]) and
+//!   Setup II's [`landing`].
 //! - [`store`]: the state directory; [`run`]: the service.
 
+pub mod askew;
 pub mod change;
 pub use change::{Surprise, Thresholds};
 pub mod interpolation;

@@ -10,6 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::askew::step_angles;
 use crate::change::{ChangeDetector, Surprise, Thresholds};
 use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
@@ -267,10 +268,10 @@ impl Retrainer for ReachLearner {
             })
             .collect();
         let surprise = self.surprise(kept.net.as_ref(), &fresh);
-        let change = self
-            .memory
-            .change
-            .observe(self.cfg.surprise, goal, surprise);
+        let change =
+            self.memory
+                .change
+                .observe(self.cfg.surprise, goal, surprise, step_angles(&usable));
         if let Some(from) = change {
             tracing::info!(
                 goal,

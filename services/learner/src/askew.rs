@@ -1,0 +1,254 @@
+//! The image moving askew: a sign of a changed world that needs no grown network.
+//!
+//! Every Setup I goal asks for the object at the image centre, so each step the controller
+//! takes is meant to move the object's image toward the centre. How far off that way the image
+//! went is the step's angle: the signed angle, in degrees, from the way to the centre to the
+//! way the image moved. When the camera has turned about its axis, every step goes off by
+//! about the turn, and in the same sense. A young network errs too, but its errors scatter
+//! to both sides, and as it learns they shrink; a turn is a lasting shift of all of them.
+//!
+//! So a goal's angles are compared with the usual: the median angle of the recent goals
+//! before it. The goals are askew when, for [`ASKEW_GOALS`] goals in a row, the median of
+//! their angles together is more than the threshold away from the usual and more than
+//! [`ASKEW_SPREAD`] times the usual spread, and each of them on its own lies more than
+//! [`ASKEW_EACH_DEG`] off the usual, to the same side. This catches a turn before the network
+//! works well enough to be surprised by it ([`crate::change`]).
+
+use serde::{Deserialize, Serialize};
+
+use gannet_schema::Observation;
+
+/// Steps that start nearer the centre than this (pixels) are not judged: the way to the
+/// centre is too uncertain.
+pub const MIN_OFF_CENTRE_PX: f64 = 5.0;
+
+/// Steps that move the image less than this (pixels) are not judged: their way is noise.
+pub const MIN_MOVE_PX: f64 = 1.0;
+
+/// Goals in a row whose angles must all lie off the usual.
+pub const ASKEW_GOALS: usize = 3;
+
+/// Goals before those whose angles make the usual, at most.
+pub const USUAL_ASKEW_GOALS: usize = 10;
+
+/// Goals the usual needs at least.
+pub const USUAL_ASKEW_MIN: usize = 5;
+
+/// Steps judged that each of the [`ASKEW_GOALS`] goals needs at least.
+pub const MIN_STEPS: usize = 2;
+
+/// How many times the usual spread (the median absolute deviation of the recent goals'
+/// median angles) the shift must be.
+pub const ASKEW_SPREAD: f64 = 2.0;
+
+/// How far off the usual (degrees) each goal's median angle must lie.
+pub const ASKEW_EACH_DEG: f64 = 10.0;
+
+/// The angles of the steps of one goal: from each settled frame to the next one (both
+/// `frames`, in order), the signed angle in degrees (counter-clockwise in image coordinates
+/// positive) from the way to the centre to the way the image moved.
+pub fn step_angles(frames: &[&Observation]) -> Vec<f64> {
+    let settled: Vec<&Observation> = frames.iter().copied().filter(|o| o.settled).collect();
+    settled
+        .windows(2)
+        .filter_map(|w| {
+            let (a, b) = (&w[0].xi, &w[1].xi);
+            let (wx, wy) = (-a.x_px, -a.y_px);
+            let (mx, my) = (b.x_px - a.x_px, b.y_px - a.y_px);
+            if wx.hypot(wy) < MIN_OFF_CENTRE_PX || mx.hypot(my) < MIN_MOVE_PX {
+                return None;
+            }
+            Some((wx * my - wy * mx).atan2(wx * mx + wy * my).to_degrees())
+        })
+        .collect()
+}
+
+/// The median of `v` (not empty).
+pub fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+/// The angles of the recent goals that had any, oldest first.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct AskewHistory {
+    /// (goal, its step angles), at most [`ASKEW_GOALS`] + [`USUAL_ASKEW_GOALS`].
+    pub goals: Vec<(u32, Vec<f64>)>,
+}
+
+impl AskewHistory {
+    /// Goal `goal`'s step angles come in; when the last goals are askew of the usual by more
+    /// than `threshold_deg` (0: never), returns the first of them and how far askew they are
+    /// (degrees).
+    pub fn observe(
+        &mut self,
+        threshold_deg: f64,
+        goal: u32,
+        angles: Vec<f64>,
+    ) -> Option<(u32, f64)> {
+        if angles.is_empty() {
+            return None;
+        }
+        self.goals.push((goal, angles));
+        let keep = ASKEW_GOALS + USUAL_ASKEW_GOALS;
+        if self.goals.len() > keep {
+            self.goals.remove(0);
+        }
+        if threshold_deg <= 0.0 || self.goals.len() < ASKEW_GOALS + USUAL_ASKEW_MIN {
+            return None;
+        }
+        let (usual, recent) = self.goals.split_at(self.goals.len() - ASKEW_GOALS);
+        if recent.iter().any(|(_, a)| a.len() < MIN_STEPS) {
+            return None;
+        }
+        let medians: Vec<f64> = usual.iter().map(|(_, a)| median(a)).collect();
+        let base = median(&medians);
+        let spread = median(&medians.iter().map(|m| (m - base).abs()).collect::<Vec<_>>());
+        let pooled: Vec<f64> = recent.iter().flat_map(|(_, a)| a.iter().copied()).collect();
+        let shift = median(&pooled) - base;
+        let each_off = recent.iter().all(|(_, a)| {
+            let off = median(a) - base;
+            off.abs() > ASKEW_EACH_DEG && off.signum() == shift.signum()
+        });
+        (shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
+            .then(|| (recent[0].0, shift))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_schema::{Header, Xi};
+
+    fn frame(x: f64, y: f64, settled: bool) -> Observation {
+        Observation {
+            header: Header::now(0),
+            goal: 0,
+            step: 0,
+            frame: 0,
+            settled,
+            sim_time_s: 0.0,
+            joints_rad: vec![],
+            visible: true,
+            touches_border: false,
+            xi: Xi {
+                x_px: x,
+                y_px: y,
+                area_px: 100.0,
+            },
+            velocities_rad_s: vec![],
+            accelerations_rad_s2: vec![],
+            edge: None,
+            land_at_s: None,
+            learn_every: 0,
+        }
+    }
+
+    #[test]
+    fn a_step_straight_to_the_centre_has_no_angle_and_a_turned_one_has_the_turn() {
+        // From (100, 0) straight to (50, 0), a frame during the move between; then from
+        // (50, 0), whose way to the centre is (−50, 0), the image moves by (−20, −20): 45°
+        // off it, positive from −x toward −y.
+        let f = [
+            frame(100.0, 0.0, true),
+            frame(70.0, 0.0, false),
+            frame(50.0, 0.0, true),
+            frame(30.0, -20.0, true),
+        ];
+        let refs: Vec<&Observation> = f.iter().collect();
+        let a = step_angles(&refs);
+        assert_eq!(a.len(), 2, "{a:?}");
+        assert!(a[0].abs() < 1e-9, "{a:?}");
+        assert!((a[1] - 45.0).abs() < 1e-9, "{a:?}");
+    }
+
+    #[test]
+    fn steps_near_the_centre_or_that_barely_move_are_not_judged() {
+        let f = [
+            frame(3.0, 0.0, true),
+            frame(40.0, 0.0, true),
+            frame(40.5, 0.0, true),
+            frame(20.0, 0.0, false),
+        ];
+        let refs: Vec<&Observation> = f.iter().collect();
+        // 3 px off the centre; then a move of 0.5 px; the last frame did not settle.
+        assert_eq!(step_angles(&refs), Vec::<f64>::new());
+    }
+
+    /// A history of `goals` goals from goal 1 on, two steps a goal, whose angles scatter
+    /// over ±`scatter`° about none (their spread: half of it).
+    fn scattered(goals: u32, scatter: f64) -> AskewHistory {
+        let mut h = AskewHistory::default();
+        for g in 1..=goals {
+            let a = scatter * (f64::from(g * 3 % 5) - 2.0) / 2.0;
+            assert_eq!(h.observe(30.0, g, vec![a, a]), None);
+        }
+        h
+    }
+
+    #[test]
+    fn goals_in_a_row_askew_to_one_side_are_a_change_from_the_first_of_them() {
+        let mut h = scattered(10, 5.0);
+        // Two goals askew are not enough...
+        assert_eq!(h.observe(30.0, 11, vec![-45.0, -40.0, -50.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![-45.0, -30.0]), None);
+        // ...the third is.
+        assert_eq!(h.observe(30.0, 13, vec![-60.0, -35.0]), Some((11, -45.0)));
+    }
+
+    #[test]
+    fn a_large_scatter_to_both_sides_is_not_askew() {
+        // A young network: its goals go 60° off, now to one side, now to the other.
+        let mut h = scattered(10, 60.0);
+        for g in 11..40 {
+            let side = if g % 2 == 0 { 1.0 } else { -1.0 };
+            assert_eq!(h.observe(30.0, g, vec![side * 60.0, side * 50.0]), None);
+        }
+        // Askew by 45°, within twice the usual spread (30°): not a change either.
+        let mut h = scattered(10, 60.0);
+        for g in 11..14 {
+            assert_eq!(h.observe(30.0, g, vec![45.0, 45.0]), None);
+        }
+    }
+
+    #[test]
+    fn askew_needs_its_threshold_each_goal_off_to_the_same_side_and_two_steps_each() {
+        // Under the threshold.
+        let mut h = scattered(10, 2.0);
+        for g in 11..14 {
+            assert_eq!(h.observe(30.0, g, vec![25.0, 25.0]), None);
+        }
+        // One goal of the three on the other side.
+        let mut h = scattered(10, 2.0);
+        assert_eq!(h.observe(30.0, 11, vec![45.0, 45.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![-15.0, -15.0]), None);
+        assert_eq!(h.observe(30.0, 13, vec![45.0, 45.0]), None);
+        // A goal of one step.
+        let mut h = scattered(10, 2.0);
+        assert_eq!(h.observe(30.0, 11, vec![45.0, 45.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![45.0]), None);
+        assert_eq!(h.observe(30.0, 13, vec![45.0, 45.0]), None);
+        // Off (0).
+        let mut h = scattered(10, 2.0);
+        for g in 11..14 {
+            assert_eq!(h.observe(0.0, g, vec![45.0, 45.0]), None);
+        }
+        // Too few goals before for a usual.
+        let mut h = scattered(USUAL_ASKEW_MIN as u32 - 1, 2.0);
+        for g in 11..14 {
+            assert_eq!(h.observe(30.0, g, vec![45.0, 45.0]), None);
+        }
+        // Goals without steps judged are not counted.
+        let mut h = scattered(10, 2.0);
+        assert_eq!(h.observe(30.0, 11, vec![45.0, 45.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![]), None);
+        assert_eq!(h.observe(30.0, 13, vec![45.0, 45.0]), None);
+        assert_eq!(h.observe(30.0, 14, vec![45.0, 45.0]), Some((11, 45.0)));
+    }
+}
