@@ -55,10 +55,9 @@ pub fn step_angles(frames: &[&Observation]) -> Vec<f64> {
             let (a, b) = (&w[0].xi, &w[1].xi);
             let (wx, wy) = (-a.x_px, -a.y_px);
             let (mx, my) = (b.x_px - a.x_px, b.y_px - a.y_px);
-            if wx.hypot(wy) < MIN_OFF_CENTRE_PX || mx.hypot(my) < MIN_MOVE_PX {
-                return None;
-            }
-            Some((wx * my - wy * mx).atan2(wx * mx + wy * my).to_degrees())
+            // (Also false for a feature that is not a number.)
+            let judged = wx.hypot(wy) >= MIN_OFF_CENTRE_PX && mx.hypot(my) >= MIN_MOVE_PX;
+            judged.then(|| (wx * my - wy * mx).atan2(wx * mx + wy * my).to_degrees())
         })
         .collect()
 }
@@ -178,6 +177,9 @@ mod tests {
         ];
         let refs: Vec<&Observation> = f.iter().collect();
         // 3 px off the centre; then a move of 0.5 px; the last frame did not settle.
+        assert_eq!(step_angles(&refs), Vec::<f64>::new());
+        let f = [frame(f64::NAN, 0.0, true), frame(40.0, 0.0, true)];
+        let refs: Vec<&Observation> = f.iter().collect();
         assert_eq!(step_angles(&refs), Vec::<f64>::new());
     }
 
