@@ -31,8 +31,9 @@ pub const ASKEW_GOALS: usize = 3;
 /// Goals before those whose angles make the usual, at most.
 pub const USUAL_ASKEW_GOALS: usize = 10;
 
-/// Goals the usual needs at least.
-pub const USUAL_ASKEW_MIN: usize = 5;
+/// Goals the usual needs at least. A network of a few goals steers wildly; by the time it
+/// has judged 8 goals its scatter has mostly settled.
+pub const USUAL_ASKEW_MIN: usize = 8;
 
 /// Steps judged that each of the [`ASKEW_GOALS`] goals needs at least.
 pub const MIN_STEPS: usize = 2;
@@ -60,6 +61,11 @@ pub fn step_angles(frames: &[&Observation]) -> Vec<f64> {
             judged.then(|| (wx * my - wy * mx).atan2(wx * mx + wy * my).to_degrees())
         })
         .collect()
+}
+
+/// `deg` wrapped into [−180°, 180°).
+fn wrapped(deg: f64) -> f64 {
+    (deg + 180.0).rem_euclid(360.0) - 180.0
 }
 
 /// The median of `v` (not empty).
@@ -108,11 +114,12 @@ impl AskewHistory {
         }
         let medians: Vec<f64> = usual.iter().map(|(_, a)| median(a)).collect();
         let base = median(&medians);
-        let spread = median(&medians.iter().map(|m| (m - base).abs()).collect::<Vec<_>>());
+        let offs: Vec<f64> = medians.iter().map(|m| wrapped(m - base).abs()).collect();
+        let spread = median(&offs);
         let pooled: Vec<f64> = recent.iter().flat_map(|(_, a)| a.iter().copied()).collect();
-        let shift = median(&pooled) - base;
+        let shift = wrapped(median(&pooled) - base);
         let each_off = recent.iter().all(|(_, a)| {
-            let off = median(a) - base;
+            let off = wrapped(median(a) - base);
             off.abs() > ASKEW_EACH_DEG && off.signum() == shift.signum()
         });
         (shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
@@ -252,5 +259,28 @@ mod tests {
         assert_eq!(h.observe(30.0, 12, vec![]), None);
         assert_eq!(h.observe(30.0, 13, vec![45.0, 45.0]), None);
         assert_eq!(h.observe(30.0, 14, vec![45.0, 45.0]), Some((11, 45.0)));
+    }
+
+    #[test]
+    fn angles_are_told_apart_the_short_way_round() {
+        let usually_170 = || {
+            let mut h = AskewHistory::default();
+            for g in 1..=10 {
+                assert_eq!(h.observe(30.0, g, vec![170.0, 170.0]), None);
+            }
+            h
+        };
+        // Usually 170°, now −170°: 20° further round, not 340° back.
+        let mut h = usually_170();
+        for g in 11..14 {
+            assert_eq!(h.observe(30.0, g, vec![-170.0, -170.0]), None);
+        }
+        // −130°: 60° round, across ±180°, is askew.
+        let mut h = usually_170();
+        assert_eq!(h.observe(30.0, 11, vec![-130.0, -130.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![-130.0, -130.0]), None);
+        let (from, shift) = h.observe(30.0, 13, vec![-130.0, -130.0]).unwrap();
+        assert_eq!(from, 11);
+        assert!((shift - 60.0).abs() < 1e-9, "{shift}");
     }
 }
