@@ -99,7 +99,9 @@ impl ChangeDetector {
     /// Goal `goal` surprised the network by `surprise` (a mean of 0: no network yet, not
     /// judged), and its steps went off the way to the centre by `angles`
     /// ([`crate::askew::step_angles`]). Returns the goal from which samples are kept when
-    /// this is a change, `None` otherwise.
+    /// this is a change, `None` otherwise. When both signs tell a change at once, the later
+    /// of the two goals they would keep from is taken: what only one of them counts as the
+    /// new world may still be the old.
     pub fn observe(
         &mut self,
         t: Thresholds,
@@ -109,15 +111,29 @@ impl ChangeDetector {
     ) -> Option<u32> {
         let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
         let askew_deg = if quiet { 0.0 } else { t.askew_deg };
-        if let Some((from, shift_deg)) = self.askew.observe(askew_deg, goal, angles) {
+        let askew = self.askew.observe(askew_deg, goal, angles);
+        if let Some((from, shift_deg)) = askew {
             tracing::info!(
                 goal,
                 from,
                 shift_deg,
                 "learner: the image moves askew of the way to the centre"
             );
-            return Some(self.change_from(from));
         }
+        let surprised = self.surprised(t, quiet, goal, surprise);
+        let from = askew.map(|(from, _)| from).max(surprised)?;
+        Some(self.change_from(from))
+    }
+
+    /// The surprise's part: the goal to keep from when this goal is the second surprising
+    /// one in a row.
+    fn surprised(
+        &mut self,
+        t: Thresholds,
+        quiet: bool,
+        goal: u32,
+        surprise: Surprise,
+    ) -> Option<u32> {
         let Surprise { mean, median } = surprise;
         if !(mean > 0.0 && mean.is_finite() && median >= 0.0 && median.is_finite()) {
             self.surprised_in_a_row = 0;
@@ -141,10 +157,7 @@ impl ChangeDetector {
         } else {
             0
         };
-        if self.surprised_in_a_row < 2 {
-            return None;
-        }
-        Some(self.change_from(goal.saturating_sub(1)))
+        (self.surprised_in_a_row >= 2).then(|| goal.saturating_sub(1))
     }
 
     /// A change: samples are kept from goal `from` on, and both measures start again.
@@ -364,5 +377,23 @@ mod tests {
         for g in 12..20 {
             assert_eq!(d.observe(T, g, s(20.0), vec![-45.0, -45.0]), None);
         }
+    }
+
+    #[test]
+    fn when_both_signs_tell_a_change_at_once_the_later_goal_is_kept_from() {
+        let t = Thresholds {
+            askew_deg: 30.0,
+            ..T
+        };
+        let mut d = ChangeDetector::default();
+        for g in 0..12 {
+            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
+            assert_eq!(d.observe(t, g, s(0.2), vec![side, side]), None);
+        }
+        // Goal 12, the last of the old world, happens to go 15° off; the world turns at 13.
+        assert_eq!(d.observe(t, 12, s(0.2), vec![-15.0, -15.0]), None);
+        assert_eq!(d.observe(t, 13, s(100.0), vec![-45.0, -45.0]), None);
+        // Askew from 12, surprised from 13: kept from 13.
+        assert_eq!(d.observe(t, 14, s(100.0), vec![-45.0, -45.0]), Some(13));
     }
 }
