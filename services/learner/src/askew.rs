@@ -130,29 +130,12 @@ impl AskewHistory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use gannet_schema::{Header, Xi};
+    use crate::interpolation::tests::view;
 
     fn frame(x: f64, y: f64, settled: bool) -> Observation {
         Observation {
-            header: Header::now(0),
-            goal: 0,
-            step: 0,
-            frame: 0,
             settled,
-            sim_time_s: 0.0,
-            joints_rad: vec![],
-            visible: true,
-            touches_border: false,
-            xi: Xi {
-                x_px: x,
-                y_px: y,
-                area_px: 100.0,
-            },
-            velocities_rad_s: vec![],
-            accelerations_rad_s2: vec![],
-            edge: None,
-            land_at_s: None,
-            learn_every: 0,
+            ..view(x, y, 100.0)
         }
     }
 

@@ -20,7 +20,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::askew::AskewHistory;
+use crate::askew::{median, AskewHistory};
 
 /// Goals over which the usual surprise is the median.
 pub const USUAL_GOALS: usize = 10;
@@ -72,17 +72,6 @@ pub struct ChangeDetector {
     pub askew: AskewHistory,
 }
 
-/// The median of `v` (not empty).
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        (v[n / 2 - 1] + v[n / 2]) / 2.0
-    }
-}
-
 impl ChangeDetector {
     /// How surprised the network usually is by a new goal: the median of the recent goals;
     /// `None` while fewer than [`USUAL_MIN`] have been judged.
@@ -91,8 +80,8 @@ impl ChangeDetector {
             return None;
         }
         Some(Surprise {
-            mean: median(self.recent.iter().map(|s| s.mean).collect()),
-            median: median(self.recent.iter().map(|s| s.median).collect()),
+            mean: median(&self.recent.iter().map(|s| s.mean).collect::<Vec<_>>()),
+            median: median(&self.recent.iter().map(|s| s.median).collect::<Vec<_>>()),
         })
     }
 
@@ -341,18 +330,27 @@ mod tests {
         assert_eq!(d.observe(T, 31, s(100.0), vec![]), Some(30));
     }
 
+    /// Askew detection on (`askew_deg` 30).
+    const TA: Thresholds = Thresholds {
+        askew_deg: 30.0,
+        ..T
+    };
+
+    /// Goals `goals` in `d` (thresholds `t`), each surprising by `v`, whose steps scatter
+    /// ±3° about none.
+    fn scatter(d: &mut ChangeDetector, t: Thresholds, goals: std::ops::Range<u32>, v: f64) {
+        for g in goals {
+            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
+            assert_eq!(d.observe(t, g, s(v), vec![side, side]), None);
+        }
+    }
+
     #[test]
     fn steps_gone_askew_are_a_change_that_starts_both_measures_again() {
-        let t = Thresholds {
-            askew_deg: 30.0,
-            ..T
-        };
+        let t = TA;
         let mut d = ChangeDetector::default();
         // A young network, usually surprised 20-fold; its steps scatter a little.
-        for g in 0..12 {
-            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
-            assert_eq!(d.observe(t, g, s(20.0), vec![side, side]), None);
-        }
+        scatter(&mut d, t, 0..12, 20.0);
         // Not surprising enough for the surprise, but askew three goals in a row.
         assert_eq!(d.observe(t, 12, s(40.0), vec![-45.0, -45.0]), None);
         assert_eq!(d.observe(t, 13, s(40.0), vec![-45.0, -45.0]), None);
@@ -361,10 +359,7 @@ mod tests {
         assert_eq!(d.usual(), None);
         assert_eq!(d.askew, AskewHistory::default());
         // Within the quiet goals, askew steps tell no change.
-        for g in 15..28 {
-            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
-            assert_eq!(d.observe(t, g, s(20.0), vec![side, side]), None);
-        }
+        scatter(&mut d, t, 15..28, 20.0);
         for g in 28..31 {
             assert_eq!(d.observe(t, g, s(20.0), vec![45.0, 45.0]), None);
         }
@@ -381,15 +376,9 @@ mod tests {
 
     #[test]
     fn when_both_signs_tell_a_change_at_once_the_later_goal_is_kept_from() {
-        let t = Thresholds {
-            askew_deg: 30.0,
-            ..T
-        };
+        let t = TA;
         let mut d = ChangeDetector::default();
-        for g in 0..12 {
-            let side = if g % 2 == 0 { 3.0 } else { -3.0 };
-            assert_eq!(d.observe(t, g, s(0.2), vec![side, side]), None);
-        }
+        scatter(&mut d, t, 0..12, 0.2);
         // Goal 12, the last of the old world, happens to go 15° off; the world turns at 13.
         assert_eq!(d.observe(t, 12, s(0.2), vec![-15.0, -15.0]), None);
         assert_eq!(d.observe(t, 13, s(100.0), vec![-45.0, -45.0]), None);

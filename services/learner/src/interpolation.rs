@@ -100,7 +100,7 @@ pub fn sample_of(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use rand::SeedableRng;
 
@@ -117,7 +117,8 @@ mod tests {
         assert!(pairs(0, 600, &mut rng).is_empty());
     }
 
-    fn view(x_px: f64, y_px: f64, area_px: f64) -> Observation {
+    /// A settled, usable view of the object at (`x_px`, `y_px`) with `area_px`.
+    pub(crate) fn view(x_px: f64, y_px: f64, area_px: f64) -> Observation {
         Observation {
             header: gannet_schema::Header::now(0),
             goal: 0,
