@@ -9,26 +9,34 @@ use gannet::lockstep;
 use gannet::setup::{ControllerArg, Setup};
 use gannet_experiment::report::{changes_found, ChangeFound};
 
-/// Seed 2 over `goals` goals in lockstep, no oracle goals, the camera turned 45° from goal 31
-/// (1-based) on; change detection by steps gone askew at `askew_deg` (0: off).
-fn turned_early(goals: u32, askew_deg: f64) -> Vec<ChangeFound> {
+/// Seed `seed` over `goals` goals in lockstep, no oracle goals, the camera turned 45° from
+/// goal `turn + 1` (1-based) on; change detection by steps gone askew of the usual at
+/// `askew_deg` and off straight for long at `lasting_deg` (0: off).
+fn turned_early(
+    seed: u64,
+    turn: u32,
+    goals: u32,
+    askew_deg: f64,
+    lasting_deg: f64,
+) -> Vec<ChangeFound> {
     let mut run = RunFile {
         setup: SetupArg::Reach,
-        seed: 2,
+        seed,
         ..RunFile::default()
     };
     run.reach.experiment.oracle_goals = 0;
     run.reach.learner.askew_deg = NonNegative::new(askew_deg).unwrap();
+    run.reach.learner.askew_lasting_deg = NonNegative::new(lasting_deg).unwrap();
     let s = Setup::load(&run).unwrap();
     let services = s.services(ControllerArg::Learned);
-    let records = lockstep::run(&s, services, s.experiment(goals, 30, 45.0), |_| {}).unwrap();
+    let records = lockstep::run(&s, services, s.experiment(goals, turn, 45.0), |_| {}).unwrap();
     changes_found(&records)
 }
 
 #[test]
 fn a_turn_the_young_network_is_not_surprised_by_is_found_by_its_askew_steps() {
     // Seed 2's network does not yet work at goal 31 (it does from about goal 53).
-    let found = turned_early(40, 30.0);
+    let found = turned_early(2, 30, 40, 30.0, 0.0);
     assert!(
         found.len() == 1
             && (31..=33).contains(&found[0].world_from_goal)
@@ -36,5 +44,19 @@ fn a_turn_the_young_network_is_not_surprised_by_is_found_by_its_askew_steps() {
         "the turn is found within a few goals, and nothing before it: {found:?}"
     );
     // Without the askew steps the surprise alone does not find it.
-    assert_eq!(turned_early(40, 0.0), vec![]);
+    assert_eq!(turned_early(2, 30, 40, 0.0, 0.0), vec![]);
+}
+
+#[test]
+fn a_turn_a_young_network_learns_around_is_found_by_its_steps_staying_askew() {
+    // Seed 18 turned from goal 21: its young network scatters as widely as the turn and no
+    // three goals stand out, but it keeps steering to one side.
+    assert_eq!(turned_early(18, 20, 32, 30.0, 0.0), vec![]);
+    let found = turned_early(18, 20, 32, 30.0, 15.0);
+    assert!(
+        found.len() == 1
+            && (21..=27).contains(&found[0].world_from_goal)
+            && found[0].seen_at_goal <= 32,
+        "the turn is found once the world is old enough, and nothing before it: {found:?}"
+    );
 }

@@ -243,6 +243,7 @@ impl Setup {
                 median: t.surprise_median.get(),
                 median_alone: t.surprise_median_alone.get(),
                 askew_deg: t.askew_deg.get(),
+                askew_lasting_deg: t.askew_lasting_deg.get(),
             },
             train: reach_train_config(&self.run),
             after_change_goals: t.after_change_goals,

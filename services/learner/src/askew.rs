@@ -13,6 +13,13 @@
 //! [`ASKEW_SPREAD`] times the usual spread, and each of them on its own lies more than
 //! [`ASKEW_EACH_DEG`] off the usual, to the same side. This catches a turn before the network
 //! works well enough to be surprised by it ([`crate::change`]).
+//!
+//! A network that is still young when the camera turns may scatter as widely as the turn,
+//! and learn so fast from the new world's first goals that no three goals in a row stand out.
+//! It then learns from both worlds at once and keeps steering to one side of the way to the
+//! centre, where a network of one world, young or not, errs to both sides about it. So the
+//! image also moves askew when, over the last [`LASTING_GOALS`] goals, the median of all
+//! their step angles lies more than a threshold off straight ([`AskewHistory::lasting`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -44,6 +51,19 @@ pub const ASKEW_SPREAD: f64 = 2.0;
 
 /// How far off the usual (degrees) each goal's median angle must lie.
 pub const ASKEW_EACH_DEG: f64 = 10.0;
+
+/// Goals (with steps judged) over which a lasting askew is judged.
+pub const LASTING_GOALS: usize = 12;
+
+/// Goals of a world (from the start or the last change) before a lasting askew is judged: a
+/// network's first goals steer wildly, at times to one side for many goals in a row.
+pub const LASTING_AFTER: u32 = 28;
+
+/// Goals (with steps judged) whose samples are kept when a lasting askew tells a change: the
+/// one that tells it and those just before. The median crosses the threshold only once most
+/// of the goals it is taken over are askew, so the change lies further back than the first of
+/// them; the new world's goals forgotten with the old are few.
+pub const LASTING_KEEP: usize = 4;
 
 /// The angles of the steps of one goal: from each settled frame to the next one (both
 /// `frames`, in order), the signed angle in degrees (counter-clockwise in image coordinates
@@ -83,7 +103,8 @@ pub fn median(v: &[f64]) -> f64 {
 /// The angles of the recent goals that had any, oldest first.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct AskewHistory {
-    /// (goal, its step angles), at most [`ASKEW_GOALS`] + [`USUAL_ASKEW_GOALS`].
+    /// (goal, its step angles), at most [`ASKEW_GOALS`] + [`USUAL_ASKEW_GOALS`] (and at least
+    /// [`LASTING_GOALS`]).
     pub goals: Vec<(u32, Vec<f64>)>,
 }
 
@@ -101,7 +122,7 @@ impl AskewHistory {
             return None;
         }
         self.goals.push((goal, angles));
-        let keep = ASKEW_GOALS + USUAL_ASKEW_GOALS;
+        let keep = (ASKEW_GOALS + USUAL_ASKEW_GOALS).max(LASTING_GOALS);
         if self.goals.len() > keep {
             self.goals.remove(0);
         }
@@ -124,6 +145,21 @@ impl AskewHistory {
         });
         (shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
             .then(|| (recent[0].0, shift))
+    }
+
+    /// Whether the image has moved askew for long: at `age` goals into the world (from the
+    /// start or the last change, at least [`LASTING_AFTER`]), the median of the step angles
+    /// of the last [`LASTING_GOALS`] goals lies more than `threshold_deg` (0: never) off
+    /// straight. Returns the first goal to keep (the [`LASTING_KEEP`]th last) and the median.
+    pub fn lasting(&self, threshold_deg: f64, age: u32) -> Option<(u32, f64)> {
+        if threshold_deg <= 0.0 || age < LASTING_AFTER || self.goals.len() < LASTING_GOALS {
+            return None;
+        }
+        let last = &self.goals[self.goals.len() - LASTING_GOALS..];
+        let pooled: Vec<f64> = last.iter().flat_map(|(_, a)| a.iter().copied()).collect();
+        let off = median(&pooled);
+        let from = last[LASTING_GOALS - LASTING_KEEP].0;
+        (off.abs() > threshold_deg).then_some((from, off))
     }
 }
 
@@ -242,6 +278,45 @@ mod tests {
         assert_eq!(h.observe(30.0, 12, vec![]), None);
         assert_eq!(h.observe(30.0, 13, vec![45.0, 45.0]), None);
         assert_eq!(h.observe(30.0, 14, vec![45.0, 45.0]), Some((11, 45.0)));
+    }
+
+    /// A history of goals 1 to `goals`, each of whose two steps goes `deg` off straight.
+    fn steady(goals: u32, deg: f64) -> AskewHistory {
+        let mut h = AskewHistory::default();
+        for g in 1..=goals {
+            assert_eq!(h.observe(0.0, g, vec![deg, deg]), None);
+        }
+        h
+    }
+
+    #[test]
+    fn steps_askew_to_one_side_for_many_goals_are_a_change_keeping_the_last_few() {
+        let h = steady(20, -20.0);
+        // Goals 9..=20 are the last 12; the last 4 are kept.
+        let (from, off) = h.lasting(15.0, LASTING_AFTER).unwrap();
+        assert_eq!(from, 20 - LASTING_KEEP as u32 + 1);
+        assert!((off + 20.0).abs() < 1e-9, "{off}");
+        // Under the threshold; off (0); a world too young.
+        assert_eq!(h.lasting(25.0, LASTING_AFTER), None);
+        assert_eq!(h.lasting(0.0, LASTING_AFTER), None);
+        assert_eq!(h.lasting(15.0, LASTING_AFTER - 1), None);
+        // Too few goals.
+        let h = steady(LASTING_GOALS as u32 - 1, -20.0);
+        assert_eq!(h.lasting(15.0, LASTING_AFTER), None);
+    }
+
+    #[test]
+    fn a_wide_scatter_about_straight_does_not_last_askew() {
+        // A young network 60° off, now to one side, now to the other; and one mostly on one
+        // side but by less than the threshold.
+        let h = scattered(20, 60.0);
+        assert_eq!(h.lasting(15.0, LASTING_AFTER), None);
+        let mut h = AskewHistory::default();
+        for g in 1..=20 {
+            let a = if g % 3 == 0 { 40.0 } else { -10.0 };
+            assert_eq!(h.observe(0.0, g, vec![a, -a / 4.0, a]), None);
+        }
+        assert_eq!(h.lasting(15.0, LASTING_AFTER), None);
     }
 
     #[test]

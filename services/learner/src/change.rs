@@ -55,6 +55,9 @@ pub struct Thresholds {
     /// How far (degrees) the steps of goals in a row must go askew of the usual to tell a
     /// change ([`crate::askew`]; 0: never).
     pub askew_deg: f64,
+    /// How far (degrees) off straight the steps of many goals must go to tell a change
+    /// ([`crate::askew::AskewHistory::lasting`]; 0: never).
+    pub askew_lasting_deg: f64,
 }
 
 /// What the detector remembers.
@@ -99,7 +102,12 @@ impl ChangeDetector {
         angles: Vec<f64>,
     ) -> Option<u32> {
         let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
-        let askew_deg = if quiet { 0.0 } else { t.askew_deg };
+        let (askew_deg, lasting_deg) = if quiet {
+            (0.0, 0.0)
+        } else {
+            (t.askew_deg, t.askew_lasting_deg)
+        };
+        let judged = !angles.is_empty();
         let askew = self.askew.observe(askew_deg, goal, angles);
         if let Some((from, shift_deg)) = askew {
             tracing::info!(
@@ -109,8 +117,25 @@ impl ChangeDetector {
                 "learner: the image moves askew of the way to the centre"
             );
         }
+        let age = goal.saturating_sub(self.since_goal);
+        let lasting = if judged {
+            self.askew.lasting(lasting_deg, age)
+        } else {
+            None
+        };
+        if let Some((from, off_deg)) = lasting {
+            tracing::info!(
+                goal,
+                from,
+                off_deg,
+                "learner: the image keeps moving askew of the way to the centre"
+            );
+        }
         let surprised = self.surprised(t, quiet, goal, surprise);
-        let from = askew.map(|(from, _)| from).max(surprised)?;
+        let from = askew
+            .map(|(from, _)| from)
+            .max(lasting.map(|(from, _)| from))
+            .max(surprised)?;
         Some(self.change_from(from))
     }
 
@@ -169,6 +194,7 @@ mod tests {
         median: 0.0,
         median_alone: 0.0,
         askew_deg: 0.0,
+        askew_lasting_deg: 0.0,
     };
 
     /// A surprise whose mean and median are the same.
@@ -234,6 +260,7 @@ mod tests {
                         median: 0.0,
                         median_alone: 0.0,
                         askew_deg: 0.0,
+                        askew_lasting_deg: 0.0,
                     },
                     g,
                     s(1e9),
@@ -251,6 +278,7 @@ mod tests {
             median: 60.0,
             median_alone: 0.0,
             askew_deg: 0.0,
+            askew_lasting_deg: 0.0,
         };
         let mut d = ChangeDetector::default();
         for g in 0..10 {
@@ -289,6 +317,7 @@ mod tests {
             median: 60.0,
             median_alone: 100.0,
             askew_deg: 0.0,
+            askew_lasting_deg: 0.0,
         };
         // The mean under its threshold, the median sample 200 times its usual.
         let changed = Surprise {
@@ -333,6 +362,7 @@ mod tests {
     /// Askew detection on (`askew_deg` 30).
     const TA: Thresholds = Thresholds {
         askew_deg: 30.0,
+        askew_lasting_deg: 0.0,
         ..T
     };
 
@@ -371,6 +401,42 @@ mod tests {
         }
         for g in 12..20 {
             assert_eq!(d.observe(T, g, s(20.0), vec![-45.0, -45.0]), None);
+        }
+    }
+
+    #[test]
+    fn steps_askew_for_many_goals_are_a_change_once_the_world_is_old_enough() {
+        use crate::askew::{LASTING_AFTER, LASTING_KEEP};
+        let t = Thresholds {
+            askew_lasting_deg: 15.0,
+            ..T
+        };
+        let mut d = ChangeDetector::default();
+        // Every goal's steps go 20° off from the start: not judged until the world is
+        // LASTING_AFTER goals old, and then a change keeping the last few goals.
+        for g in 0..LASTING_AFTER {
+            assert_eq!(d.observe(t, g, s(1.0), vec![-20.0, -20.0]), None);
+        }
+        let from = LASTING_AFTER + 1 - LASTING_KEEP as u32;
+        assert_eq!(d.observe(t, LASTING_AFTER, s(1.0), vec![-20.0]), Some(from));
+        assert_eq!((d.since_goal, d.changes), (from, 1));
+        assert_eq!(d.askew, AskewHistory::default());
+        // The new world is young again: the same steps tell nothing until it is as old.
+        for g in LASTING_AFTER + 1..from + LASTING_AFTER {
+            assert_eq!(d.observe(t, g, s(1.0), vec![-20.0, -20.0]), None);
+        }
+        let at = from + LASTING_AFTER;
+        assert!(d.observe(t, at, s(1.0), vec![-20.0, -20.0]).is_some());
+        // A goal without steps judged tells nothing, however the last goals went.
+        let mut d = ChangeDetector::default();
+        for g in 0..LASTING_AFTER {
+            assert_eq!(d.observe(t, g, s(1.0), vec![-20.0, -20.0]), None);
+        }
+        assert_eq!(d.observe(t, LASTING_AFTER, s(1.0), vec![]), None);
+        // Off: never.
+        let mut d = ChangeDetector::default();
+        for g in 0..2 * LASTING_AFTER {
+            assert_eq!(d.observe(T, g, s(1.0), vec![-20.0, -20.0]), None);
         }
     }
 

@@ -355,6 +355,7 @@ mod tests {
                 median: 60.0,
                 median_alone: 0.0,
                 askew_deg: 0.0,
+                askew_lasting_deg: 0.0,
             },
             train: TrainConfig {
                 max_iters: 5,
