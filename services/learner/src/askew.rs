@@ -59,10 +59,12 @@ pub const LASTING_GOALS: usize = 12;
 /// network's first goals steer wildly, at times to one side for many goals in a row.
 pub const LASTING_AFTER: u32 = 28;
 
-/// Goals (with steps judged) whose samples are kept when a lasting askew tells a change: the
-/// one that tells it and those just before. The median crosses the threshold only once most
-/// of the goals it is taken over are askew, so the change lies further back than the first of
-/// them; the new world's goals forgotten with the old are few.
+/// Goals whose samples are kept when a lasting askew tells a change: the one that tells it and
+/// those just before. The median crosses the threshold only once most of the goals it is taken
+/// over are askew, so the change lies further back than the first of them; the new world's
+/// goals forgotten with the old are few. Counted by goal number, not by goals with steps
+/// judged: a network that often loses the object judges few, and the oldest of its last few
+/// may be of the old world.
 pub const LASTING_KEEP: usize = 4;
 
 /// The angles of the steps of one goal: from each settled frame to the next one (both
@@ -150,7 +152,8 @@ impl AskewHistory {
     /// Whether the image has moved askew for long: at `age` goals into the world (from the
     /// start or the last change, at least [`LASTING_AFTER`]), the median of the step angles
     /// of the last [`LASTING_GOALS`] goals lies more than `threshold_deg` (0: never) off
-    /// straight. Returns the first goal to keep (the [`LASTING_KEEP`]th last) and the median.
+    /// straight. Returns the first goal to keep ([`LASTING_KEEP`] − 1 before the last goal
+    /// judged) and the median.
     pub fn lasting(&self, threshold_deg: f64, age: u32) -> Option<(u32, f64)> {
         if threshold_deg <= 0.0 || age < LASTING_AFTER || self.goals.len() < LASTING_GOALS {
             return None;
@@ -158,7 +161,9 @@ impl AskewHistory {
         let last = &self.goals[self.goals.len() - LASTING_GOALS..];
         let pooled: Vec<f64> = last.iter().flat_map(|(_, a)| a.iter().copied()).collect();
         let off = median(&pooled);
-        let from = last[LASTING_GOALS - LASTING_KEEP].0;
+        let from = last[LASTING_GOALS - 1]
+            .0
+            .saturating_sub(LASTING_KEEP as u32 - 1);
         (off.abs() > threshold_deg).then_some((from, off))
     }
 }
@@ -303,6 +308,19 @@ mod tests {
         // Too few goals.
         let h = steady(LASTING_GOALS as u32 - 1, -20.0);
         assert_eq!(h.lasting(15.0, LASTING_AFTER), None);
+        // Goals without steps judged count toward the goals kept, not toward the median.
+        let mut h = AskewHistory::default();
+        for g in 1..=30 {
+            let angles = if g % 3 == 0 { vec![-20.0] } else { vec![] };
+            assert_eq!(h.observe(0.0, g, angles), None);
+        }
+        assert_eq!(h.lasting(15.0, LASTING_AFTER), None, "only 10 goals judged");
+        for g in 31..=36 {
+            let angles = if g % 3 == 0 { vec![-20.0] } else { vec![] };
+            assert_eq!(h.observe(0.0, g, angles), None);
+        }
+        let (from, _) = h.lasting(15.0, LASTING_AFTER).unwrap();
+        assert_eq!(from, 36 - LASTING_KEEP as u32 + 1);
     }
 
     #[test]
