@@ -33,16 +33,22 @@ fn turned_early(
     changes_found(&records)
 }
 
+/// That `found` is one change, learning from a goal within `from` and seen by goal `seen_by`.
+fn assert_found_once(found: &[ChangeFound], from: std::ops::RangeInclusive<u32>, seen_by: u32) {
+    assert!(
+        found.len() == 1
+            && from.contains(&found[0].world_from_goal)
+            && found[0].seen_at_goal <= seen_by,
+        "one change, learning from a goal in {from:?}, seen by goal {seen_by}, and nothing \
+         before it: {found:?}"
+    );
+}
+
 #[test]
 fn a_turn_the_young_network_is_not_surprised_by_is_found_by_its_askew_steps() {
     // Seed 2's network does not yet work at goal 31 (it does from about goal 53).
-    let found = turned_early(2, 30, 40, 30.0, 0.0);
-    assert!(
-        found.len() == 1
-            && (31..=33).contains(&found[0].world_from_goal)
-            && found[0].seen_at_goal <= 37,
-        "the turn is found within a few goals, and nothing before it: {found:?}"
-    );
+    // The turn is found within a few goals.
+    assert_found_once(&turned_early(2, 30, 40, 30.0, 0.0), 31..=33, 37);
     // Without the askew steps the surprise alone does not find it.
     assert_eq!(turned_early(2, 30, 40, 0.0, 0.0), vec![]);
 }
@@ -52,11 +58,6 @@ fn a_turn_a_young_network_learns_around_is_found_by_its_steps_staying_askew() {
     // Seed 18 turned from goal 21: its young network scatters as widely as the turn and no
     // three goals stand out, but it keeps steering to one side.
     assert_eq!(turned_early(18, 20, 32, 30.0, 0.0), vec![]);
-    let found = turned_early(18, 20, 32, 30.0, 15.0);
-    assert!(
-        found.len() == 1
-            && (21..=27).contains(&found[0].world_from_goal)
-            && found[0].seen_at_goal <= 32,
-        "the turn is found once the world is old enough, and nothing before it: {found:?}"
-    );
+    // The turn is found once the world is old enough.
+    assert_found_once(&turned_early(18, 20, 32, 30.0, 15.0), 21..=27, 32);
 }
