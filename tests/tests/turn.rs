@@ -1,9 +1,10 @@
 //! A camera turn before the network works: the learner finds it by the steps gone askew of
-//! the way to the centre, where the network is too young to be surprised by it.
+//! the way to the centre, where the network is too young to be surprised by it, and, in a
+//! world's first goals, by those goals fitting a turned camera better.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use gannet::checked::NonNegative;
+use gannet::checked::{NonNegative, Ratio};
 use gannet::config::{RunFile, SetupArg};
 use gannet::lockstep;
 use gannet::setup::{ControllerArg, Setup};
@@ -11,13 +12,15 @@ use gannet_experiment::report::{changes_found, ChangeFound};
 
 /// Seed `seed` over `goals` goals in lockstep, no oracle goals, the camera turned 45° from
 /// goal `turn + 1` (1-based) on; change detection by steps gone askew of the usual at
-/// `askew_deg` and off straight for long at `lasting_deg` (0: off).
+/// `askew_deg`, off straight for long at `lasting_deg` and by first goals that fit a turn
+/// better at `turned_ratio` (0: off).
 fn turned_early(
     seed: u64,
     turn: u32,
     goals: u32,
     askew_deg: f64,
     lasting_deg: f64,
+    turned_ratio: f64,
 ) -> Vec<ChangeFound> {
     let mut run = RunFile {
         setup: SetupArg::Reach,
@@ -27,6 +30,7 @@ fn turned_early(
     run.reach.experiment.oracle_goals = 0;
     run.reach.learner.askew_deg = NonNegative::new(askew_deg).unwrap();
     run.reach.learner.askew_lasting_deg = NonNegative::new(lasting_deg).unwrap();
+    run.reach.learner.turned_ratio = Ratio::new(turned_ratio).unwrap();
     let s = Setup::load(&run).unwrap();
     let services = s.services(ControllerArg::Learned);
     let records = lockstep::run(&s, services, s.experiment(goals, turn, 45.0), |_| {}).unwrap();
@@ -48,16 +52,27 @@ fn assert_found_once(found: &[ChangeFound], from: std::ops::RangeInclusive<u32>,
 fn a_turn_the_young_network_is_not_surprised_by_is_found_by_its_askew_steps() {
     // Seed 2's network does not yet work at goal 31 (it does from about goal 53).
     // The turn is found within a few goals.
-    assert_found_once(&turned_early(2, 30, 40, 30.0, 0.0), 31..=33, 37);
+    assert_found_once(&turned_early(2, 30, 40, 30.0, 0.0, 0.0), 31..=33, 37);
     // Without the askew steps the surprise alone does not find it.
-    assert_eq!(turned_early(2, 30, 40, 0.0, 0.0), vec![]);
+    assert_eq!(turned_early(2, 30, 40, 0.0, 0.0, 0.0), vec![]);
 }
 
 #[test]
 fn a_turn_a_young_network_learns_around_is_found_by_its_steps_staying_askew() {
     // Seed 18 turned from goal 21: its young network scatters as widely as the turn and no
     // three goals stand out, but it keeps steering to one side.
-    assert_eq!(turned_early(18, 20, 32, 30.0, 0.0), vec![]);
+    assert_eq!(turned_early(18, 20, 32, 30.0, 0.0, 0.0), vec![]);
     // The turn is found once the world is old enough.
-    assert_found_once(&turned_early(18, 20, 32, 30.0, 15.0), 21..=27, 32);
+    assert_found_once(&turned_early(18, 20, 32, 30.0, 15.0, 0.0), 21..=27, 32);
+}
+
+#[test]
+fn a_turn_in_the_first_goals_is_found_by_those_goals_fitting_a_turned_camera_better() {
+    // Seed 1 turned from goal 6: the old world is 5 goals, and the steps and the surprise
+    // tell nothing.
+    assert_eq!(turned_early(1, 5, 30, 30.0, 15.0, 0.0), vec![]);
+    // At the world's 25th goal its first 5 fit a turned camera better than as seen.
+    assert_found_once(&turned_early(1, 5, 30, 30.0, 15.0, 0.4), 6..=8, 30);
+    // Without a turn, nothing.
+    assert_eq!(turned_early(1, 5000, 32, 30.0, 15.0, 0.4), vec![]);
 }

@@ -66,6 +66,10 @@ checked!(
     Fraction(f64, "f64"), |v| v > 0.0 && v <= 1.0, "a number in (0, 1]"
 );
 checked!(
+    /// A number in [0, 1).
+    Ratio(f64, "f64"), |v| (0.0..1.0).contains(&v), "a number in [0, 1)"
+);
+checked!(
     /// A number that is not NaN.
     Number(f64, "f64"), |v| !v.is_nan(), "a number"
 );

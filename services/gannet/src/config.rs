@@ -14,7 +14,8 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::checked::{
-    Capacity, Count, Fraction, Hidden, NonNegative, Number, Patience, Positive, Size, Threads,
+    Capacity, Count, Fraction, Hidden, NonNegative, Number, Patience, Positive, Ratio, Size,
+    Threads,
 };
 
 /// The commented run file with every default (what `gannet config print` prints).
@@ -308,6 +309,7 @@ pub struct ReachLearner {
     pub surprise_median_alone: NonNegative,
     pub askew_deg: NonNegative,
     pub askew_lasting_deg: NonNegative,
+    pub turned_ratio: Ratio,
     pub after_change_goals: u32,
     pub after_change_iters: Count,
     pub fine_after_change_goals: u32,
@@ -338,6 +340,7 @@ impl Default for ReachLearner {
             surprise_median_alone: nn(0.0),
             askew_deg: nn(30.0),
             askew_lasting_deg: nn(15.0),
+            turned_ratio: Ratio::new(0.4).unwrap_or_else(|_| unreachable!()),
             after_change_goals: 0,
             after_change_iters: count(25),
             fine_after_change_goals: 100,

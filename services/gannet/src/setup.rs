@@ -244,6 +244,7 @@ impl Setup {
                 median_alone: t.surprise_median_alone.get(),
                 askew_deg: t.askew_deg.get(),
                 askew_lasting_deg: t.askew_lasting_deg.get(),
+                turned_ratio: t.turned_ratio.get(),
             },
             train: reach_train_config(&self.run),
             after_change_goals: t.after_change_goals,

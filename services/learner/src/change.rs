@@ -17,6 +17,11 @@
 //! A network too young to be surprised by a changed world still shows it in how the image
 //! moves: the steps of the goals since go askew of the way to the centre ([`crate::askew`]).
 //! That is a change too, from the first askew goal on.
+//!
+//! A camera turned within a world's first few goals hides from all of these: the young
+//! network learns around it. Then the world's first goals fit a turned camera better
+//! ([`crate::turned`]); that sign is weighed by the retrainer, which holds the samples, and
+//! told to [`ChangeDetector::observe_with`].
 
 use serde::{Deserialize, Serialize};
 
@@ -58,6 +63,9 @@ pub struct Thresholds {
     /// How far (degrees) off straight the steps of many goals must go to tell a change
     /// ([`crate::askew::AskewHistory::lasting`]; 0: never).
     pub askew_lasting_deg: f64,
+    /// How much better (the ratio of median costs) a world's first goals must fit a turned
+    /// camera to tell a change ([`crate::turned`]; 0: never).
+    pub turned_ratio: f64,
 }
 
 /// What the detector remembers.
@@ -91,15 +99,29 @@ impl ChangeDetector {
     /// Goal `goal` surprised the network by `surprise` (a mean of 0: no network yet, not
     /// judged), and its steps went off the way to the centre by `angles`
     /// ([`crate::askew::step_angles`]). Returns the goal from which samples are kept when
-    /// this is a change, `None` otherwise. When both signs tell a change at once, the later
-    /// of the two goals they would keep from is taken: what only one of them counts as the
-    /// new world may still be the old.
+    /// this is a change, `None` otherwise. When several signs tell a change at once, the
+    /// latest of the goals they would keep from is taken: what only one of them counts as
+    /// the new world may still be the old.
     pub fn observe(
         &mut self,
         t: Thresholds,
         goal: u32,
         surprise: Surprise,
         angles: Vec<f64>,
+    ) -> Option<u32> {
+        self.observe_with(t, goal, surprise, angles, None)
+    }
+
+    /// [`ChangeDetector::observe`], with the goal from which the world's first goals were
+    /// found to fit a turned camera better ([`crate::turned`]), if they were: a fourth sign,
+    /// weighed outside the detector (it needs the samples and a network trained on them).
+    pub fn observe_with(
+        &mut self,
+        t: Thresholds,
+        goal: u32,
+        surprise: Surprise,
+        angles: Vec<f64>,
+        turned: Option<u32>,
     ) -> Option<u32> {
         let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
         let (askew_deg, lasting_deg) = if quiet {
@@ -132,10 +154,12 @@ impl ChangeDetector {
             );
         }
         let surprised = self.surprised(t, quiet, goal, surprise);
+        let turned = turned.filter(|_| !quiet && t.turned_ratio > 0.0);
         let from = askew
             .map(|(from, _)| from)
             .max(lasting.map(|(from, _)| from))
-            .max(surprised)?;
+            .max(surprised)
+            .max(turned)?;
         Some(self.change_from(from))
     }
 
@@ -195,6 +219,7 @@ mod tests {
         median_alone: 0.0,
         askew_deg: 0.0,
         askew_lasting_deg: 0.0,
+        turned_ratio: 0.0,
     };
 
     /// A surprise whose mean and median are the same.
@@ -261,6 +286,7 @@ mod tests {
                         median_alone: 0.0,
                         askew_deg: 0.0,
                         askew_lasting_deg: 0.0,
+                        turned_ratio: 0.0,
                     },
                     g,
                     s(1e9),
@@ -279,6 +305,7 @@ mod tests {
             median_alone: 0.0,
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
+            turned_ratio: 0.0,
         };
         let mut d = ChangeDetector::default();
         for g in 0..10 {
@@ -318,6 +345,7 @@ mod tests {
             median_alone: 100.0,
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
+            turned_ratio: 0.0,
         };
         // The mean under its threshold, the median sample 200 times its usual.
         let changed = Surprise {
@@ -363,6 +391,7 @@ mod tests {
     const TA: Thresholds = Thresholds {
         askew_deg: 30.0,
         askew_lasting_deg: 0.0,
+        turned_ratio: 0.0,
         ..T
     };
 

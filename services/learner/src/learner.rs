@@ -356,6 +356,7 @@ mod tests {
                 median_alone: 0.0,
                 askew_deg: 0.0,
                 askew_lasting_deg: 0.0,
+                turned_ratio: 0.0,
             },
             train: TrainConfig {
                 max_iters: 5,

@@ -18,7 +18,8 @@
 //!
 //! - [`learner`]: the shell, pure — goals, replays, gaps, versions, the state — over a
 //!   [`Retrainer`] per setup ([`retrain`]): Setup I's [`reaching`] (samples by
-//!   [`interpolation`], [`change`] detection, by surprise and by steps gone [`askew`]) and
+//!   [`interpolation`], [`change`] detection, by surprise, by steps gone [`askew`] and by
+//!   first goals that fit a [`turned`] camera better) and
 //!   Setup II's [`landing`].
 //! - [`store`]: the state directory; [`run`]: the service.
 
@@ -31,6 +32,7 @@ pub mod learner;
 pub mod reaching;
 pub mod retrain;
 pub mod store;
+pub mod turned;
 
 pub use landing::{LandLearner, LandLearnerConfig};
 pub use learner::{Learner, LearnerConfig, LearnerState, Mismatch};

@@ -14,6 +14,7 @@ use crate::askew::step_angles;
 use crate::change::{ChangeDetector, Surprise, Thresholds};
 use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
+use crate::turned::{self, Turned};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
 use gannet_schema::{NetParams, Observation, World};
 
@@ -178,20 +179,27 @@ impl ReachLearner {
         n
     }
 
-    /// Retrains on a seeded choice of the samples kept; returns the cost and iterations.
-    fn retrain(&mut self, kept: &mut Kept, goal: u32, rng: &mut ChaCha8Rng) -> (usize, f64, u64) {
-        let mut samples: Vec<&Sample> = kept.bins.samples().collect();
+    /// Trains `net` (or a new network) on a seeded choice of the samples in `bins`, as the
+    /// retrain after goal `goal` does; `None` when there are none.
+    fn fit(
+        &self,
+        bins: &Bins,
+        net: Option<&NetParams>,
+        goal: u32,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Fit> {
+        let mut samples: Vec<&Sample> = bins.samples().collect();
         if samples.len() > self.cfg.train_samples {
             let mut idx = sample(rng, samples.len(), self.cfg.train_samples).into_vec();
             idx.sort_unstable();
             samples = idx.into_iter().map(|i| samples[i]).collect();
         }
         if samples.is_empty() {
-            return (0, kept.last_cost, 0);
+            return None;
         }
         let ins: Vec<Vec<f64>> = samples.iter().map(|s| s.input.clone()).collect();
         let outs: Vec<Vec<f64>> = samples.iter().map(|s| s.output.clone()).collect();
-        let mut net = self.start_net(kept.net.as_ref());
+        let mut net = self.start_net(net);
         net.fit_normalisation(&ins, &outs);
         let x = net.normalise_inputs(&ins);
         let t = net.normalise_outputs(&outs);
@@ -199,11 +207,11 @@ impl ReachLearner {
         let late = TrainConfig {
             weight_decay: self.cfg.late_decay.weight_decay,
             decay_samples: self.cfg.late_decay.decay_samples,
-            decay_count: Some(kept.bins.len()),
+            decay_count: Some(bins.len()),
             ..cfg
         };
         if late.weight_decay > 0.0
-            && kept.bins.len() > samples.len()
+            && bins.len() > samples.len()
             && late.decay(samples.len()) < cfg.decay(samples.len())
         {
             cfg = late;
@@ -213,10 +221,68 @@ impl ReachLearner {
             cfg.max_iters = self.cfg.after_change_iters;
         }
         let r = train(&mut net, &x, &t, &cfg);
-        self.memory.last_fit = net.cost_and_gradient(&net.params, &x, &t).0;
-        kept.net = Some(net.to_wire());
-        (samples.len(), r.cost_after, r.iterations)
+        let data_cost = net.cost_and_gradient(&net.params, &x, &t).0;
+        Some(Fit {
+            net,
+            samples: samples.len(),
+            cost: r.cost_after,
+            iterations: r.iterations,
+            data_cost,
+        })
     }
+
+    /// Retrains on a seeded choice of the samples kept; returns the samples fitted, the cost
+    /// and iterations.
+    fn retrain(&mut self, kept: &mut Kept, goal: u32, rng: &mut ChaCha8Rng) -> (usize, f64, u64) {
+        let Some(f) = self.fit(&kept.bins, kept.net.as_ref(), goal, rng) else {
+            return (0, kept.last_cost, 0);
+        };
+        self.memory.last_fit = f.data_cost;
+        kept.net = Some(f.net.to_wire());
+        (f.samples, f.cost, f.iterations)
+    }
+
+    /// At the ages it is due, whether the world's first goals fit a turned camera better
+    /// ([`crate::turned`]): for each split, a network trained from the current weights on the
+    /// goals after it alone.
+    fn turned(&self, kept: &Kept, goal: u32) -> Option<Turned> {
+        let c = &self.memory.change;
+        let threshold = self.cfg.surprise.turned_ratio;
+        if threshold <= 0.0 || !turned::due(goal.saturating_sub(c.since_goal)) {
+            return None;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x7e1d);
+        let found = turned::weigh(
+            &self.cfg.reach,
+            threshold,
+            c.since_goal,
+            || kept.bins.samples().collect(),
+            |from| {
+                let mut late = kept.bins.clone();
+                late.retain_goals_from(from);
+                self.fit(&late, kept.net.as_ref(), goal, &mut rng)
+                    .map(|f| f.net)
+            },
+        )?;
+        tracing::info!(
+            goal,
+            from = found.from,
+            turn_deg = found.deg,
+            ratio = found.ratio,
+            "learner: the first goals fit a turned camera better"
+        );
+        Some(found)
+    }
+}
+
+/// One training's outcome.
+struct Fit {
+    net: Mlp,
+    samples: usize,
+    cost: f64,
+    iterations: u64,
+    /// The data cost on the samples fitted (without the decay).
+    data_cost: f64,
 }
 
 impl Retrainer for ReachLearner {
@@ -268,10 +334,14 @@ impl Retrainer for ReachLearner {
             })
             .collect();
         let surprise = self.surprise(kept.net.as_ref(), &fresh);
-        let change =
-            self.memory
-                .change
-                .observe(self.cfg.surprise, goal, surprise, step_angles(&usable));
+        let turned = self.turned(kept, goal).map(|t| t.from);
+        let change = self.memory.change.observe_with(
+            self.cfg.surprise,
+            goal,
+            surprise,
+            step_angles(&usable),
+            turned,
+        );
         if let Some(from) = change {
             tracing::info!(
                 goal,

@@ -91,6 +91,21 @@ impl Reach {
         v
     }
 
+    /// `input` as seen through a camera turned by `deg` degrees about its axis: the image
+    /// position and the asked move of ξ turned about the image centre (counter-clockwise in
+    /// image coordinates positive), the area and the joints as they were.
+    pub fn turned(&self, input: &[f64], deg: f64) -> Vec<f64> {
+        let (s, c) = deg.to_radians().sin_cos();
+        let mut v = input.to_vec();
+        for i in [0, 3] {
+            if let (Some(&x), Some(&y)) = (input.get(i), input.get(i + 1)) {
+                v[i] = c * x - s * y;
+                v[i + 1] = s * x + c * y;
+            }
+        }
+        v
+    }
+
     /// Indices of the network inputs that hold the asked change of ξ.
     pub fn change_inputs(&self) -> Vec<usize> {
         vec![3, 4, 5]

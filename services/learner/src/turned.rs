@@ -1,0 +1,244 @@
+//! The first goals fit a turned camera better: a sign of a changed world in a world's first
+//! few goals, which neither surprise nor steps gone askew can tell ([`crate::change`],
+//! [`crate::askew`]).
+//!
+//! When the camera turns in a world's first goals, the network is still young and learns
+//! from both worlds at once; by the world's 25th goal the new world's samples outnumber the
+//! old, and the old ones, in bins the new goals do not revisit, keep misleading it. Those
+//! first goals were seen through a camera turned the other way: their image positions and
+//! moves, turned about the image centre, fit the newer goals' network better than as they
+//! were seen.
+//!
+//! So at a world's [`AGES`], for each split of its first goals ([`SPLITS`]), a network is
+//! trained (from the current weights) on the goals after the split alone, and the samples
+//! before it are weighed against it as seen and turned by each of [`ANGLES_DEG`]: the median
+//! sample cost at the best turn over the median as seen. Where a split's ratio is below the
+//! threshold, the world changed there (at the latest such split: see [`weigh`]). A world that did not change fits
+//! its first goals best as they were seen, or turned a little and hardly better: the ratio
+//! stays near 1. A young network's goals scatter more in the first few, so no split comes
+//! before [`SPLITS`]' first.
+
+use gannet_neural::{Mlp, Reach, Sample};
+
+/// The world ages (goals since its start or the last change) at which its first goals are
+/// weighed: by then the goals after a split are enough to train on, and the old samples are
+/// still few.
+pub const AGES: [u32; 2] = [25, 30];
+
+/// The splits weighed: the new world starts this many goals into the world.
+pub const SPLITS: std::ops::RangeInclusive<u32> = 5..=12;
+
+/// The turns (degrees, about the image centre) the samples before a split are seen through.
+pub const ANGLES_DEG: [f64; 12] = [
+    -90.0, -75.0, -60.0, -45.0, -30.0, -15.0, 15.0, 30.0, 45.0, 60.0, 75.0, 90.0,
+];
+
+/// Samples before a split that it needs at least; fewer tell nothing.
+pub const MIN_OLD_SAMPLES: usize = 10;
+
+/// A world found to have turned at a split.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Turned {
+    /// The first goal of the new world: samples are kept from it on.
+    pub from: u32,
+    /// The turn under which the samples before it fit best (degrees).
+    pub deg: f64,
+    /// Their median cost so turned over their median cost as seen.
+    pub ratio: f64,
+}
+
+/// Whether a world `age` goals old has its first goals weighed.
+pub fn due(age: u32) -> bool {
+    AGES.contains(&age)
+}
+
+/// The median of `v` (not empty), which it sorts.
+fn median_of(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The turn under which `old` fits best, by `cost` of a sample turned by some degrees, and
+/// its ratio of median costs to that of `old` as seen; `None` for fewer than
+/// [`MIN_OLD_SAMPLES`] samples or a cost as seen of 0.
+fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(f64, f64)> {
+    if old.len() < MIN_OLD_SAMPLES {
+        return None;
+    }
+    let median_at = |deg: f64| median_of(&mut old.iter().map(|s| cost(s, deg)).collect::<Vec<_>>());
+    let seen = median_at(0.0);
+    if !(seen > 0.0 && seen.is_finite()) {
+        return None;
+    }
+    ANGLES_DEG
+        .iter()
+        .map(|&deg| (deg, median_at(deg) / seen))
+        .filter(|(_, r)| r.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Weighs the first goals of the world that started at `since`: for each split, `late` trains
+/// a network on the kept samples of the goals from it on (`None`: none to train on), and
+/// `samples` are the kept ones. Returns the latest split whose samples before it fit a turn
+/// better than `threshold` times as seen (0: never). The latest: a split before the turn
+/// keeps old samples, which go on misleading the network, while one a little after it only
+/// forgets a few goals of the new world (and passes only while most samples before it are
+/// of the old).
+pub fn weigh<'a>(
+    reach: &Reach,
+    threshold: f64,
+    since: u32,
+    samples: impl Fn() -> Vec<&'a Sample>,
+    mut late: impl FnMut(u32) -> Option<Mlp>,
+) -> Option<Turned> {
+    weigh_by(threshold, since, samples, |from| {
+        let net = late(from)?;
+        Some(move |s: &Sample, deg: f64| net.sample_cost(&reach.turned(&s.input, deg), &s.output))
+    })
+}
+
+/// [`weigh`] with, for each split, the cost of a sample turned by some degrees given.
+fn weigh_by<'a, C: Fn(&Sample, f64) -> f64>(
+    threshold: f64,
+    since: u32,
+    samples: impl Fn() -> Vec<&'a Sample>,
+    mut late: impl FnMut(u32) -> Option<C>,
+) -> Option<Turned> {
+    if threshold <= 0.0 {
+        return None;
+    }
+    let mut found = None;
+    for split in SPLITS {
+        let from = since + split;
+        let old: Vec<&Sample> = samples().into_iter().filter(|s| s.goal < from).collect();
+        if old.len() < MIN_OLD_SAMPLES {
+            continue;
+        }
+        let Some(cost) = late(from) else { continue };
+        if let Some((deg, ratio)) = best_turn_by(&old, cost) {
+            if ratio < threshold {
+                found = Some(Turned { from, deg, ratio });
+            }
+        }
+    }
+    found
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use gannet_neural::AreaFeature;
+
+    fn reach() -> Reach {
+        Reach {
+            area: AreaFeature::InvSqrt,
+            hand: vec![0, 1],
+            context: vec![],
+        }
+    }
+
+    /// A sample of goal `goal` whose move (dx, dy) the hand makes by turning (dx, dy) through
+    /// `world_deg` (the camera of that world).
+    fn sample(goal: u32, i: u32, world_deg: f64) -> Sample {
+        let a = f64::from(i) * 0.7;
+        let (x, y) = (100.0 * a.cos(), 80.0 * a.sin());
+        let (dx, dy) = (-x * 0.3, -y * 0.3 + 5.0);
+        let (c, s) = (world_deg.to_radians().cos(), world_deg.to_radians().sin());
+        Sample {
+            input: vec![x, y, 0.1, dx, dy, 0.0],
+            output: vec![c * dx - s * dy, s * dx + c * dy],
+            goal,
+        }
+    }
+
+    /// The cost of a sample turned by `deg` for the world of `world_deg` exactly known.
+    fn exact(world_deg: f64) -> impl Fn(&Sample, f64) -> f64 {
+        move |s, deg| {
+            let i = reach().turned(&s.input, deg);
+            let (c, sn) = (world_deg.to_radians().cos(), world_deg.to_radians().sin());
+            let y = [c * i[3] - sn * i[4], sn * i[3] + c * i[4]];
+            (y[0] - s.output[0]).powi(2) + (y[1] - s.output[1]).powi(2) + 1e-3
+        }
+    }
+
+    #[test]
+    fn samples_of_a_turned_camera_fit_best_turned_back() {
+        // The old world's camera at 0°, the new one's at 45°: the old samples, turned by 45°,
+        // fit the new world.
+        let old: Vec<Sample> = (0..20).map(|i| sample(0, i, 0.0)).collect();
+        let refs: Vec<&Sample> = old.iter().collect();
+        let (deg, ratio) = best_turn_by(&refs, exact(45.0)).unwrap();
+        assert_eq!(deg, -45.0);
+        assert!(ratio < 0.01, "{ratio}");
+        // Samples of the new world itself fit best as seen: no turn beats that.
+        let same: Vec<Sample> = (0..20).map(|i| sample(0, i, 45.0)).collect();
+        let refs: Vec<&Sample> = same.iter().collect();
+        let (_, ratio) = best_turn_by(&refs, exact(45.0)).unwrap();
+        assert!(ratio > 1.0, "{ratio}");
+        // Too few samples tell nothing.
+        assert_eq!(
+            best_turn_by(&refs[..MIN_OLD_SAMPLES - 1], exact(45.0)),
+            None
+        );
+    }
+
+    #[test]
+    fn turning_moves_the_image_position_and_move_about_the_centre_and_nothing_else() {
+        let r = reach();
+        let t = r.turned(&[10.0, 0.0, 0.3, 0.0, -2.0, 0.1, 0.7], 90.0);
+        let want = [0.0, 10.0, 0.3, 2.0, 0.0, 0.1, 0.7];
+        for (a, b) in t.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{t:?}");
+        }
+    }
+
+    #[test]
+    fn the_latest_split_whose_first_goals_fit_a_turn_is_the_change() {
+        // The camera turned 45° from goal 7 on; the old world's goals had 4 samples each, the
+        // new world's 30. A network of the goals after a split before 7 still holds some of
+        // the old world (here: turned 20°), and the samples before it fit a 20° turn.
+        let mut samples: Vec<Sample> = (0..7 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        samples.extend((0..18 * 30).map(|i| sample(7 + i / 30, i, 45.0)));
+        let late = |from: u32| Some(exact(if from >= 7 { 45.0 } else { 20.0 }));
+        let all = || samples.iter().collect::<Vec<_>>();
+        let found = weigh_by(0.5, 0, all, late).unwrap();
+        assert_eq!((found.from, found.deg), (7, -45.0));
+        assert!(found.ratio < 0.01, "{found:?}");
+        // Only splits before the turn can be weighed (none trains after it): the latest.
+        let late = |from: u32| (from < 7).then(|| exact(20.0));
+        assert_eq!(weigh_by(0.5, 0, all, late).map(|f| f.from), Some(6));
+        // Counted from the world's start.
+        let later: Vec<Sample> = samples
+            .iter()
+            .map(|s| Sample {
+                goal: s.goal + 40,
+                ..s.clone()
+            })
+            .collect();
+        let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
+        let found = weigh_by(0.5, 40, || later.iter().collect(), late40).unwrap();
+        assert_eq!(found.from, 47);
+        // A world that did not turn: no split's first goals fit a turn better.
+        let same: Vec<Sample> = (0..100).map(|i| sample(i / 4, i, 45.0)).collect();
+        let none = weigh_by(0.5, 0, || same.iter().collect(), |_| Some(exact(45.0)));
+        assert_eq!(none, None);
+    }
+
+    #[test]
+    fn weighing_is_due_at_its_ages_and_off_at_a_threshold_of_zero() {
+        assert!(due(AGES[0]) && due(AGES[1]));
+        assert!(!due(AGES[0] - 1) && !due(0));
+        let samples: Vec<Sample> = (0..40).map(|i| sample(i / 4, i, 0.0)).collect();
+        let mut trained = 0;
+        let found = weigh_by(
+            0.0,
+            0,
+            || samples.iter().collect(),
+            |_| {
+                trained += 1;
+                Some(exact(45.0))
+            },
+        );
+        assert_eq!((found, trained), (None, 0));
+    }
+}
