@@ -162,10 +162,16 @@ impl ReachLearner {
         }
     }
 
-    /// The network to train from: the current one, or a new one of this setup's shape.
+    /// The network to train from: the current one, or a new one of this setup's shape (also
+    /// in place of a current one that collapsed, [`Mlp::is_collapsed`]: a first goal that
+    /// saw little gives a sample or two, and the weight decay, strong for so few, shrinks a
+    /// network fitted to them to nothing).
     fn start_net(&self, net: Option<&NetParams>) -> Mlp {
         if let Some(n) = net.and_then(|p| Mlp::from_wire(p).ok()) {
-            return n;
+            if !n.is_collapsed() {
+                return n;
+            }
+            tracing::info!("learner: the network's weights collapsed to 0; training a new one");
         }
         let reach = &self.cfg.reach;
         let mut n = Mlp::new(

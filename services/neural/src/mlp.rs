@@ -61,6 +61,10 @@ pub fn tanh(x: f64) -> f64 {
 }
 
 /// Number of weights and biases of a network with these layer sizes.
+/// How near 0 every weight of a collapsed network lies ([`Mlp::is_collapsed`]); a trained
+/// network's weights are many orders of magnitude larger.
+pub const COLLAPSED: f64 = 1e-9;
+
 pub fn param_count(sizes: &[usize]) -> usize {
     sizes.windows(2).map(|w| w[0] * w[1] + w[1]).sum()
 }
@@ -145,6 +149,13 @@ impl Mlp {
             });
         }
         Ok(())
+    }
+
+    /// Whether every weight and bias lies within [`COLLAPSED`] of 0. Such a network computes
+    /// a constant (a difference network: nothing), and every gradient of its cost is 0 there,
+    /// a saddle that training from it cannot leave.
+    pub fn is_collapsed(&self) -> bool {
+        self.params.iter().all(|w| w.abs() < COLLAPSED)
     }
 
     /// Sets the normalisation from data (per column mean and standard deviation), keeping the
@@ -367,6 +378,21 @@ impl Mlp {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_network_of_weights_near_zero_is_collapsed_and_training_cannot_move_it() {
+        // A difference network, as the learner's: zero move for zero asked change.
+        let mut net = Mlp::new(&[3, 4, 2], 1).unwrap();
+        net.difference_inputs = vec![1, 2];
+        assert!(!net.is_collapsed());
+        net.params.iter_mut().for_each(|w| *w *= 1e-12);
+        assert!(net.is_collapsed());
+        // Every gradient is (all but) 0 there: a saddle.
+        let x = DMatrix::from_fn(3, 5, |r, c| (r + c) as f64 - 2.0);
+        let t = DMatrix::from_fn(2, 5, |r, c| (r * c) as f64 * 0.1 + 0.3);
+        let (_, g) = net.cost_and_gradient(&net.params, &x, &t);
+        assert!(g.iter().all(|v| v.abs() < 1e-9), "{g:?}");
+    }
 
     #[test]
     fn gradient_matches_finite_differences() {

@@ -1,0 +1,32 @@
+//! A first goal that saw little: the network fitted to its sample or two collapses (the
+//! weight decay, strong for so few, shrinks every weight to nothing), and the learner trains
+//! a new one instead of warm-starting from it, so the arm goes on moving and learning.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use gannet::config::{RunFile, SetupArg};
+use gannet::lockstep;
+use gannet::setup::{ControllerArg, Setup};
+
+#[test]
+fn after_a_first_goal_of_one_sample_the_arm_still_moves_and_learns() {
+    // Seed 39's first goal gives one sample; its network collapsed, and from then on every
+    // step was zero: the hand never moved again.
+    let mut run = RunFile {
+        setup: SetupArg::Reach,
+        seed: 39,
+        ..RunFile::default()
+    };
+    run.reach.experiment.oracle_goals = 0;
+    let s = Setup::load(&run).unwrap();
+    let services = s.services(ControllerArg::Learned);
+    let records = lockstep::run(&s, services, s.experiment(40, 5000, 45.0), |_| {}).unwrap();
+    let moved = records[2..]
+        .iter()
+        .filter(|r| (r.error_after(1) - r.start_error_m).abs() > 1e-6)
+        .count();
+    assert!(moved >= 30, "the hand moved in {moved} of goals 3-40");
+    // And it learns: the last goals end far nearer than the first.
+    let last: f64 = records[30..].iter().map(|r| r.error_after(2)).sum::<f64>() / 10.0;
+    assert!(last < 0.02, "step 2 over goals 31-40: {last} m");
+}
