@@ -257,9 +257,10 @@ impl LandLearner {
             .map(|s| (s.input.clone(), s.output.clone()))
             .unzip();
         let land = &self.cfg.land;
+        // A collapsed network is a saddle training cannot leave ([`Mlp::is_collapsed`]).
         let mut net = match self.net.take() {
-            Some(n) => n,
-            None => Mlp::new(
+            Some(n) if !n.is_collapsed() => n,
+            _ => Mlp::new(
                 &[land.inputs(), self.cfg.hidden, land.outputs()],
                 self.cfg.seed,
             )
