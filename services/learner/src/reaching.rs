@@ -262,7 +262,7 @@ impl ReachLearner {
             &self.cfg.reach,
             threshold,
             c.since_goal,
-            || kept.bins.samples().collect(),
+            &kept.bins.samples().collect::<Vec<_>>(),
             |from| {
                 let mut late = kept.bins.clone();
                 late.retain_goals_from(from);

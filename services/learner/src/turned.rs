@@ -79,16 +79,16 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 
 /// Weighs the first goals of the world that started at `since`: for each split, `late` trains
 /// a network on the kept samples of the goals from it on (`None`: none to train on), and
-/// `samples` are the kept ones. Returns the latest split whose samples before it fit a turn
+/// `samples` are all the kept ones. Returns the latest split whose samples before it fit a turn
 /// better than `threshold` times as seen (0: never). The latest: a split before the turn
 /// keeps old samples, which go on misleading the network, while one a little after it only
 /// forgets a few goals of the new world (and passes only while most samples before it are
 /// of the old).
-pub fn weigh<'a>(
+pub fn weigh(
     reach: &Reach,
     threshold: f64,
     since: u32,
-    samples: impl Fn() -> Vec<&'a Sample>,
+    samples: &[&Sample],
     mut late: impl FnMut(u32) -> Option<Mlp>,
 ) -> Option<Turned> {
     weigh_by(threshold, since, samples, |from| {
@@ -98,10 +98,10 @@ pub fn weigh<'a>(
 }
 
 /// [`weigh`] with, for each split, the cost of a sample turned by some degrees given.
-fn weigh_by<'a, C: Fn(&Sample, f64) -> f64>(
+fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     threshold: f64,
     since: u32,
-    samples: impl Fn() -> Vec<&'a Sample>,
+    samples: &[&Sample],
     mut late: impl FnMut(u32) -> Option<C>,
 ) -> Option<Turned> {
     if threshold <= 0.0 {
@@ -110,7 +110,7 @@ fn weigh_by<'a, C: Fn(&Sample, f64) -> f64>(
     let mut found = None;
     for split in SPLITS {
         let from = since + split;
-        let old: Vec<&Sample> = samples().into_iter().filter(|s| s.goal < from).collect();
+        let old: Vec<&Sample> = samples.iter().copied().filter(|s| s.goal < from).collect();
         if old.len() < MIN_OLD_SAMPLES {
             continue;
         }
@@ -200,13 +200,13 @@ mod tests {
         let mut samples: Vec<Sample> = (0..7 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         samples.extend((0..18 * 30).map(|i| sample(7 + i / 30, i, 45.0)));
         let late = |from: u32| Some(exact(if from >= 7 { 45.0 } else { 20.0 }));
-        let all = || samples.iter().collect::<Vec<_>>();
-        let found = weigh_by(0.5, 0, all, late).unwrap();
+        let all: Vec<&Sample> = samples.iter().collect();
+        let found = weigh_by(0.5, 0, &all, late).unwrap();
         assert_eq!((found.from, found.deg), (7, -45.0));
         assert!(found.ratio < 0.01, "{found:?}");
         // Only splits before the turn can be weighed (none trains after it): the latest.
         let late = |from: u32| (from < 7).then(|| exact(20.0));
-        assert_eq!(weigh_by(0.5, 0, all, late).map(|f| f.from), Some(6));
+        assert_eq!(weigh_by(0.5, 0, &all, late).map(|f| f.from), Some(6));
         // Counted from the world's start.
         let later: Vec<Sample> = samples
             .iter()
@@ -216,11 +216,13 @@ mod tests {
             })
             .collect();
         let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
-        let found = weigh_by(0.5, 40, || later.iter().collect(), late40).unwrap();
+        let found = weigh_by(0.5, 40, &later.iter().collect::<Vec<_>>(), late40).unwrap();
         assert_eq!(found.from, 47);
         // A world that did not turn: no split's first goals fit a turn better.
         let same: Vec<Sample> = (0..100).map(|i| sample(i / 4, i, 45.0)).collect();
-        let none = weigh_by(0.5, 0, || same.iter().collect(), |_| Some(exact(45.0)));
+        let none = weigh_by(0.5, 0, &same.iter().collect::<Vec<_>>(), |_| {
+            Some(exact(45.0))
+        });
         assert_eq!(none, None);
     }
 
@@ -230,15 +232,10 @@ mod tests {
         assert!(!due(AGES[0] - 1) && !due(0));
         let samples: Vec<Sample> = (0..40).map(|i| sample(i / 4, i, 0.0)).collect();
         let mut trained = 0;
-        let found = weigh_by(
-            0.0,
-            0,
-            || samples.iter().collect(),
-            |_| {
-                trained += 1;
-                Some(exact(45.0))
-            },
-        );
+        let found = weigh_by(0.0, 0, &samples.iter().collect::<Vec<_>>(), |_| {
+            trained += 1;
+            Some(exact(45.0))
+        });
         assert_eq!((found, trained), (None, 0));
     }
 }
