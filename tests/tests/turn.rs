@@ -1,6 +1,6 @@
 //! A camera turn before the network works: the learner finds it by the steps gone askew of
 //! the way to the centre, where the network is too young to be surprised by it, and, in a
-//! world's first goals, by those goals fitting a turned camera better.
+//! world's first goals, by those goals fitting a turned camera better (from its second goal on).
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -75,4 +75,15 @@ fn a_turn_in_the_first_goals_is_found_by_those_goals_fitting_a_turned_camera_bet
     assert_found_once(&turned_early(1, 5, 30, 30.0, 15.0, 0.4), 6..=8, 30);
     // Without a turn, nothing.
     assert_eq!(turned_early(1, 5000, 32, 30.0, 15.0, 0.4), vec![]);
+}
+
+#[test]
+fn a_turn_at_the_third_goal_is_found_at_an_early_split() {
+    // Seed 10 turned from goal 3: the old world is 2 goals, too few for the later splits.
+    assert_eq!(turned_early(10, 2, 30, 30.0, 15.0, 0.0), vec![]);
+    // At the world's 25th goal a split 2 goals in fits a turn, and a network of all the
+    // samples fits the first two goals far better turned than as seen.
+    assert_found_once(&turned_early(10, 2, 30, 30.0, 15.0, 0.4), 3..=4, 30);
+    // Without a turn, nothing.
+    assert_eq!(turned_early(10, 5000, 32, 30.0, 15.0, 0.4), vec![]);
 }

@@ -194,7 +194,18 @@ impl ReachLearner {
         goal: u32,
         rng: &mut ChaCha8Rng,
     ) -> Option<Fit> {
-        let mut samples: Vec<&Sample> = bins.samples().collect();
+        self.fit_on(bins.samples().collect(), bins.len(), net, goal, rng)
+    }
+
+    /// [`ReachLearner::fit`] on `samples`, of `kept` samples in all.
+    fn fit_on(
+        &self,
+        mut samples: Vec<&Sample>,
+        kept: usize,
+        net: Option<&NetParams>,
+        goal: u32,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<Fit> {
         if samples.len() > self.cfg.train_samples {
             let mut idx = sample(rng, samples.len(), self.cfg.train_samples).into_vec();
             idx.sort_unstable();
@@ -213,11 +224,11 @@ impl ReachLearner {
         let late = TrainConfig {
             weight_decay: self.cfg.late_decay.weight_decay,
             decay_samples: self.cfg.late_decay.decay_samples,
-            decay_count: Some(bins.len()),
+            decay_count: Some(kept),
             ..cfg
         };
         if late.weight_decay > 0.0
-            && bins.len() > samples.len()
+            && kept > samples.len()
             && late.decay(samples.len()) < cfg.decay(samples.len())
         {
             cfg = late;
@@ -249,8 +260,8 @@ impl ReachLearner {
     }
 
     /// At the ages it is due, whether the world's first goals fit a turned camera better
-    /// ([`crate::turned`]): for each split, a network trained from the current weights on the
-    /// goals after it alone.
+    /// ([`crate::turned`]): each network it weighs them by is trained from the current weights,
+    /// as a retrain is.
     fn turned(&self, kept: &Kept, goal: u32) -> Option<Turned> {
         let c = &self.memory.change;
         let threshold = self.cfg.surprise.turned_ratio;
@@ -263,10 +274,8 @@ impl ReachLearner {
             threshold,
             c.since_goal,
             &kept.bins.samples().collect::<Vec<_>>(),
-            |from| {
-                let mut late = kept.bins.clone();
-                late.retain_goals_from(from);
-                self.fit(&late, kept.net.as_ref(), goal, &mut rng)
+            |set| {
+                self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)
                     .map(|f| f.net)
             },
         )?;

@@ -13,10 +13,17 @@
 //! trained (from the current weights) on the goals after the split alone, and the samples
 //! before it are weighed against it as seen and turned by each of [`ANGLES_DEG`]: the median
 //! sample cost at the best turn over the median as seen. Where a split's ratio is below the
-//! threshold, the world changed there (at the latest such split: see [`weigh`]). A world that did not change fits
-//! its first goals best as they were seen, or turned a little and hardly better: the ratio
-//! stays near 1. A young network's goals scatter more in the first few, so no split comes
-//! before [`SPLITS`]' first.
+//! threshold, the world changed there (at the latest such split: see [`weigh`]). A world that
+//! did not change fits its first goals best as they were seen, or turned a little and hardly
+//! better: the ratio stays near 1.
+//!
+//! A young network's first goals scatter, and a network of later goals, asked about where
+//! they went, may by chance fit them better turned: a split among the first goals
+//! ([`EARLY_SPLITS`]) is weighed only when no later one passes, and must pass twice: a
+//! stricter ratio ([`EARLY_RATIO`]), and a network trained on all the samples, those before
+//! the split turned, must fit them better than one trained on them as seen
+//! ([`REFIT_RATIO`]). Turned samples that only went where no later goal went fit either way;
+//! ones that contradict the later goals where both went fit only turned.
 
 use gannet_neural::{Mlp, Reach, Sample};
 
@@ -27,6 +34,17 @@ pub const AGES: [u32; 2] = [25, 30];
 
 /// The splits weighed: the new world starts this many goals into the world.
 pub const SPLITS: std::ops::RangeInclusive<u32> = 5..=12;
+
+/// The splits of a world's first goals, weighed when none of [`SPLITS`] passes.
+pub const EARLY_SPLITS: std::ops::RangeInclusive<u32> = 1..=4;
+
+/// The ratio an early split must be below, whatever the threshold of later ones.
+pub const EARLY_RATIO: f64 = 0.25;
+
+/// An early split's second test: a network trained on all the samples, those before the split
+/// turned, must fit those (their median cost) better than this fraction of how a network
+/// trained on them all as seen fits them.
+pub const REFIT_RATIO: f64 = 0.3;
 
 /// The turns (degrees, about the image centre) the samples before a split are seen through.
 pub const ANGLES_DEG: [f64; 12] = [
@@ -77,51 +95,96 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
-/// Weighs the first goals of the world that started at `since`: for each split, `late` trains
-/// a network on the kept samples of the goals from it on (`None`: none to train on), and
-/// `samples` are all the kept ones. Returns the latest split whose samples before it fit a turn
-/// better than `threshold` times as seen (0: never). The latest: a split before the turn
-/// keeps old samples, which go on misleading the network, while one a little after it only
-/// forgets a few goals of the new world (and passes only while most samples before it are
-/// of the old).
+/// Weighs the first goals of the world that started at `since`, whose kept samples are
+/// `samples`: `train` trains a network on some of them (`None`: none to train on). Returns the
+/// latest split whose samples before it fit a turn better than `threshold` times as seen (0:
+/// never), or else the latest early split that passes both its tests. The latest: a split
+/// before the turn keeps old samples, which go on misleading the network, while one a little
+/// after it only forgets a few goals of the new world (and passes only while most samples
+/// before it are of the old).
 pub fn weigh(
     reach: &Reach,
     threshold: f64,
     since: u32,
     samples: &[&Sample],
-    mut late: impl FnMut(u32) -> Option<Mlp>,
+    mut train: impl FnMut(&[&Sample]) -> Option<Mlp>,
 ) -> Option<Turned> {
-    weigh_by(threshold, since, samples, |from| {
-        let net = late(from)?;
+    weigh_by(reach, threshold, since, samples, |set| {
+        let net = train(set)?;
         Some(move |s: &Sample, deg: f64| net.sample_cost(&reach.turned(&s.input, deg), &s.output))
     })
 }
 
-/// [`weigh`] with, for each split, the cost of a sample turned by some degrees given.
+/// [`weigh`] with, for a set of samples, the cost under a network trained on them of a sample
+/// turned by some degrees given.
 fn weigh_by<C: Fn(&Sample, f64) -> f64>(
+    reach: &Reach,
     threshold: f64,
     since: u32,
     samples: &[&Sample],
-    mut late: impl FnMut(u32) -> Option<C>,
+    mut fit: impl FnMut(&[&Sample]) -> Option<C>,
 ) -> Option<Turned> {
     if threshold <= 0.0 {
         return None;
     }
-    let mut found = None;
-    for split in SPLITS {
+    let mut weigh_split = |split: u32, below: f64| -> Option<Turned> {
         let from = since + split;
-        let old: Vec<&Sample> = samples.iter().copied().filter(|s| s.goal < from).collect();
+        let (old, new): (Vec<&Sample>, Vec<&Sample>) =
+            samples.iter().copied().partition(|s| s.goal < from);
         if old.len() < MIN_OLD_SAMPLES {
-            continue;
+            return None;
         }
-        let Some(cost) = late(from) else { continue };
-        if let Some((deg, ratio)) = best_turn_by(&old, cost) {
-            if ratio < threshold {
-                found = Some(Turned { from, deg, ratio });
-            }
-        }
+        let (deg, ratio) = best_turn_by(&old, fit(&new)?)?;
+        (ratio < below).then_some(Turned { from, deg, ratio })
+    };
+    let found = SPLITS
+        .filter_map(|split| weigh_split(split, threshold))
+        .last();
+    if found.is_some() {
+        return found;
     }
-    found
+    let early: Vec<Turned> = EARLY_SPLITS
+        .filter_map(|split| weigh_split(split, EARLY_RATIO))
+        .collect();
+    early
+        .into_iter()
+        .rev()
+        .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
+}
+
+/// How much better a network trained on `samples`, those before `t.from` turned by `t.deg`,
+/// fits those (median cost) than one trained on them all as seen.
+fn refit_ratio<C: Fn(&Sample, f64) -> f64>(
+    reach: &Reach,
+    samples: &[&Sample],
+    t: &Turned,
+    fit: &mut impl FnMut(&[&Sample]) -> Option<C>,
+) -> Option<f64> {
+    let old = |s: &Sample| s.goal < t.from;
+    let turned: Vec<Sample> = samples
+        .iter()
+        .map(|s| match old(s) {
+            true => Sample {
+                input: reach.turned(&s.input, t.deg),
+                ..(*s).clone()
+            },
+            false => (*s).clone(),
+        })
+        .collect();
+    let seen = fit(samples)?;
+    let refs: Vec<&Sample> = turned.iter().collect();
+    let as_turned = fit(&refs)?;
+    let median_by = |c: &C, set: &[&Sample]| {
+        median_of(
+            &mut set
+                .iter()
+                .filter(|s| old(s))
+                .map(|s| c(s, 0.0))
+                .collect::<Vec<_>>(),
+        )
+    };
+    let seen = median_by(&seen, samples);
+    (seen > 0.0).then(|| median_by(&as_turned, &refs) / seen)
 }
 
 #[cfg(test)]
@@ -159,6 +222,22 @@ mod tests {
             let y = [c * i[3] - sn * i[4], sn * i[3] + c * i[4]];
             (y[0] - s.output[0]).powi(2) + (y[1] - s.output[1]).powi(2) + 1e-3
         }
+    }
+
+    /// A fit that knows only the first goal of the set it is given (from it, `model`).
+    fn by_from<C>(model: impl Fn(u32) -> Option<C>) -> impl FnMut(&[&Sample]) -> Option<C> {
+        move |set| model(set.iter().map(|s| s.goal).min()?)
+    }
+
+    /// The world (a camera turned by some degrees) that fits a set best by least squares.
+    fn rotation_of(set: &[&Sample]) -> f64 {
+        let (mut sin, mut cos) = (0.0, 0.0);
+        for s in set {
+            let (dx, dy, ox, oy) = (s.input[3], s.input[4], s.output[0], s.output[1]);
+            sin += dx * oy - dy * ox;
+            cos += dx * ox + dy * oy;
+        }
+        f64::atan2(sin, cos).to_degrees()
     }
 
     #[test]
@@ -201,12 +280,15 @@ mod tests {
         samples.extend((0..18 * 30).map(|i| sample(7 + i / 30, i, 45.0)));
         let late = |from: u32| Some(exact(if from >= 7 { 45.0 } else { 20.0 }));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(0.5, 0, &all, late).unwrap();
+        let found = weigh_by(&reach(), 0.5, 0, &all, by_from(late)).unwrap();
         assert_eq!((found.from, found.deg), (7, -45.0));
         assert!(found.ratio < 0.01, "{found:?}");
         // Only splits before the turn can be weighed (none trains after it): the latest.
         let late = |from: u32| (from < 7).then(|| exact(20.0));
-        assert_eq!(weigh_by(0.5, 0, &all, late).map(|f| f.from), Some(6));
+        assert_eq!(
+            weigh_by(&reach(), 0.5, 0, &all, by_from(late)).map(|f| f.from),
+            Some(6)
+        );
         // Counted from the world's start.
         let later: Vec<Sample> = samples
             .iter()
@@ -216,14 +298,62 @@ mod tests {
             })
             .collect();
         let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
-        let found = weigh_by(0.5, 40, &later.iter().collect::<Vec<_>>(), late40).unwrap();
+        let later: Vec<&Sample> = later.iter().collect();
+        let found = weigh_by(&reach(), 0.5, 40, &later, by_from(late40)).unwrap();
         assert_eq!(found.from, 47);
         // A world that did not turn: no split's first goals fit a turn better.
         let same: Vec<Sample> = (0..100).map(|i| sample(i / 4, i, 45.0)).collect();
-        let none = weigh_by(0.5, 0, &same.iter().collect::<Vec<_>>(), |_| {
-            Some(exact(45.0))
-        });
+        let same: Vec<&Sample> = same.iter().collect();
+        let none = weigh_by(&reach(), 0.5, 0, &same, |set| Some(exact(rotation_of(set))));
         assert_eq!(none, None);
+    }
+
+    #[test]
+    fn a_turn_in_the_first_goals_is_found_at_an_early_split_when_the_goals_after_contradict_them() {
+        // The camera turned 45° from goal 3 on: goals 0-2 gave 4 samples each, the 22 after
+        // 30 each. Every later split keeps goals of the new world before it, which fit as
+        // seen; the early split at 3 fits a -45° turn, and a fit of all the samples with
+        // those before it so turned fits them far better than one of them as seen.
+        let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        samples.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
+        let all: Vec<&Sample> = samples.iter().collect();
+        let found = weigh_by(&reach(), 0.4, 0, &all, |set| Some(exact(rotation_of(set)))).unwrap();
+        assert_eq!((found.from, found.deg), (3, -45.0));
+        assert!(found.ratio < EARLY_RATIO, "{found:?}");
+        // Seen as they were, a fit of them all is not better turned: nothing from the splits
+        // after 4, and none at all.
+        let as_seen: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
+        let as_seen: Vec<&Sample> = as_seen.iter().collect();
+        assert_eq!(
+            weigh_by(&reach(), 0.4, 0, &as_seen, |set| Some(exact(rotation_of(
+                set
+            )))),
+            None
+        );
+    }
+
+    #[test]
+    fn first_goals_that_fit_a_turn_only_where_no_later_goal_went_are_no_change() {
+        // The world did not turn, but the later goals' samples tell nothing of the first
+        // goals' moves (they asked for none), and a network of them alone guesses a world
+        // turned 45°: the early split at 3 passes the first test. A fit of all the samples
+        // fits the first goals as well as seen as turned: the second test fails.
+        let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        samples.extend((0..22 * 30).map(|i| Sample {
+            input: vec![0.0, 0.0, 0.1, 0.0, 0.0, 0.0],
+            output: vec![0.0, 0.0],
+            goal: 3 + i / 30,
+        }));
+        let all: Vec<&Sample> = samples.iter().collect();
+        let fit = |set: &[&Sample]| match set.iter().all(|s| s.goal >= 3) {
+            true => Some(exact(45.0)),
+            false => Some(exact(rotation_of(set))),
+        };
+        let old: Vec<&Sample> = all.iter().copied().filter(|s| s.goal < 3).collect();
+        let (deg, ratio) = best_turn_by(&old, exact(45.0)).unwrap();
+        assert_eq!(deg, -45.0);
+        assert!(ratio < EARLY_RATIO, "{ratio}");
+        assert_eq!(weigh_by(&reach(), 0.4, 0, &all, fit), None);
     }
 
     #[test]
@@ -232,7 +362,8 @@ mod tests {
         assert!(!due(AGES[0] - 1) && !due(0));
         let samples: Vec<Sample> = (0..40).map(|i| sample(i / 4, i, 0.0)).collect();
         let mut trained = 0;
-        let found = weigh_by(0.0, 0, &samples.iter().collect::<Vec<_>>(), |_| {
+        let samples: Vec<&Sample> = samples.iter().collect();
+        let found = weigh_by(&reach(), 0.0, 0, &samples, |_| {
             trained += 1;
             Some(exact(45.0))
         });
