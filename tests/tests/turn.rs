@@ -87,3 +87,11 @@ fn a_turn_at_the_third_goal_is_found_at_an_early_split() {
     // Without a turn, nothing.
     assert_eq!(turned_early(10, 5000, 32, 30.0, 15.0, 0.4), vec![]);
 }
+
+#[test]
+fn an_early_split_is_weighed_again_when_the_new_world_is_better_known() {
+    // Seed 14 turned from goal 3: at the world's 25th and 30th goals no split passes; at its
+    // 35th the network of the goals after the split knows enough of the new world.
+    assert_found_once(&turned_early(14, 2, 40, 30.0, 15.0, 0.4), 3..=4, 40);
+    assert_eq!(turned_early(14, 2, 34, 30.0, 15.0, 0.4), vec![]);
+}

@@ -265,7 +265,8 @@ impl ReachLearner {
     fn turned(&self, kept: &Kept, goal: u32) -> Option<Turned> {
         let c = &self.memory.change;
         let threshold = self.cfg.surprise.turned_ratio;
-        if threshold <= 0.0 || !turned::due(goal.saturating_sub(c.since_goal)) {
+        let age = goal.saturating_sub(c.since_goal);
+        if threshold <= 0.0 || !turned::due(age) {
             return None;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x7e1d);
@@ -273,6 +274,7 @@ impl ReachLearner {
             &self.cfg.reach,
             threshold,
             c.since_goal,
+            age,
             &kept.bins.samples().collect::<Vec<_>>(),
             |set| {
                 self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)

@@ -19,10 +19,10 @@
 //!
 //! A young network's first goals scatter, and a network of later goals, asked about where
 //! they went, may by chance fit them better turned: a split among the first goals
-//! ([`EARLY_SPLITS`]) is weighed only when no later one passes, and must pass twice: a
-//! stricter ratio ([`EARLY_RATIO`]), and a network trained on all the samples, those before
-//! the split turned, must fit them better than one trained on them as seen
-//! ([`REFIT_RATIO`]). Turned samples that only went where no later goal went fit either way;
+//! ([`EARLY_SPLITS`]) is weighed only when no later one passes (and again, alone, at the later
+//! of [`EARLY_AGES`]), and must pass twice: a stricter ratio ([`EARLY_RATIO`]), and a network
+//! trained on all the samples, those before the split turned, must fit them better than one
+//! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later goal went fit either way;
 //! ones that contradict the later goals where both went fit only turned.
 
 use gannet_neural::{Mlp, Reach, Sample};
@@ -37,6 +37,10 @@ pub const SPLITS: std::ops::RangeInclusive<u32> = 5..=12;
 
 /// The splits of a world's first goals, weighed when none of [`SPLITS`] passes.
 pub const EARLY_SPLITS: std::ops::RangeInclusive<u32> = 1..=4;
+
+/// The world ages at which the early splits are weighed: at [`AGES`] and, alone, a little
+/// later, when the network of the goals after them has learnt more of the new world.
+pub const EARLY_AGES: [u32; 4] = [25, 30, 35, 40];
 
 /// The ratio an early split must be below, whatever the threshold of later ones.
 pub const EARLY_RATIO: f64 = 0.25;
@@ -67,7 +71,7 @@ pub struct Turned {
 
 /// Whether a world `age` goals old has its first goals weighed.
 pub fn due(age: u32) -> bool {
-    AGES.contains(&age)
+    AGES.contains(&age) || EARLY_AGES.contains(&age)
 }
 
 /// The median of `v` (not empty), which it sorts.
@@ -95,10 +99,11 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
-/// Weighs the first goals of the world that started at `since`, whose kept samples are
-/// `samples`: `train` trains a network on some of them (`None`: none to train on). Returns the
-/// latest split whose samples before it fit a turn better than `threshold` times as seen (0:
-/// never), or else the latest early split that passes both its tests. The latest: a split
+/// Weighs the first goals of the world that started at `since`, now `age` goals old, whose
+/// kept samples are `samples`: `train` trains a network on some of them (`None`: none to train
+/// on). Returns the latest split whose samples before it fit a turn better than `threshold`
+/// times as seen (0: never; at [`AGES`]), or else the latest early split that passes both its
+/// tests (at [`EARLY_AGES`]). The latest: a split
 /// before the turn keeps old samples, which go on misleading the network, while one a little
 /// after it only forgets a few goals of the new world (and passes only while most samples
 /// before it are of the old).
@@ -106,10 +111,11 @@ pub fn weigh(
     reach: &Reach,
     threshold: f64,
     since: u32,
+    age: u32,
     samples: &[&Sample],
     mut train: impl FnMut(&[&Sample]) -> Option<Mlp>,
 ) -> Option<Turned> {
-    weigh_by(reach, threshold, since, samples, |set| {
+    weigh_by(reach, threshold, since, age, samples, |set| {
         let net = train(set)?;
         Some(move |s: &Sample, deg: f64| net.sample_cost(&reach.turned(&s.input, deg), &s.output))
     })
@@ -121,6 +127,7 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     reach: &Reach,
     threshold: f64,
     since: u32,
+    age: u32,
     samples: &[&Sample],
     mut fit: impl FnMut(&[&Sample]) -> Option<C>,
 ) -> Option<Turned> {
@@ -137,11 +144,16 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         let (deg, ratio) = best_turn_by(&old, fit(&new)?)?;
         (ratio < below).then_some(Turned { from, deg, ratio })
     };
-    let found = SPLITS
-        .filter_map(|split| weigh_split(split, threshold))
-        .last();
-    if found.is_some() {
-        return found;
+    if AGES.contains(&age) {
+        let found = SPLITS
+            .filter_map(|split| weigh_split(split, threshold))
+            .last();
+        if found.is_some() {
+            return found;
+        }
+    }
+    if !EARLY_AGES.contains(&age) {
+        return None;
     }
     let early: Vec<Turned> = EARLY_SPLITS
         .filter_map(|split| weigh_split(split, EARLY_RATIO))
@@ -280,13 +292,13 @@ mod tests {
         samples.extend((0..18 * 30).map(|i| sample(7 + i / 30, i, 45.0)));
         let late = |from: u32| Some(exact(if from >= 7 { 45.0 } else { 20.0 }));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.5, 0, &all, by_from(late)).unwrap();
+        let found = weigh_by(&reach(), 0.5, 0, 25, &all, by_from(late)).unwrap();
         assert_eq!((found.from, found.deg), (7, -45.0));
         assert!(found.ratio < 0.01, "{found:?}");
         // Only splits before the turn can be weighed (none trains after it): the latest.
         let late = |from: u32| (from < 7).then(|| exact(20.0));
         assert_eq!(
-            weigh_by(&reach(), 0.5, 0, &all, by_from(late)).map(|f| f.from),
+            weigh_by(&reach(), 0.5, 0, 25, &all, by_from(late)).map(|f| f.from),
             Some(6)
         );
         // Counted from the world's start.
@@ -299,12 +311,20 @@ mod tests {
             .collect();
         let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
         let later: Vec<&Sample> = later.iter().collect();
-        let found = weigh_by(&reach(), 0.5, 40, &later, by_from(late40)).unwrap();
+        let found = weigh_by(&reach(), 0.5, 40, 25, &later, by_from(late40)).unwrap();
         assert_eq!(found.from, 47);
+        // The later splits are weighed at AGES only.
+        let at35 = weigh_by(&reach(), 0.5, 40, 35, &later, by_from(late40));
+        assert!(
+            at35.is_none_or(|t| t.from < 40 + SPLITS.start()),
+            "{at35:?}"
+        );
         // A world that did not turn: no split's first goals fit a turn better.
         let same: Vec<Sample> = (0..100).map(|i| sample(i / 4, i, 45.0)).collect();
         let same: Vec<&Sample> = same.iter().collect();
-        let none = weigh_by(&reach(), 0.5, 0, &same, |set| Some(exact(rotation_of(set))));
+        let none = weigh_by(&reach(), 0.5, 0, 25, &same, |set| {
+            Some(exact(rotation_of(set)))
+        });
         assert_eq!(none, None);
     }
 
@@ -317,17 +337,28 @@ mod tests {
         let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         samples.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.4, 0, &all, |set| Some(exact(rotation_of(set)))).unwrap();
+        let found = weigh_by(&reach(), 0.4, 0, 25, &all, |set| {
+            Some(exact(rotation_of(set)))
+        })
+        .unwrap();
         assert_eq!((found.from, found.deg), (3, -45.0));
         assert!(found.ratio < EARLY_RATIO, "{found:?}");
+        // The early splits are weighed a little later too, and then no more.
+        let at = |age| {
+            weigh_by(&reach(), 0.4, 0, age, &all, |set| {
+                Some(exact(rotation_of(set)))
+            })
+        };
+        assert_eq!(at(40).map(|t| t.from), Some(3));
+        assert_eq!(at(45), None);
         // Seen as they were, a fit of them all is not better turned: nothing from the splits
         // after 4, and none at all.
         let as_seen: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
         let as_seen: Vec<&Sample> = as_seen.iter().collect();
         assert_eq!(
-            weigh_by(&reach(), 0.4, 0, &as_seen, |set| Some(exact(rotation_of(
-                set
-            )))),
+            weigh_by(&reach(), 0.4, 0, 25, &as_seen, |set| Some(exact(
+                rotation_of(set)
+            ))),
             None
         );
     }
@@ -353,17 +384,17 @@ mod tests {
         let (deg, ratio) = best_turn_by(&old, exact(45.0)).unwrap();
         assert_eq!(deg, -45.0);
         assert!(ratio < EARLY_RATIO, "{ratio}");
-        assert_eq!(weigh_by(&reach(), 0.4, 0, &all, fit), None);
+        assert_eq!(weigh_by(&reach(), 0.4, 0, 25, &all, fit), None);
     }
 
     #[test]
     fn weighing_is_due_at_its_ages_and_off_at_a_threshold_of_zero() {
-        assert!(due(AGES[0]) && due(AGES[1]));
-        assert!(!due(AGES[0] - 1) && !due(0));
+        assert!(due(AGES[0]) && due(AGES[1]) && due(EARLY_AGES[3]));
+        assert!(!due(AGES[0] - 1) && !due(0) && !due(EARLY_AGES[3] + 1));
         let samples: Vec<Sample> = (0..40).map(|i| sample(i / 4, i, 0.0)).collect();
         let mut trained = 0;
         let samples: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.0, 0, &samples, |_| {
+        let found = weigh_by(&reach(), 0.0, 0, 25, &samples, |_| {
             trained += 1;
             Some(exact(45.0))
         });
