@@ -103,10 +103,9 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 /// kept samples are `samples`: `train` trains a network on some of them (`None`: none to train
 /// on). Returns the latest split whose samples before it fit a turn better than `threshold`
 /// times as seen (0: never; at [`AGES`]), or else the latest early split that passes both its
-/// tests (at [`EARLY_AGES`]). The latest: a split
-/// before the turn keeps old samples, which go on misleading the network, while one a little
-/// after it only forgets a few goals of the new world (and passes only while most samples
-/// before it are of the old).
+/// tests (at [`EARLY_AGES`]). The latest: a split before the turn keeps old samples, which go
+/// on misleading the network, while one a little after it only forgets a few goals of the new
+/// world (and passes only while most samples before it are of the old).
 pub fn weigh(
     reach: &Reach,
     threshold: f64,
@@ -175,12 +174,15 @@ fn refit_ratio<C: Fn(&Sample, f64) -> f64>(
     let old = |s: &Sample| s.goal < t.from;
     let turned: Vec<Sample> = samples
         .iter()
-        .map(|s| match old(s) {
-            true => Sample {
-                input: reach.turned(&s.input, t.deg),
-                ..(*s).clone()
-            },
-            false => (*s).clone(),
+        .map(|&s| {
+            if old(s) {
+                Sample {
+                    input: reach.turned(&s.input, t.deg),
+                    ..s.clone()
+                }
+            } else {
+                s.clone()
+            }
         })
         .collect();
     let seen = fit(samples)?;
