@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use gannet::checked::{NonNegative, Ratio};
-use gannet::config::{RunFile, SetupArg};
+use gannet::config::{ReachLearner, RunFile, SetupArg};
 use gannet::lockstep;
 use gannet::setup::{ControllerArg, Setup};
 use gannet_experiment::report::{changes_found, ChangeFound};
@@ -22,15 +22,29 @@ fn turned_early(
     lasting_deg: f64,
     turned_ratio: f64,
 ) -> Vec<ChangeFound> {
+    turned_with(seed, turn, goals, |l| {
+        l.askew_deg = NonNegative::new(askew_deg).unwrap();
+        l.askew_lasting_deg = NonNegative::new(lasting_deg).unwrap();
+        l.turned_ratio = Ratio::new(turned_ratio).unwrap();
+    })
+}
+
+/// Seed `seed` over `goals` goals in lockstep, no oracle goals, the camera turned 45° from
+/// goal `turn + 1` (1-based) on, the learner's settings the run file's defaults as `set`
+/// leaves them.
+fn turned_with(
+    seed: u64,
+    turn: u32,
+    goals: u32,
+    set: impl FnOnce(&mut ReachLearner),
+) -> Vec<ChangeFound> {
     let mut run = RunFile {
         setup: SetupArg::Reach,
         seed,
         ..RunFile::default()
     };
     run.reach.experiment.oracle_goals = 0;
-    run.reach.learner.askew_deg = NonNegative::new(askew_deg).unwrap();
-    run.reach.learner.askew_lasting_deg = NonNegative::new(lasting_deg).unwrap();
-    run.reach.learner.turned_ratio = Ratio::new(turned_ratio).unwrap();
+    set(&mut run.reach.learner);
     let s = Setup::load(&run).unwrap();
     let services = s.services(ControllerArg::Learned);
     let records = lockstep::run(&s, services, s.experiment(goals, turn, 45.0), |_| {}).unwrap();
@@ -94,4 +108,19 @@ fn an_early_split_is_weighed_again_when_the_new_world_is_better_known() {
     // 35th the network of the goals after the split knows enough of the new world.
     assert_found_once(&turned_early(14, 2, 40, 30.0, 15.0, 0.4), 3..=4, 40);
     assert_eq!(turned_early(14, 2, 34, 30.0, 15.0, 0.4), vec![]);
+}
+
+#[test]
+fn two_surprising_goals_no_turn_explains_are_new_ground_not_a_change() {
+    // Seed 40 turned from goal 4: found from goal 4 at an early split, at goal 27. Its network
+    // then fits the new world well, and goals 44 and 45 go into ground it has not seen: they
+    // surprise it as much as a turn would, but their samples fit no turned camera better.
+    let found = turned_with(40, 3, 50, |_| {});
+    assert_found_once(&found, 3..=4, 30);
+    // Taking any surprising pair for a change forgets the world for those two goals.
+    let any = turned_with(40, 3, 50, |l| l.surprise_turned = Ratio::new(0.0).unwrap());
+    assert!(
+        any.len() == 2 && any[0] == found[0] && any[1].world_from_goal > 40,
+        "{any:?}"
+    );
 }

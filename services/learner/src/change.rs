@@ -14,6 +14,13 @@
 //! again (and no other change is told for [`QUIET_AFTER_CHANGE`] goals). One surprising goal
 //! alone is taken for an outlier.
 //!
+//! A network that fits its world well is usually surprised by very little, and two goals in
+//! a row into ground it has not seen can surprise it as much as a turned camera. A turn has a
+//! mark of its own: the two goals' samples, turned back about the image centre, fit the
+//! network that was surprised far better than as seen; new ground fits no turn better. So a
+//! surprise tells a change only when the pair fits a turn better ([`Thresholds::surprise_turned`]);
+//! a pair that fits none is new ground, counted ([`ChangeDetector::new_ground`]) and learnt.
+//!
 //! A network too young to be surprised by a changed world still shows it in how the image
 //! moves: the steps of the goals since go askew of the way to the centre ([`crate::askew`]).
 //! That is a change too, from the first askew goal on.
@@ -66,6 +73,10 @@ pub struct Thresholds {
     /// How much better (the ratio of median costs) a world's first goals must fit a turned
     /// camera to tell a change ([`crate::turned`]; 0: never).
     pub turned_ratio: f64,
+    /// How much better (the ratio of median costs) the samples of two surprising goals in a
+    /// row must fit the network they surprised, seen through a turned camera, for the
+    /// surprise to tell a change ([`crate::turned::best_turn`]; 0: any such pair tells one).
+    pub surprise_turned: f64,
 }
 
 /// What the detector remembers.
@@ -81,6 +92,9 @@ pub struct ChangeDetector {
     pub recent: Vec<Surprise>,
     /// The step angles of the last goals ([`crate::askew`]).
     pub askew: AskewHistory,
+    /// Pairs of surprising goals in a row not taken for a change: no turned camera explained
+    /// them ([`Thresholds::surprise_turned`]).
+    pub new_ground: u32,
 }
 
 impl ChangeDetector {
@@ -109,12 +123,16 @@ impl ChangeDetector {
         surprise: Surprise,
         angles: Vec<f64>,
     ) -> Option<u32> {
-        self.observe_with(t, goal, surprise, angles, None)
+        self.observe_with(t, goal, surprise, angles, None, || None)
     }
 
     /// [`ChangeDetector::observe`], with the goal from which the world's first goals were
     /// found to fit a turned camera better ([`crate::turned`]), if they were: a fourth sign,
-    /// weighed outside the detector (it needs the samples and a network trained on them).
+    /// weighed outside the detector (it needs the samples and a network trained on them);
+    /// and `pair_turn`, asked only when this goal is the second surprising one in a row: how
+    /// much better the samples of the two fit the network they surprised under their best
+    /// turn than as seen (the ratio of median costs; `None`: not weighed, as for too few
+    /// samples).
     pub fn observe_with(
         &mut self,
         t: Thresholds,
@@ -122,6 +140,7 @@ impl ChangeDetector {
         surprise: Surprise,
         angles: Vec<f64>,
         turned: Option<u32>,
+        pair_turn: impl FnOnce() -> Option<f64>,
     ) -> Option<u32> {
         let quiet = self.changes > 0 && goal < self.since_goal + QUIET_AFTER_CHANGE;
         let (askew_deg, lasting_deg) = if quiet {
@@ -153,7 +172,7 @@ impl ChangeDetector {
                 "learner: the image keeps moving askew of the way to the centre"
             );
         }
-        let surprised = self.surprised(t, quiet, goal, surprise);
+        let surprised = self.surprised(t, quiet, goal, surprise, pair_turn);
         let turned = turned.filter(|_| !quiet && t.turned_ratio > 0.0);
         let from = askew
             .map(|(from, _)| from)
@@ -164,13 +183,14 @@ impl ChangeDetector {
     }
 
     /// The surprise's part: the goal to keep from when this goal is the second surprising
-    /// one in a row.
+    /// one in a row and a turned camera explains the two.
     fn surprised(
         &mut self,
         t: Thresholds,
         quiet: bool,
         goal: u32,
         surprise: Surprise,
+        pair_turn: impl FnOnce() -> Option<f64>,
     ) -> Option<u32> {
         let Surprise { mean, median } = surprise;
         if !(mean > 0.0 && mean.is_finite() && median >= 0.0 && median.is_finite()) {
@@ -195,7 +215,24 @@ impl ChangeDetector {
         } else {
             0
         };
-        (self.surprised_in_a_row >= 2).then(|| goal.saturating_sub(1))
+        if self.surprised_in_a_row < 2 {
+            return None;
+        }
+        if t.surprise_turned > 0.0 {
+            if let Some(ratio) = pair_turn().filter(|r| !(*r < t.surprise_turned)) {
+                // New ground: the goal before joins the others, this one may start a pair.
+                tracing::info!(
+                    goal,
+                    ratio,
+                    "learner: two goals surprised the network, but no turned camera explains \
+                     them: new ground, not a change"
+                );
+                self.new_ground += 1;
+                self.surprised_in_a_row = 1;
+                return None;
+            }
+        }
+        Some(goal.saturating_sub(1))
     }
 
     /// A change: samples are kept from goal `from` on, and both measures start again.
@@ -220,6 +257,7 @@ mod tests {
         askew_deg: 0.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
+        surprise_turned: 0.0,
     };
 
     /// A surprise whose mean and median are the same.
@@ -287,6 +325,7 @@ mod tests {
                         askew_deg: 0.0,
                         askew_lasting_deg: 0.0,
                         turned_ratio: 0.0,
+                        surprise_turned: 0.0,
                     },
                     g,
                     s(1e9),
@@ -306,6 +345,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
+            surprise_turned: 0.0,
         };
         let mut d = ChangeDetector::default();
         for g in 0..10 {
@@ -346,6 +386,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
+            surprise_turned: 0.0,
         };
         // The mean under its threshold, the median sample 200 times its usual.
         let changed = Surprise {
@@ -385,6 +426,68 @@ mod tests {
         // From goal 10 + QUIET_AFTER_CHANGE on, a change is told again.
         assert_eq!(d.observe(T, 30, s(100.0), vec![]), None);
         assert_eq!(d.observe(T, 31, s(100.0), vec![]), Some(30));
+    }
+
+    #[test]
+    fn a_surprising_pair_no_turned_camera_explains_is_new_ground() {
+        let t = Thresholds {
+            surprise_turned: 0.5,
+            ..T
+        };
+        let asked = &std::cell::Cell::new(0);
+        let ratio = |r: Option<f64>| {
+            move || {
+                asked.set(asked.get() + 1);
+                r
+            }
+        };
+        let mut d = judged(10, 0.2);
+        // The first surprising goal does not ask.
+        assert_eq!(
+            d.observe_with(t, 10, s(100.0), vec![], None, ratio(None)),
+            None
+        );
+        assert_eq!(asked.get(), 0);
+        // The second asks: the pair fits no turn better than as seen (1.8), new ground.
+        assert_eq!(
+            d.observe_with(t, 11, s(100.0), vec![], None, ratio(Some(1.8))),
+            None
+        );
+        assert_eq!(asked.get(), 1);
+        assert_eq!((d.changes, d.new_ground, d.surprised_in_a_row), (0, 1, 1));
+        // A turn just under the threshold does not explain them either.
+        assert_eq!(
+            d.observe_with(t, 12, s(100.0), vec![], None, ratio(Some(0.5))),
+            None
+        );
+        assert_eq!(d.new_ground, 2);
+        // The last of a refused pair may start the next: one a turn explains (0.03).
+        assert_eq!(
+            d.observe_with(t, 13, s(100.0), vec![], None, ratio(Some(0.03))),
+            Some(12)
+        );
+        assert_eq!((d.changes, d.new_ground, asked.get()), (1, 2, 3));
+        // Not weighed (too few samples): the surprise alone tells.
+        let mut d = judged(10, 0.2);
+        assert_eq!(
+            d.observe_with(t, 10, s(100.0), vec![], None, ratio(None)),
+            None
+        );
+        assert_eq!(
+            d.observe_with(t, 11, s(100.0), vec![], None, ratio(None)),
+            Some(10)
+        );
+        // Off (0): not asked, any surprising pair is a change.
+        let mut d = judged(10, 0.2);
+        assert_eq!(
+            d.observe_with(T, 10, s(100.0), vec![], None, ratio(None)),
+            None
+        );
+        assert_eq!(
+            d.observe_with(T, 11, s(100.0), vec![], None, ratio(Some(1.8))),
+            Some(10)
+        );
+        assert_eq!(asked.get(), 4);
     }
 
     /// Askew detection on (`askew_deg` 30).

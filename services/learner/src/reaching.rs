@@ -352,12 +352,21 @@ impl Retrainer for ReachLearner {
             .collect();
         let surprise = self.surprise(kept.net.as_ref(), &fresh);
         let turned = self.turned(kept, goal).map(|t| t.from);
+        // The goal before surprised the network and waits in `held`; this one is judged by
+        // the same network, which has learnt from neither.
+        let (reach, held, net) = (&self.cfg.reach, &self.memory.held, kept.net.as_ref());
+        let pair_turn = || {
+            let net = Mlp::from_wire(net?).ok()?;
+            let pair: Vec<&Sample> = held.iter().chain(&fresh).map(|(_, s)| s).collect();
+            turned::best_turn(reach, &net, &pair).map(|(_, ratio)| ratio)
+        };
         let change = self.memory.change.observe_with(
             self.cfg.surprise,
             goal,
             surprise,
             step_angles(&usable),
             turned,
+            pair_turn,
         );
         if let Some(from) = change {
             tracing::info!(

@@ -80,6 +80,19 @@ fn median_of(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// The cost under `net` of sample `s` seen through a camera turned by `deg` degrees.
+fn turned_cost(reach: &Reach, net: &Mlp, s: &Sample, deg: f64) -> f64 {
+    net.sample_cost(&reach.turned(&s.input, deg), &s.output)
+}
+
+/// The turn under which `samples` fit `net` best, and its ratio of median costs to theirs as
+/// seen; `None` for fewer than [`MIN_OLD_SAMPLES`] samples or a cost as seen of 0. Samples
+/// of a turned camera, under a network of the world before the turn, fit it far better
+/// turned back ([`crate::change`] asks this of two surprising goals).
+pub fn best_turn(reach: &Reach, net: &Mlp, samples: &[&Sample]) -> Option<(f64, f64)> {
+    best_turn_by(samples, |s, deg| turned_cost(reach, net, s, deg))
+}
+
 /// The turn under which `old` fits best, by `cost` of a sample turned by some degrees, and
 /// its ratio of median costs to that of `old` as seen; `None` for fewer than
 /// [`MIN_OLD_SAMPLES`] samples or a cost as seen of 0.
@@ -116,7 +129,7 @@ pub fn weigh(
 ) -> Option<Turned> {
     weigh_by(reach, threshold, since, age, samples, |set| {
         let net = train(set)?;
-        Some(move |s: &Sample, deg: f64| net.sample_cost(&reach.turned(&s.input, deg), &s.output))
+        Some(move |s: &Sample, deg: f64| turned_cost(reach, &net, s, deg))
     })
 }
 
