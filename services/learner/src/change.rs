@@ -9,17 +9,19 @@
 //! an unusual start); a changed world makes most samples wrong, which the median tells.
 //!
 //! How surprised the network usually is, is the median over the last [`USUAL_GOALS`] goals. A
-//! young network is surprised by much: it has not yet seen most of what a goal brings. So the measure is relative, and needs no settling time: a change can be told from
-//! the moment [`USUAL_MIN`] goals have been judged, and after a change the count starts
-//! again (and no other change is told for [`QUIET_AFTER_CHANGE`] goals). One surprising goal
-//! alone is taken for an outlier.
+//! young network is surprised by much: it has not yet seen most of what a goal brings. So the
+//! measure is relative, and needs no settling time: a change can be told from the moment
+//! [`USUAL_MIN`] goals have been judged, and after a change the count starts again (and no
+//! other change is told for [`QUIET_AFTER_CHANGE`] goals). One surprising goal alone is taken
+//! for an outlier.
 //!
 //! A network that fits its world well is usually surprised by very little, and two goals in
 //! a row into ground it has not seen can surprise it as much as a turned camera. A turn has a
 //! mark of its own: the two goals' samples, turned back about the image centre, fit the
 //! network that was surprised far better than as seen; new ground fits no turn better. So a
-//! surprise tells a change only when the pair fits a turn better ([`Thresholds::surprise_turned`]);
-//! a pair that fits none is new ground, counted ([`ChangeDetector::new_ground`]) and learnt.
+//! surprise tells a change only when the pair fits a turn better
+//! ([`Thresholds::surprise_turned`]); a pair that fits none is new ground, counted
+//! ([`ChangeDetector::new_ground`]) and learnt.
 //!
 //! A network too young to be surprised by a changed world still shows it in how the image
 //! moves: the steps of the goals since go askew of the way to the centre ([`crate::askew`]).

@@ -71,9 +71,9 @@ pub struct ReachLearnerConfig {
     pub after_change_goals: u32,
     pub after_change_iters: u64,
     /// With [`BinKey::StartAndEnd`], for this many goals from each detected change the end
-    /// view is binned [`crate::interpolation::FINE`] times finer (0: never): the bins, emptied of the world before,
-    /// refill faster, and the finer samples stay until newer ones or the oldest-first limit
-    /// take their bins.
+    /// view is binned [`crate::interpolation::FINE`] times finer (0: never): the bins, emptied
+    /// of the world before, refill faster, and the finer samples stay until newer ones or the
+    /// oldest-first limit take their bins.
     pub fine_after_change_goals: u32,
     /// The decay once the bins hold more samples than one retrain fits: where its λ, reckoned
     /// on the samples kept, is below the training's (reckoned on the samples fitted), a

@@ -22,8 +22,9 @@
 //! ([`EARLY_SPLITS`]) is weighed only when no later one passes (and again, alone, at the later
 //! of [`EARLY_AGES`]), and must pass twice: a stricter ratio ([`EARLY_RATIO`]), and a network
 //! trained on all the samples, those before the split turned, must fit them better than one
-//! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later goal went fit either way;
-//! ones that contradict the later goals where both went fit only turned.
+//! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
+//! goal went fit either way; ones that contradict the later goals where both went fit only
+//! turned.
 
 use gannet_neural::{Mlp, Reach, Sample};
 
