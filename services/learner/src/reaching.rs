@@ -352,8 +352,8 @@ impl Retrainer for ReachLearner {
             .collect();
         let surprise = self.surprise(kept.net.as_ref(), &fresh);
         let turned = self.turned(kept, goal).map(|t| t.from);
-        // The goal before surprised the network and waits in `held`; this one is judged by
-        // the same network, which has learnt from neither.
+        // Asked only when this goal is the second surprising one in a row: the goal before
+        // waits in `held`, and the network that judged both has learnt from neither.
         let (reach, held, net) = (&self.cfg.reach, &self.memory.held, kept.net.as_ref());
         let pair_turn = || {
             let net = Mlp::from_wire(net?).ok()?;
