@@ -113,7 +113,7 @@ fn an_early_split_is_weighed_again_when_the_new_world_is_better_known() {
 #[test]
 fn two_surprising_goals_no_turn_explains_are_new_ground_not_a_change() {
     // Seed 40 turned from goal 4: found from goal 4 at an early split, at goal 27. Its network
-    // then fits the new world well, and goals 44 and 45 go into ground it has not seen: they
+    // then fits the new world well, and goals 43 and 44 go into ground it has not seen: they
     // surprise it as much as a turn would, but their samples fit no turned camera better.
     let found = turned_with(40, 3, 50, |_| {});
     assert_found_once(&found, 3..=4, 30);
