@@ -49,7 +49,9 @@ pub use wire::{decode, decode_header, encode, DecodeError, EncodeError, Message}
 ///   controller and the experiment read in step mode instead of every observation.
 /// - 9: [`Weights`] end with `world` ([`World`]), what the learner's change detection has
 ///   found; the experiment reads it too, into each goal's record.
-pub const SCHEMA_VERSION: u16 = 9;
+/// - 10: [`World`] ends with `new_ground`, the surprises the learner did not take for a
+///   change.
+pub const SCHEMA_VERSION: u16 = 10;
 
 /// Frames a message may lie ahead of the last one of its goal a reader took (a goal has tens
 /// to hundreds of frames, and a reader that missed some skips them): further than this is no

@@ -373,6 +373,10 @@ pub struct World {
     /// The first goal whose samples are kept, where the world now learnt began (0 until a
     /// change is found).
     pub from_goal: u32,
+    /// Surprises not taken for a change so far: pairs of surprising goals in a row that no
+    /// turned camera explained, learnt as new ground.
+    #[serde(default)]
+    pub new_ground: u32,
 }
 
 /// experiment → monitors: how a goal went.

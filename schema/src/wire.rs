@@ -395,8 +395,16 @@ mod tests {
             world: World {
                 changes: 1,
                 from_goal: 2,
+                new_ground: 3,
             },
         }
+    }
+
+    #[test]
+    fn weights_end_with_the_world() {
+        let bytes = enc(&weights());
+        assert_eq!(bytes[bytes.len() - 3..], [1, 2, 3]);
+        assert_eq!(decode::<Weights>(&bytes).unwrap(), weights());
     }
 
     #[test]
@@ -574,7 +582,11 @@ mod tests {
     fn a_world_is_refused_that_began_after_the_goals_trained_on_or_without_a_change() {
         for (changes, from_goal) in [(1, 4), (0, 2)] {
             let w = Weights {
-                world: World { changes, from_goal },
+                world: World {
+                    changes,
+                    from_goal,
+                    new_ground: 0,
+                },
                 ..weights()
             };
             assert!(
@@ -593,6 +605,7 @@ mod tests {
             world: World {
                 changes: 1,
                 from_goal: 3,
+                new_ground: 0,
             },
             ..weights()
         };

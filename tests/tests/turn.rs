@@ -8,7 +8,8 @@ use gannet::checked::{NonNegative, Ratio};
 use gannet::config::{ReachLearner, RunFile, SetupArg};
 use gannet::lockstep;
 use gannet::setup::{ControllerArg, Setup};
-use gannet_experiment::report::{changes_found, ChangeFound};
+use gannet_experiment::report::{changes_found, new_ground_at, ChangeFound};
+use gannet_experiment::GoalRecord;
 
 /// Seed `seed` over `goals` goals in lockstep, no oracle goals, the camera turned 45° from
 /// goal `turn + 1` (1-based) on; change detection by steps gone askew of the usual at
@@ -22,22 +23,22 @@ fn turned_early(
     lasting_deg: f64,
     turned_ratio: f64,
 ) -> Vec<ChangeFound> {
-    turned_with(seed, turn, goals, |l| {
+    changes_found(&turned_with(seed, turn, goals, |l| {
         l.askew_deg = NonNegative::new(askew_deg).unwrap();
         l.askew_lasting_deg = NonNegative::new(lasting_deg).unwrap();
         l.turned_ratio = Ratio::new(turned_ratio).unwrap();
-    })
+    }))
 }
 
 /// Seed `seed` over `goals` goals in lockstep, no oracle goals, the camera turned 45° from
 /// goal `turn + 1` (1-based) on, the learner's settings the run file's defaults as `set`
-/// leaves them.
+/// leaves them: the goals' records.
 fn turned_with(
     seed: u64,
     turn: u32,
     goals: u32,
     set: impl FnOnce(&mut ReachLearner),
-) -> Vec<ChangeFound> {
+) -> Vec<GoalRecord> {
     let mut run = RunFile {
         setup: SetupArg::Reach,
         seed,
@@ -47,8 +48,7 @@ fn turned_with(
     set(&mut run.reach.learner);
     let s = Setup::load(&run).unwrap();
     let services = s.services(ControllerArg::Learned);
-    let records = lockstep::run(&s, services, s.experiment(goals, turn, 45.0), |_| {}).unwrap();
-    changes_found(&records)
+    lockstep::run(&s, services, s.experiment(goals, turn, 45.0), |_| {}).unwrap()
 }
 
 /// That `found` is one change, learning from a goal within `from` and seen by goal `seen_by`.
@@ -115,12 +115,22 @@ fn two_surprising_goals_no_turn_explains_are_new_ground_not_a_change() {
     // Seed 40 turned from goal 4: found from goal 4 at an early split, at goal 27. Its network
     // then fits the new world well, and goals 43 and 44 go into ground it has not seen: they
     // surprise it as much as a turn would, but their samples fit no turned camera better.
-    let found = turned_with(40, 3, 50, |_| {});
+    let records = turned_with(40, 3, 50, |_| {});
+    let found = changes_found(&records);
     assert_found_once(&found, 3..=4, 30);
+    // The records say so: a surprise taken for new ground, seen once the pair's second goal
+    // has ended.
+    let new_ground = new_ground_at(&records);
+    assert!(
+        new_ground.len() == 1 && (44..=46).contains(&new_ground[0]),
+        "{new_ground:?}"
+    );
     // Taking any surprising pair for a change forgets the world for those two goals.
-    let any = turned_with(40, 3, 50, |l| l.surprise_turned = Ratio::new(0.0).unwrap());
+    let records = turned_with(40, 3, 50, |l| l.surprise_turned = Ratio::new(0.0).unwrap());
+    let any = changes_found(&records);
     assert!(
         any.len() == 2 && any[0] == found[0] && any[1].world_from_goal > 40,
         "{any:?}"
     );
+    assert_eq!(new_ground_at(&records), Vec::<u32>::new());
 }

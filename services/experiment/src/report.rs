@@ -46,6 +46,10 @@ pub struct Figures {
     /// The changes of the world the learner found, as the goals' records show them.
     #[serde(default)]
     pub changes_found: Vec<ChangeFound>,
+    /// The goals (1-based) whose records first show each surprise the learner did not take
+    /// for a change (new ground: no turned camera explained it).
+    #[serde(default)]
+    pub new_ground_at: Vec<u32>,
 }
 
 /// A change of the world the learner found: it forgot the samples of the world before.
@@ -59,6 +63,22 @@ pub struct ChangeFound {
     /// The changes the learner had found by then (one more than the change before, unless
     /// the records missed one).
     pub changes: u32,
+}
+
+/// The goals (1-based) where the learner's count of surprises taken for new ground rises
+/// from one record to the next, once for each surprise it rose by.
+pub fn new_ground_at(goals: &[GoalRecord]) -> Vec<u32> {
+    let mut seen = 0;
+    let mut out = Vec::new();
+    for g in goals {
+        let n = g.learner_world.new_ground;
+        for _ in seen..n {
+            out.push(g.index + 1);
+        }
+        // A learner that started afresh counts from 0 again.
+        seen = n;
+    }
+    out
 }
 
 /// The changes of the world the records show, in order: wherever the learner's count of
@@ -152,6 +172,7 @@ pub fn figures(goals: &[GoalRecord], max_steps: u32) -> Figures {
             .map(|g| (g.max_tilt_deg, g.index + 1))
             .max_by(|a, b| a.0.total_cmp(&b.0)),
         changes_found: changes_found(goals),
+        new_ground_at: new_ground_at(goals),
     }
 }
 
@@ -232,6 +253,14 @@ pub fn summary_table(r: &Report, block: usize) -> String {
             c.seen_at_goal, c.world_from_goal
         ));
     }
+    if !r.figures.new_ground_at.is_empty() {
+        let at: Vec<String> = r.figures.new_ground_at.iter().map(u32::to_string).collect();
+        s.push_str(&format!(
+            "the learner took {} surprise(s) for new ground, not a change (no turned camera explained them), seen at goal {}\n",
+            at.len(),
+            at.join(", ")
+        ));
+    }
     s
 }
 
@@ -242,10 +271,10 @@ pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), ReportError> {
         source,
     })?;
     write(&dir.join("report.json"), serde_json::to_string_pretty(r)?)?;
-    let mut csv = String::from("index,steps,end,camera_rotation_deg,start_error_m,error_step1_m,error_step2_m,error_step3_m,final_error_m,learner_changes,learner_world_from\n");
+    let mut csv = String::from("index,steps,end,camera_rotation_deg,start_error_m,error_step1_m,error_step2_m,error_step3_m,final_error_m,learner_changes,learner_world_from,learner_new_ground\n");
     for g in &r.goals {
         csv.push_str(&format!(
-            "{},{},{:?},{},{},{},{},{},{},{},{}\n",
+            "{},{},{:?},{},{},{},{},{},{},{},{},{}\n",
             g.index + 1,
             g.steps,
             g.end,
@@ -256,7 +285,8 @@ pub fn write_run_folder(dir: &Path, r: &Report) -> Result<(), ReportError> {
             g.error_after(3),
             g.errors_m.last().copied().unwrap_or(g.start_error_m),
             g.learner_world.changes,
-            g.learner_world.from_goal + 1
+            g.learner_world.from_goal + 1,
+            g.learner_world.new_ground
         ));
     }
     write(&dir.join("goals.csv"), csv)?;
@@ -346,7 +376,11 @@ mod tests {
 
     #[test]
     fn a_change_is_where_the_learners_count_rises_and_a_fresh_learner_counts_again() {
-        let world = |changes, from_goal| World { changes, from_goal };
+        let world = |changes, from_goal| World {
+            changes,
+            from_goal,
+            new_ground: 0,
+        };
         let mut goals: Vec<GoalRecord> = (0..8).map(|i| rec(i, &[0.01])).collect();
         for (g, w) in goals.iter_mut().zip([
             world(0, 0),
@@ -372,6 +406,17 @@ mod tests {
             vec![found(3, 2, 1), found(5, 4, 3), found(7, 6, 1)]
         );
         assert!(changes_found(&goals[..2]).is_empty());
+    }
+
+    #[test]
+    fn new_ground_is_where_the_learners_count_rises_and_a_fresh_learner_counts_again() {
+        let mut goals: Vec<GoalRecord> = (0..7).map(|i| rec(i, &[0.01])).collect();
+        for (g, n) in goals.iter_mut().zip([0, 1, 1, 3, 0, 0, 1]) {
+            g.learner_world.new_ground = n;
+        }
+        // The records missed one: the count rose by two at goal 4.
+        assert_eq!(new_ground_at(&goals), vec![2, 4, 4, 7]);
+        assert!(new_ground_at(&goals[..1]).is_empty());
     }
 
     #[test]

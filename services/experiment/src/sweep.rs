@@ -182,6 +182,11 @@ pub fn reach_figures(r: &Report) -> RunFigures {
             "goals",
             found,
         ),
+        (
+            "surprises taken for new ground".into(),
+            "pairs",
+            Some(f.new_ground_at.len() as f64),
+        ),
         ("goals lost".into(), "goals", Some(lost as f64)),
     ]
 }
@@ -548,16 +553,19 @@ mod tests {
                 frames: 1,
                 max_tilt_deg: 0.0,
                 // A change found before the turn (its records from goal 30 on), and the
-                // turn found after goals 61 and 62 (its records from goal 63 on).
+                // turn found after goals 61 and 62 (its records from goal 63 on), with a
+                // surprise taken for new ground on the way.
                 learner_world: match i {
                     0..29 => World::default(),
                     29..62 => World {
                         changes: 1,
                         from_goal: 27,
+                        new_ground: 0,
                     },
                     _ => World {
                         changes: 2,
                         from_goal: 60,
+                        new_ground: 1,
                     },
                 },
             })
@@ -593,6 +601,7 @@ mod tests {
         assert_eq!(get("goals lost"), Some(Some(1.0)));
         assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
         assert_eq!(get("turned goals until the turn is found"), Some(Some(2.0)));
+        assert_eq!(get("surprises taken for new ground"), Some(Some(1.0)));
         // Without the change after the turn, the turn is not found.
         let mut r = r;
         r.figures.changes_found.pop();

@@ -233,6 +233,7 @@ mod tests {
         let found = World {
             changes: 1,
             from_goal: 1,
+            new_ground: 2,
         };
         let mut e = Experiment::new(4, Quick);
         e.start().unwrap();

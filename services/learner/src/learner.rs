@@ -680,6 +680,7 @@ mod tests {
         let found = World {
             changes: 1,
             from_goal: 20,
+            new_ground: 0,
         };
         assert_eq!(l.weights().world, found);
         // An outlier in a world that stays: held for a goal, then kept with the others.

@@ -412,6 +412,7 @@ impl Retrainer for ReachLearner {
         World {
             changes: self.memory.change.changes,
             from_goal: self.memory.change.since_goal,
+            new_ground: self.memory.change.new_ground,
         }
     }
 
