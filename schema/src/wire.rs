@@ -318,9 +318,9 @@ mod tests {
     fn golden_bytes_of_a_command() {
         let bytes = enc(&command());
         let want: Vec<u8> = [
-            vec![9, 0xac, 0x02, 5], // header: version 9, seq 300 (varint), stamp 5
-            vec![2, 1, 0],          // goal, step, kind DeltaPosition
-            vec![2],                // two values
+            vec![10, 0xac, 0x02, 5], // header: version 10, seq 300 (varint), stamp 5
+            vec![2, 1, 0],           // goal, step, kind DeltaPosition
+            vec![2],                 // two values
             0.5f64.to_le_bytes().to_vec(),
             (-1.0f64).to_le_bytes().to_vec(),
         ]
@@ -411,7 +411,7 @@ mod tests {
     fn golden_bytes_of_an_observation() {
         let obs = observation();
         let want: Vec<u8> = [
-            vec![9, 0xac, 0x02, 5, 1, 0, 3, 1],
+            vec![10, 0xac, 0x02, 5, 1, 0, 3, 1],
             0.0f64.to_le_bytes().to_vec(),
             vec![0, 1, 0],
             1.0f64.to_le_bytes().to_vec(),
@@ -492,11 +492,11 @@ mod tests {
     #[test]
     fn unknown_version_is_rejected_before_the_body() {
         let mut bytes = enc(&command());
-        bytes[0] = 10;
+        bytes[0] = 11;
         bytes.truncate(4); // the header alone: the body is not even there
         assert!(matches!(
             decode::<JointCommand>(&bytes),
-            Err(DecodeError::UnknownVersion { found: 10, .. })
+            Err(DecodeError::UnknownVersion { found: 11, .. })
         ));
     }
 
