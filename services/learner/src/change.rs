@@ -75,6 +75,10 @@ pub struct Thresholds {
     /// How much better (the ratio of median costs) a world's first goals must fit a turned
     /// camera to tell a change ([`crate::turned`]; 0: never).
     pub turned_ratio: f64,
+    /// How much better (the ratio of median costs) the run's first goals must fit one linear
+    /// map of the goals after them under a turn of 30° or more, when no network tells them
+    /// ([`crate::turned::jacobian`]; 0: never).
+    pub turned_jacobian: f64,
     /// How much better (the ratio of median costs) the samples of two surprising goals in a
     /// row must fit the network they surprised, seen through a turned camera, for the
     /// surprise to tell a change ([`crate::turned::best_turn`]; 0: any such pair tells one).
@@ -175,7 +179,7 @@ impl ChangeDetector {
             );
         }
         let surprised = self.surprised(t, quiet, goal, surprise, pair_turn);
-        let turned = turned.filter(|_| !quiet && t.turned_ratio > 0.0);
+        let turned = turned.filter(|_| !quiet && (t.turned_ratio > 0.0 || t.turned_jacobian > 0.0));
         let from = askew
             .map(|(from, _)| from)
             .max(lasting.map(|(from, _)| from))
@@ -259,6 +263,7 @@ mod tests {
         askew_deg: 0.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
+        turned_jacobian: 0.0,
         surprise_turned: 0.0,
     };
 
@@ -327,6 +332,7 @@ mod tests {
                         askew_deg: 0.0,
                         askew_lasting_deg: 0.0,
                         turned_ratio: 0.0,
+                        turned_jacobian: 0.0,
                         surprise_turned: 0.0,
                     },
                     g,
@@ -347,6 +353,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
+            turned_jacobian: 0.0,
             surprise_turned: 0.0,
         };
         let mut d = ChangeDetector::default();
@@ -388,6 +395,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
+            turned_jacobian: 0.0,
             surprise_turned: 0.0,
         };
         // The mean under its threshold, the median sample 200 times its usual.
@@ -497,6 +505,7 @@ mod tests {
         askew_deg: 30.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
+        turned_jacobian: 0.0,
         ..T
     };
 

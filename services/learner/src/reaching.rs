@@ -263,24 +263,19 @@ impl ReachLearner {
     /// ([`crate::turned`]): each network it weighs them by is trained from the current weights,
     /// as a retrain is.
     fn turned(&self, kept: &Kept, goal: u32) -> Option<Turned> {
-        let c = &self.memory.change;
-        let threshold = self.cfg.surprise.turned_ratio;
+        let (c, t) = (&self.memory.change, &self.cfg.surprise);
         let age = goal.saturating_sub(c.since_goal);
-        if threshold <= 0.0 || !turned::due(age) {
+        if !turned::due(age) {
             return None;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x7e1d);
-        let found = turned::weigh(
-            &self.cfg.reach,
-            threshold,
-            c.since_goal,
-            age,
-            &kept.bins.samples().collect::<Vec<_>>(),
-            |set| {
-                self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)
-                    .map(|f| f.net)
-            },
-        )?;
+        let samples: Vec<&Sample> = kept.bins.samples().collect();
+        let reach = &self.cfg.reach;
+        let found = turned::weigh(reach, t.turned_ratio, c.since_goal, age, &samples, |set| {
+            self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)
+                .map(|f| f.net)
+        })
+        .or_else(|| turned::by_jacobian(reach, t.turned_jacobian, c.since_goal, age, &samples))?;
         tracing::info!(
             goal,
             from = found.from,

@@ -25,8 +25,18 @@
 //! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
 //! goal went fit either way; ones that contradict the later goals where both went fit only
 //! turned.
+//!
+//! A network asked about where no later goal went guesses, and the first goals of a young
+//! world went far out: where neither network test passes, the early splits of the run's first
+//! world are weighed once more at [`JACOBIAN_AGE`], against one linear map from the asked
+//! change of ξ to the hand's rotation fitted to the goals after the split ([`jacobian`]),
+//! which carries how the image moves over the whole view. The samples before the split must
+//! fit it best under a turn of [`JACOBIAN_MIN_DEG`] or more, below a ratio of their own to as
+//! seen. Only the first world: it alone began with a network that knew nothing, and a world
+//! a change began starts where a test told it.
 
 use gannet_neural::{Mlp, Reach, Sample};
+use nalgebra::{DMatrix, DVector};
 
 /// The world ages (goals since its start or the last change) at which its first goals are
 /// weighed: by then the goals after a split are enough to train on, and the old samples are
@@ -50,6 +60,17 @@ pub const EARLY_RATIO: f64 = 0.25;
 /// turned, must fit those (their median cost) better than this fraction of how a network
 /// trained on them all as seen fits them.
 pub const REFIT_RATIO: f64 = 0.3;
+
+/// The age of the run's first world at which its early splits are weighed a third way, when
+/// neither network test passes: by a linear map from the asked change of ξ to the hand's rotation (the image
+/// Jacobian, one for all the view), fitted to the goals after the split ([`jacobian`]).
+pub const JACOBIAN_AGE: u32 = 25;
+
+/// The least turn (degrees) under which the samples before an early split must fit the
+/// linear map best. One map for all the view misfits a world's first goals, whose moves are
+/// large and start far out, and a small turn may fit those better by chance; a camera turned
+/// by 45° is told by a turn of 30° or more.
+pub const JACOBIAN_MIN_DEG: f64 = 30.0;
 
 /// The turns (degrees, about the image centre) the samples before a split are seen through.
 pub const ANGLES_DEG: [f64; 12] = [
@@ -175,6 +196,61 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         .into_iter()
         .rev()
         .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
+}
+
+/// Weighs the early splits of the run's first world (`since` 0), at [`JACOBIAN_AGE`], against
+/// the linear map of the goals after each ([`jacobian`]): the latest split whose samples
+/// before it fit the map best under a turn of [`JACOBIAN_MIN_DEG`] or more, at a median cost
+/// below `threshold` times that as seen (0: never). For where [`weigh`] found nothing.
+pub fn by_jacobian(
+    reach: &Reach,
+    threshold: f64,
+    since: u32,
+    age: u32,
+    samples: &[&Sample],
+) -> Option<Turned> {
+    if threshold <= 0.0 || since != 0 || age != JACOBIAN_AGE {
+        return None;
+    }
+    EARLY_SPLITS.rev().find_map(|split| {
+        let from = since + split;
+        let (old, new): (Vec<&Sample>, Vec<&Sample>) =
+            samples.iter().copied().partition(|s| s.goal < from);
+        let (deg, ratio) = best_turn_by(&old, jacobian(reach, &new)?)?;
+        (ratio < threshold && deg.abs() >= JACOBIAN_MIN_DEG).then_some(Turned { from, deg, ratio })
+    })
+}
+
+/// The hand's rotation as one linear map of the asked change of ξ, fitted to `samples` by
+/// least squares: the cost (squared error) under it of a sample turned by some degrees.
+/// Unlike a network, which guesses anything where its goals did not go, the map carries
+/// the way the image moves for a joint's turn over the whole view, so a world's first goals,
+/// which start far out, are weighed against it wherever they went. `None` when the samples
+/// asked for no move.
+fn jacobian<'r>(
+    reach: &'r Reach,
+    samples: &[&Sample],
+) -> Option<impl Fn(&Sample, f64) -> f64 + 'r> {
+    let cols = reach.change_inputs();
+    let outs = samples.first()?.output.len();
+    let a = DMatrix::from_fn(samples.len(), cols.len(), |r, c| samples[r].input[cols[c]]);
+    let b = DMatrix::from_fn(samples.len(), outs, |r, c| samples[r].output[c]);
+    let svd = a.svd(true, true);
+    let largest = svd.singular_values.max();
+    if !(largest > 0.0 && largest.is_finite()) {
+        return None;
+    }
+    // Least norm along what the moves do not span (as an area that never changed).
+    let map = svd.solve(&b, 1e-9 * largest).ok()?;
+    Some(move |s: &Sample, deg: f64| {
+        let turned = reach.turned(&s.input, deg);
+        let x = DVector::from_iterator(cols.len(), cols.iter().map(|&i| turned[i]));
+        (map.transpose() * x)
+            .iter()
+            .zip(&s.output)
+            .map(|(p, y)| (p - y).powi(2))
+            .sum::<f64>()
+    })
 }
 
 /// How much better a network trained on `samples`, those before `t.from` turned by `t.deg`,
@@ -401,6 +477,54 @@ mod tests {
         assert_eq!(deg, -45.0);
         assert!(ratio < EARLY_RATIO, "{ratio}");
         assert_eq!(weigh_by(&reach(), 0.4, 0, 25, &all, fit), None);
+    }
+
+    #[test]
+    fn first_goals_are_found_turned_under_the_linear_map_at_its_age() {
+        // The camera turned 45° from goal 3 on: at the world's 25th goal the samples before
+        // the split at 3, turned
+        // back by 45°, fit the linear map of the goals after it; at no later split does the
+        // map fit its samples before better turned, and at other ages it is not asked.
+        let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        samples.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
+        let all: Vec<&Sample> = samples.iter().collect();
+        let found = by_jacobian(&reach(), 0.4, 0, JACOBIAN_AGE, &all).unwrap();
+        assert_eq!((found.from, found.deg), (3, -45.0));
+        assert!(found.ratio < 0.01, "{found:?}");
+        assert_eq!(by_jacobian(&reach(), 0.4, 0, 30, &all), None);
+        // Off at 0, and in a world a change began.
+        assert_eq!(by_jacobian(&reach(), 0.0, 0, JACOBIAN_AGE, &all), None);
+        let later: Vec<Sample> = samples
+            .iter()
+            .map(|s| Sample {
+                goal: s.goal + 40,
+                ..s.clone()
+            })
+            .collect();
+        let later: Vec<&Sample> = later.iter().collect();
+        assert_eq!(by_jacobian(&reach(), 0.4, 40, JACOBIAN_AGE, &later), None);
+        // A world that did not turn fits best as seen.
+        let same: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
+        let same: Vec<&Sample> = same.iter().collect();
+        assert_eq!(by_jacobian(&reach(), 0.4, 0, JACOBIAN_AGE, &same), None);
+        // Nor is a turn of 15°, however well it fits.
+        let mut small: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 30.0)).collect();
+        small.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
+        let small: Vec<&Sample> = small.iter().collect();
+        let old: Vec<&Sample> = small.iter().copied().filter(|s| s.goal < 3).collect();
+        let new: Vec<&Sample> = small.iter().copied().filter(|s| s.goal >= 3).collect();
+        let (deg, ratio) = best_turn_by(&old, jacobian(&reach(), &new).unwrap()).unwrap();
+        assert!(deg == -15.0 && ratio < 0.01, "{deg} {ratio}");
+        assert_eq!(by_jacobian(&reach(), 0.4, 0, JACOBIAN_AGE, &small), None);
+        // Goals after the split that asked for no move tell no map.
+        let still: Vec<Sample> = (0..30)
+            .map(|i| Sample {
+                input: vec![0.0, 0.0, 0.1, 0.0, 0.0, 0.0],
+                output: vec![0.0, 0.0],
+                goal: 3 + i,
+            })
+            .collect();
+        assert!(jacobian(&reach(), &still.iter().collect::<Vec<_>>()).is_none());
     }
 
     #[test]
