@@ -62,8 +62,9 @@ pub const EARLY_RATIO: f64 = 0.25;
 pub const REFIT_RATIO: f64 = 0.3;
 
 /// The age of the run's first world at which its early splits are weighed a third way, when
-/// neither network test passes: by a linear map from the asked change of ξ to the hand's rotation (the image
-/// Jacobian, one for all the view), fitted to the goals after the split ([`jacobian`]).
+/// neither network test passes: by a linear map from the asked change of ξ to the hand's
+/// rotation (the image Jacobian, one for all the view), fitted to the goals after the split
+/// ([`jacobian`]).
 pub const JACOBIAN_AGE: u32 = 25;
 
 /// The least turn (degrees) under which the samples before an early split must fit the
@@ -233,8 +234,11 @@ fn jacobian<'r>(
 ) -> Option<impl Fn(&Sample, f64) -> f64 + 'r> {
     let cols = reach.change_inputs();
     let outs = samples.first()?.output.len();
-    let a = DMatrix::from_fn(samples.len(), cols.len(), |r, c| samples[r].input[cols[c]]);
-    let b = DMatrix::from_fn(samples.len(), outs, |r, c| samples[r].output[c]);
+    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
+    let a = DMatrix::from_fn(samples.len(), cols.len(), |r, c| {
+        at(&samples[r].input, cols[c])
+    });
+    let b = DMatrix::from_fn(samples.len(), outs, |r, c| at(&samples[r].output, c));
     let svd = a.svd(true, true);
     let largest = svd.singular_values.max();
     if !(largest > 0.0 && largest.is_finite()) {
@@ -244,7 +248,7 @@ fn jacobian<'r>(
     let map = svd.solve(&b, 1e-9 * largest).ok()?;
     Some(move |s: &Sample, deg: f64| {
         let turned = reach.turned(&s.input, deg);
-        let x = DVector::from_iterator(cols.len(), cols.iter().map(|&i| turned[i]));
+        let x = DVector::from_iterator(cols.len(), cols.iter().map(|&i| at(&turned, i)));
         (map.transpose() * x)
             .iter()
             .zip(&s.output)
