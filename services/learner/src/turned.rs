@@ -97,6 +97,11 @@ pub fn due(age: u32) -> bool {
     AGES.contains(&age) || EARLY_AGES.contains(&age)
 }
 
+/// `samples` of the goals before `from`, and of `from` on.
+fn split_at<'a>(samples: &[&'a Sample], from: u32) -> (Vec<&'a Sample>, Vec<&'a Sample>) {
+    samples.iter().copied().partition(|s| s.goal < from)
+}
+
 /// The median of `v` (not empty), which it sorts.
 fn median_of(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -171,8 +176,7 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     }
     let mut weigh_split = |split: u32, below: f64| -> Option<Turned> {
         let from = since + split;
-        let (old, new): (Vec<&Sample>, Vec<&Sample>) =
-            samples.iter().copied().partition(|s| s.goal < from);
+        let (old, new) = split_at(samples, from);
         if old.len() < MIN_OLD_SAMPLES {
             return None;
         }
@@ -215,8 +219,7 @@ pub fn by_jacobian(
     }
     EARLY_SPLITS.rev().find_map(|split| {
         let from = since + split;
-        let (old, new): (Vec<&Sample>, Vec<&Sample>) =
-            samples.iter().copied().partition(|s| s.goal < from);
+        let (old, new) = split_at(samples, from);
         let (deg, ratio) = best_turn_by(&old, jacobian(reach, &new)?)?;
         (ratio < threshold && deg.abs() >= JACOBIAN_MIN_DEG).then_some(Turned { from, deg, ratio })
     })
