@@ -325,6 +325,17 @@ mod tests {
         }
     }
 
+    /// `samples` of a world that began `by` goals later.
+    fn shifted(samples: &[Sample], by: u32) -> Vec<Sample> {
+        samples
+            .iter()
+            .map(|s| Sample {
+                goal: s.goal + by,
+                ..s.clone()
+            })
+            .collect()
+    }
+
     /// The cost of a sample turned by `deg` for the world of `world_deg` exactly known.
     fn exact(world_deg: f64) -> impl Fn(&Sample, f64) -> f64 {
         move |s, deg| {
@@ -401,13 +412,7 @@ mod tests {
             Some(6)
         );
         // Counted from the world's start.
-        let later: Vec<Sample> = samples
-            .iter()
-            .map(|s| Sample {
-                goal: s.goal + 40,
-                ..s.clone()
-            })
-            .collect();
+        let later = shifted(&samples, 40);
         let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
         let later: Vec<&Sample> = later.iter().collect();
         let found = weigh_by(&reach(), 0.5, 40, 25, &later, by_from(late40)).unwrap();
@@ -501,13 +506,7 @@ mod tests {
         assert_eq!(by_jacobian(&reach(), 0.4, 0, 30, &all), None);
         // Off at 0, and in a world a change began.
         assert_eq!(by_jacobian(&reach(), 0.0, 0, JACOBIAN_AGE, &all), None);
-        let later: Vec<Sample> = samples
-            .iter()
-            .map(|s| Sample {
-                goal: s.goal + 40,
-                ..s.clone()
-            })
-            .collect();
+        let later = shifted(&samples, 40);
         let later: Vec<&Sample> = later.iter().collect();
         assert_eq!(by_jacobian(&reach(), 0.4, 40, JACOBIAN_AGE, &later), None);
         // A world that did not turn fits best as seen.
