@@ -179,7 +179,8 @@ impl ChangeDetector {
             );
         }
         let surprised = self.surprised(t, quiet, goal, surprise, pair_turn);
-        let turned = turned.filter(|_| !quiet && (t.turned_ratio > 0.0 || t.turned_jacobian > 0.0));
+        // Weighed by the retrainer under its own thresholds (`turned_ratio`, `turned_jacobian`).
+        let turned = turned.filter(|_| !quiet);
         let from = askew
             .map(|(from, _)| from)
             .max(lasting.map(|(from, _)| from))
