@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::score::GoalRecord;
+use gannet_schema::World;
 
 /// Wall-clock figures: the only part of a report that differs between runs of one seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,40 +66,42 @@ pub struct ChangeFound {
     pub changes: u32,
 }
 
-/// The goals (1-based) where the learner's count of surprises taken for new ground rises
-/// from one record to the next, once for each surprise it rose by.
-pub fn new_ground_at(goals: &[GoalRecord]) -> Vec<u32> {
+/// Wherever a count the learner keeps (`count` of a record's [`World`]) rises from one
+/// record to the next: the record, and the count before and at it. A learner that started
+/// afresh counts from 0 again.
+fn rises(goals: &[GoalRecord], count: impl Fn(&World) -> u32) -> Vec<(&GoalRecord, u32, u32)> {
     let mut seen = 0;
     let mut out = Vec::new();
     for g in goals {
-        let n = g.learner_world.new_ground;
-        for _ in seen..n {
-            out.push(g.index + 1);
+        let n = count(&g.learner_world);
+        if n > seen {
+            out.push((g, seen, n));
         }
-        // A learner that started afresh counts from 0 again.
         seen = n;
     }
     out
 }
 
+/// The goals (1-based) where the learner's count of surprises taken for new ground rises
+/// from one record to the next, once for each surprise it rose by.
+pub fn new_ground_at(goals: &[GoalRecord]) -> Vec<u32> {
+    rises(goals, |w| w.new_ground)
+        .into_iter()
+        .flat_map(|(g, before, n)| (before..n).map(move |_| g.index + 1))
+        .collect()
+}
+
 /// The changes of the world the records show, in order: wherever the learner's count of
 /// changes rises from one record to the next.
 pub fn changes_found(goals: &[GoalRecord]) -> Vec<ChangeFound> {
-    let mut seen = 0;
-    let mut out = Vec::new();
-    for g in goals {
-        let w = g.learner_world;
-        if w.changes > seen {
-            out.push(ChangeFound {
-                seen_at_goal: g.index + 1,
-                world_from_goal: w.from_goal + 1,
-                changes: w.changes,
-            });
-        }
-        // A learner that started afresh counts from 0 again.
-        seen = w.changes;
-    }
-    out
+    rises(goals, |w| w.changes)
+        .into_iter()
+        .map(|(g, _, changes)| ChangeFound {
+            seen_at_goal: g.index + 1,
+            world_from_goal: g.learner_world.from_goal + 1,
+            changes,
+        })
+        .collect()
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
