@@ -3,6 +3,8 @@
 //! under way, when the run is over, the records — and a setup's [`Part`] makes its goals
 //! and scores them ([`crate::reaching::ReachTask`], [`crate::landing::LandTask`]).
 
+use std::collections::BTreeMap;
+
 use gannet_schema::{Goal, GoalResult, GroundTruth, Observation, World};
 use serde::{de::DeserializeOwned, Serialize};
 
@@ -28,9 +30,11 @@ pub trait Task {
     fn resume(&mut self, records: Vec<Self::Record>) -> Result<Option<Goal>, TaskError>;
     fn on_observation(&mut self, o: Observation) -> Result<Progress<Self::Record>, TaskError>;
     fn on_truth(&mut self, t: GroundTruth) -> Result<Progress<Self::Record>, TaskError>;
-    /// The learner's newest weights say what its change detection has found; the goals that
-    /// end from now on note it in their records.
-    fn on_world(&mut self, w: World);
+    /// The learner's weights trained through goal `through` (`None`: before any training)
+    /// say what its change detection had found by then; the records of the goals after it
+    /// note it (the goals the controller ran on those weights, or on later ones), whether
+    /// they ended before the weights came or end after.
+    fn on_world(&mut self, through: Option<u32>, w: World);
     /// What monitors see of a record, on the result key (header filled in by the caller).
     fn result(&self, rec: &Self::Record) -> GoalResult;
     fn records(&self) -> &[Self::Record];
@@ -78,8 +82,11 @@ pub struct Experiment<P: Part> {
     pub part: P,
     scoring: Option<P::Scoring>,
     pub records: Vec<P::Record>,
-    /// What the learner's newest weights say of the world.
-    world: World,
+    /// What the learner's weights say of the world, by the first goal whose record notes it
+    /// (the goal after the last they were trained through).
+    worlds: BTreeMap<u32, World>,
+    /// For each record, the goal under which its world is filed in `worlds`.
+    noted: Vec<u32>,
 }
 
 impl<P: Part> Experiment<P> {
@@ -89,7 +96,8 @@ impl<P: Part> Experiment<P> {
             part,
             scoring: None,
             records: Vec::new(),
-            world: World::default(),
+            worlds: BTreeMap::new(),
+            noted: Vec::new(),
         }
     }
 
@@ -103,7 +111,13 @@ impl<P: Part> Experiment<P> {
         let Some(mut rec) = rec else {
             return Ok(Progress::Nothing);
         };
-        rec.set_world(self.world);
+        let (noted, world) = self
+            .worlds
+            .range(..=rec.index())
+            .next_back()
+            .map_or((0, World::default()), |(&k, &w)| (k, w));
+        rec.set_world(world);
+        self.noted.push(noted);
         self.records.push(rec.clone());
         let next = rec.index() + 1;
         let next = (next < self.goals).then(|| self.goal(next)).transpose()?;
@@ -128,7 +142,12 @@ impl<P: Part> Task for Experiment<P> {
         for i in 0..next.min(self.goals) {
             self.part.goal(i)?;
         }
-        self.world = records.last().map(Learnt::world).unwrap_or_default();
+        // Each record noted the world of the weights of the goals before it.
+        self.worlds.clear();
+        if let Some(last) = records.last() {
+            self.worlds.insert(last.index(), last.world());
+        }
+        self.noted = records.iter().map(Indexed::index).collect();
         self.records = records;
         (next < self.goals).then(|| self.goal(next)).transpose()
     }
@@ -140,8 +159,25 @@ impl<P: Part> Task for Experiment<P> {
         let rec = self.scoring.as_mut().and_then(|s| s.on_truth(t));
         self.after(rec)
     }
-    fn on_world(&mut self, w: World) {
-        self.world = w;
+    fn on_world(&mut self, through: Option<u32>, w: World) {
+        let first = through.map_or(0, |g| g.saturating_add(1));
+        self.worlds.insert(first, w);
+        // Records that ended before these weights came, noting older ones (the newest last).
+        for (rec, noted) in self.records.iter_mut().zip(&mut self.noted).rev() {
+            if rec.index() < first {
+                break;
+            }
+            if *noted < first {
+                rec.set_world(w);
+                *noted = first;
+            }
+        }
+        // A window: of the worlds filed for goals up to the next to end, only the latest can
+        // still be noted.
+        let next = self.records.last().map_or(0, |r| r.index() + 1);
+        if let Some(&keep) = self.worlds.range(..=next).next_back().map(|(k, _)| k) {
+            self.worlds = self.worlds.split_off(&keep);
+        }
     }
     fn result(&self, rec: &P::Record) -> GoalResult {
         self.part.result(rec)
@@ -229,24 +265,38 @@ mod tests {
     }
 
     #[test]
-    fn a_record_notes_the_world_of_the_newest_weights_and_a_resumed_run_goes_on_from_it() {
+    fn a_record_notes_the_world_of_the_weights_of_the_goals_before_it_and_a_resumed_run_goes_on_from_it(
+    ) {
         let found = World {
             changes: 1,
             from_goal: 1,
             new_ground: 2,
         };
-        let mut e = Experiment::new(4, Quick);
+        let again_found = World {
+            changes: 2,
+            from_goal: 3,
+            new_ground: 2,
+        };
+        let mut e = Experiment::new(6, Quick);
         e.start().unwrap();
         e.on_observation(settled(0, 0)).unwrap();
-        e.on_world(found);
+        e.on_world(Some(0), found);
         e.on_observation(settled(1, 0)).unwrap();
+        // Goal 2 ends before the weights trained through goal 1 come (over the bus, as it
+        // may): its record notes them when they come, not the older ones it ended under.
+        e.on_observation(settled(2, 0)).unwrap();
+        e.on_world(Some(1), again_found);
+        // Weights trained through goal 3 come before goal 3 ends: its record notes the
+        // world of goal 2's weights, not theirs.
+        e.on_world(Some(3), World::default());
+        e.on_observation(settled(3, 0)).unwrap();
         let worlds: Vec<World> = e.records().iter().map(|r| r.world).collect();
-        assert_eq!(worlds, [World::default(), found]);
+        assert_eq!(worlds, [World::default(), found, again_found, again_found]);
         // Restarted on its records, before any weights come: the world of the last record.
-        let mut again = Experiment::new(4, Quick);
+        let mut again = Experiment::new(6, Quick);
         let next = again.resume(e.records().to_vec()).unwrap();
-        assert_eq!(next.map(|g| g.index), Some(2));
-        again.on_observation(settled(2, 0)).unwrap();
-        assert_eq!(again.records()[2].world, found);
+        assert_eq!(next.map(|g| g.index), Some(4));
+        again.on_observation(settled(4, 0)).unwrap();
+        assert_eq!(again.records()[4].world, again_found);
     }
 }

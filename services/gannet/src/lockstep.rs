@@ -82,7 +82,7 @@ fn learn<T: Task>(
         weights.push(w);
     }
     for w in weights {
-        task.on_world(w.world);
+        task.on_world(w.trained_through_goal, w.world);
         cmds.extend(ctl.on_weights(w).map_err(|e| anyhow!("{e:?}"))?);
     }
     Ok(cmds)
