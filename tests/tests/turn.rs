@@ -14,7 +14,7 @@ use gannet_experiment::GoalRecord;
 /// Seed `seed` over `goals` goals in lockstep, no oracle goals, the camera turned 45° from
 /// goal `turn + 1` (1-based) on; change detection by steps gone askew of the usual at
 /// `askew_deg`, off straight for long at `lasting_deg` and by first goals that fit a turn
-/// better at `turned_ratio` (0: off); not by the linear map.
+/// better at `turned_ratio` (0: off); not by the image map.
 fn turned_early(
     seed: u64,
     turn: u32,
@@ -27,7 +27,7 @@ fn turned_early(
         l.askew_deg = NonNegative::new(askew_deg).unwrap();
         l.askew_lasting_deg = NonNegative::new(lasting_deg).unwrap();
         l.turned_ratio = Ratio::new(turned_ratio).unwrap();
-        l.turned_jacobian = Ratio::new(0.0).unwrap();
+        l.turned_map_deg = NonNegative::new(0.0).unwrap();
     }))
 }
 
@@ -112,12 +112,14 @@ fn an_early_split_is_weighed_again_when_the_new_world_is_better_known() {
 }
 
 #[test]
-fn a_turn_at_goal_5_no_network_test_tells_is_found_by_the_linear_map() {
+fn a_turn_at_goal_5_no_network_test_tells_is_found_by_the_image_map() {
     // Seed 9 turned from goal 5: neither network test passes at any early split, and the
-    // samples of goals 1-4 stayed, misleading the network to goal 100. Against one linear map
-    // of the moves of goals 5-25 they fit a -60° turn far better than as seen (0.23).
+    // samples of goals 1-4 stayed, misleading the network to goal 100. Against the image map
+    // of goals 5-25, 37 of their 50 samples moved the image turned by -56° give or take 20°.
     assert_found_once(&changes_found(&turned_with(9, 4, 30, |_| {})), 5..=5, 27);
-    let off = turned_with(9, 4, 30, |l| l.turned_jacobian = Ratio::new(0.0).unwrap());
+    let off = turned_with(9, 4, 30, |l| {
+        l.turned_map_deg = NonNegative::new(0.0).unwrap()
+    });
     assert_eq!(changes_found(&off), vec![]);
 }
 

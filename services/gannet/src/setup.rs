@@ -245,7 +245,7 @@ impl Setup {
                 askew_deg: t.askew_deg.get(),
                 askew_lasting_deg: t.askew_lasting_deg.get(),
                 turned_ratio: t.turned_ratio.get(),
-                turned_jacobian: t.turned_jacobian.get(),
+                turned_map_deg: t.turned_map_deg.get(),
                 surprise_turned: t.surprise_turned.get(),
             },
             train: reach_train_config(&self.run),

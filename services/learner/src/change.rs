@@ -75,10 +75,10 @@ pub struct Thresholds {
     /// How much better (the ratio of median costs) a world's first goals must fit a turned
     /// camera to tell a change ([`crate::turned`]; 0: never).
     pub turned_ratio: f64,
-    /// How much better (the ratio of median costs) the run's first goals must fit one linear
-    /// map of the goals after them under a turn of 30° or more, when no network tells them
-    /// ([`crate::turned::jacobian`]; 0: never).
-    pub turned_jacobian: f64,
+    /// The least turn (degrees) the goals of the run's first world before a split must agree
+    /// on against the image map of the goals after it, when no network tells them
+    /// ([`crate::turned::by_image_map`]; 0: never).
+    pub turned_map_deg: f64,
     /// How much better (the ratio of median costs) the samples of two surprising goals in a
     /// row must fit the network they surprised, seen through a turned camera, for the
     /// surprise to tell a change ([`crate::turned::best_turn`]; 0: any such pair tells one).
@@ -179,7 +179,7 @@ impl ChangeDetector {
             );
         }
         let surprised = self.surprised(t, quiet, goal, surprise, pair_turn);
-        // Weighed by the retrainer under its own thresholds (`turned_ratio`, `turned_jacobian`).
+        // Weighed by the retrainer under its own thresholds (`turned_ratio`, `turned_map_deg`).
         let turned = turned.filter(|_| !quiet);
         let from = askew
             .map(|(from, _)| from)
@@ -264,7 +264,7 @@ mod tests {
         askew_deg: 0.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
-        turned_jacobian: 0.0,
+        turned_map_deg: 0.0,
         surprise_turned: 0.0,
     };
 
@@ -333,7 +333,7 @@ mod tests {
                         askew_deg: 0.0,
                         askew_lasting_deg: 0.0,
                         turned_ratio: 0.0,
-                        turned_jacobian: 0.0,
+                        turned_map_deg: 0.0,
                         surprise_turned: 0.0,
                     },
                     g,
@@ -354,7 +354,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
-            turned_jacobian: 0.0,
+            turned_map_deg: 0.0,
             surprise_turned: 0.0,
         };
         let mut d = ChangeDetector::default();
@@ -396,7 +396,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
-            turned_jacobian: 0.0,
+            turned_map_deg: 0.0,
             surprise_turned: 0.0,
         };
         // The mean under its threshold, the median sample 200 times its usual.
@@ -506,7 +506,7 @@ mod tests {
         askew_deg: 30.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
-        turned_jacobian: 0.0,
+        turned_map_deg: 0.0,
         ..T
     };
 

@@ -275,7 +275,7 @@ impl ReachLearner {
             self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)
                 .map(|f| f.net)
         })
-        .or_else(|| turned::by_jacobian(reach, t.turned_jacobian, c.since_goal, age, &samples))?;
+        .or_else(|| turned::by_image_map(reach, t.turned_map_deg, c.since_goal, age, &samples))?;
         tracing::info!(
             goal,
             from = found.from,

@@ -27,13 +27,16 @@
 //! turned.
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
-//! world went far out: where neither network test passes, the early splits of the run's first
-//! world are weighed once more at [`JACOBIAN_AGE`], against one linear map from the asked
-//! change of ξ to the hand's rotation fitted to the goals after the split ([`jacobian`]),
-//! which carries how the image moves over the whole view. The samples before the split must
-//! fit it best under a turn of [`JACOBIAN_MIN_DEG`] or more, below a ratio of their own to as
-//! seen. Only the first world: it alone began with a network that knew nothing, and a world
-//! a change began starts where a test told it.
+//! world went far out: where neither network test passes, the run's first world is weighed
+//! once more against the image map of the goals after each split ([`ImageMap`]): one linear
+//! map from the hand's rotation to the object's move in the image, which holds over the whole
+//! view. Each sample before the split tells a turn of its own, the angle from the move it saw
+//! to the move the map gives for its rotation; where most of them agree on one turn
+//! ([`MAP_AGREE`]) and it is large, the world changed there ([`by_image_map`]). It is cheap (a
+//! least-squares fit per split), so it weighs every split with [`MAP_MIN_NEW`] goals after
+//! it, at each age: a turn anywhere in the first 32 goals, which the young network's surprise
+//! may not tell. Only the first world: it alone began with a network that knew nothing, and
+//! a world a change began starts where a test told it.
 
 use gannet_neural::{Mlp, Reach, Sample};
 use nalgebra::{DMatrix, DVector};
@@ -62,16 +65,23 @@ pub const EARLY_RATIO: f64 = 0.25;
 pub const REFIT_RATIO: f64 = 0.3;
 
 /// The age of the run's first world at which its early splits are weighed a third way, when
-/// neither network test passes: by a linear map from the asked change of ξ to the hand's
-/// rotation (the image Jacobian, one for all the view), fitted to the goals after the split
-/// ([`jacobian`]).
-pub const JACOBIAN_AGE: u32 = 25;
+/// neither network test passes: by the image map of the goals after each ([`ImageMap`]).
+pub const MAP_AGE: u32 = 25;
 
-/// The least turn (degrees) under which the samples before an early split must fit the
-/// linear map best. One map for all the view misfits a world's first goals, whose moves are
-/// large and start far out, and a small turn may fit those better by chance; a camera turned
-/// by 45° is told by a turn of 30° or more.
-pub const JACOBIAN_MIN_DEG: f64 = 30.0;
+/// The fewest goals after a split the image map of a later split is fitted to.
+pub const MAP_MIN_NEW: u32 = 8;
+
+/// The fewest samples before a split the image map weighs. Each tells the turn on its
+/// own (the angle between the move it saw and the map's), so a few that agree are enough.
+pub const MAP_MIN_OLD: usize = 3;
+
+/// The least share of the samples before a split whose turns lie near their median
+/// ([`MAP_AGREE_DEG`]): one map for all the view misfits a young world's far moves, each its
+/// own way; a turned camera turns them all alike.
+pub const MAP_AGREE: f64 = 0.6;
+
+/// How near (degrees) a sample's turn must lie to the median to agree with it.
+pub const MAP_AGREE_DEG: f64 = 20.0;
 
 /// The turns (degrees, about the image centre) the samples before a split are seen through.
 pub const ANGLES_DEG: [f64; 12] = [
@@ -203,61 +213,150 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
 }
 
-/// Weighs the early splits of the run's first world (`since` 0), at [`JACOBIAN_AGE`], against
-/// the linear map of the goals after each ([`jacobian`]): the latest split whose samples
-/// before it fit the map best under a turn of [`JACOBIAN_MIN_DEG`] or more, at a median cost
-/// below `threshold` times that as seen (0: never). For where [`weigh`] found nothing.
-pub fn by_jacobian(
+/// Weighs the splits of the run's first world (`since` 0) against the image map of the goals
+/// after each ([`ImageMap`]), at each age its first goals are weighed ([`due`]): a split
+/// passes where the samples before it moved the image turned from what the map says their
+/// hand's rotations make, by a median of `least_deg` degrees or more (0: never), with at least
+/// [`MAP_AGREE`] of them (and [`MAP_MIN_OLD`]) within [`MAP_AGREE_DEG`] of that median. The
+/// latest passing split from the first of [`SPLITS`] to [`MAP_MIN_NEW`] goals before `age`,
+/// or else, at [`MAP_AGE`], the latest passing early split. For where [`weigh`] found
+/// nothing. The [`Turned::ratio`] it gives is the share of those samples that disagree.
+pub fn by_image_map(
     reach: &Reach,
-    threshold: f64,
+    least_deg: f64,
     since: u32,
     age: u32,
     samples: &[&Sample],
 ) -> Option<Turned> {
-    if threshold <= 0.0 || since != 0 || age != JACOBIAN_AGE {
+    if least_deg <= 0.0 || since != 0 || !due(age) {
         return None;
     }
-    EARLY_SPLITS.rev().find_map(|split| {
+    let weigh_split = |split: u32| {
         let from = since + split;
         let (old, new) = split_at(samples, from);
-        let (deg, ratio) = best_turn_by(&old, jacobian(reach, &new)?)?;
-        (ratio < threshold && deg.abs() >= JACOBIAN_MIN_DEG).then_some(Turned { from, deg, ratio })
-    })
+        let map = ImageMap::fit(reach, &new)?;
+        let mut turns: Vec<f64> = old.iter().filter_map(|s| map.turn_of(s)).collect();
+        if turns.len() < MAP_MIN_OLD {
+            return None;
+        }
+        let deg = median_of(&mut turns);
+        let agree = turns
+            .iter()
+            .filter(|&&t| wrapped_deg(t - deg).abs() < MAP_AGREE_DEG)
+            .count();
+        let share = agree as f64 / turns.len() as f64;
+        (deg.abs() >= least_deg && agree >= MAP_MIN_OLD && share >= MAP_AGREE).then(|| Turned {
+            from: the_turn(&map, samples, from, deg),
+            deg,
+            ratio: 1.0 - share,
+        })
+    };
+    (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW))
+        .rev()
+        .find_map(weigh_split)
+        .or_else(|| (age == MAP_AGE).then(|| EARLY_SPLITS.rev().find_map(weigh_split))?)
 }
 
-/// The hand's rotation as one linear map of the asked change of ξ, fitted to `samples` by
-/// least squares: the cost (squared error) under it of a sample turned by some degrees.
-/// Unlike a network, which guesses anything where its goals did not go, the map carries
-/// the way the image moves for a joint's turn over the whole view, so a world's first goals,
-/// which start far out, are weighed against it wherever they went. `None` when the samples
-/// asked for no move.
-fn jacobian<'r>(
-    reach: &'r Reach,
-    samples: &[&Sample],
-) -> Option<impl Fn(&Sample, f64) -> f64 + 'r> {
-    let cols = reach.change_inputs();
-    let outs = samples.first()?.output.len();
-    let at = |v: &[f64], i: usize| v.get(i).copied().unwrap_or(0.0);
-    let a = DMatrix::from_fn(samples.len(), cols.len(), |r, c| {
-        at(&samples[r].input, cols[c])
-    });
-    let b = DMatrix::from_fn(samples.len(), outs, |r, c| at(&samples[r].output, c));
-    let svd = a.svd(true, true);
-    let largest = svd.singular_values.max();
-    if !(largest > 0.0 && largest.is_finite()) {
-        return None;
-    }
-    // Least norm along what the moves do not span (as an area that never changed).
-    let map = svd.solve(&b, 1e-9 * largest).ok()?;
-    Some(move |s: &Sample, deg: f64| {
-        let turned = reach.turned(&s.input, deg);
-        let x = DVector::from_iterator(cols.len(), cols.iter().map(|&i| at(&turned, i)));
-        (map.transpose() * x)
+/// The first goal of the new world, for a split at `from` whose samples before it moved the
+/// image turned by `deg` from what `map` (of the goals from `from` on) says. The latest split
+/// that passes may lie a few goals off the turn: after it, while most samples before it are
+/// of the old world; before it, while most goals after it are of the new one. Each goal near
+/// the split tells which world it saw by its own samples' median turn, nearer 0 (the new) or
+/// `deg` (the old): walking on from `from` past goals of the old world, or else back past
+/// goals of the new (a goal without samples tells nothing).
+fn the_turn(map: &ImageMap, samples: &[&Sample], from: u32, deg: f64) -> u32 {
+    let last = samples.iter().map(|s| s.goal).max().unwrap_or(from);
+    let of_old = |goal: u32| -> Option<bool> {
+        let mut turns: Vec<f64> = samples
             .iter()
-            .zip(&s.output)
-            .map(|(p, y)| (p - y).powi(2))
-            .sum::<f64>()
-    })
+            .filter(|s| s.goal == goal)
+            .filter_map(|s| map.turn_of(s))
+            .collect();
+        if turns.is_empty() {
+            return None;
+        }
+        let t = median_of(&mut turns);
+        Some(wrapped_deg(t - deg).abs() < wrapped_deg(t).abs())
+    };
+    let mut start = from;
+    for goal in from..last {
+        match of_old(goal) {
+            Some(true) => start = goal + 1,
+            Some(false) => break,
+            None => {}
+        }
+    }
+    if start > from {
+        return start;
+    }
+    for goal in (0..from).rev() {
+        match of_old(goal) {
+            Some(false) => start = goal,
+            Some(true) => break,
+            None => {}
+        }
+    }
+    start
+}
+
+/// `deg` brought into [-180, 180).
+fn wrapped_deg(deg: f64) -> f64 {
+    (deg + 180.0).rem_euclid(360.0) - 180.0
+}
+
+/// The image map: the move of the object in the image (ξx, ξy, area) that a rotation of the
+/// hand makes, as one linear map for all the view, fitted by least squares to some samples.
+/// It is the image Jacobian of the world those samples saw; a sample of a camera turned from
+/// that world moved the object turned about the image centre from what the map says.
+struct ImageMap {
+    /// One row per hand joint, one column per feature of the move.
+    map: DMatrix<f64>,
+    /// The inputs of a sample that hold the move ([`Reach::change_inputs`]).
+    moves: Vec<usize>,
+}
+
+impl ImageMap {
+    /// The map of `samples`; `None` without any or when their hands did not turn.
+    fn fit(reach: &Reach, samples: &[&Sample]) -> Option<Self> {
+        let moves = reach.change_inputs();
+        let joints = samples.first()?.output.len();
+        let a = DMatrix::from_fn(samples.len(), joints, |r, c| at(&samples[r].output, c));
+        let b = DMatrix::from_fn(samples.len(), moves.len(), |r, c| {
+            at(&samples[r].input, moves[c])
+        });
+        let svd = a.svd(true, true);
+        let largest = svd.singular_values.max();
+        if !(largest > 0.0 && largest.is_finite()) {
+            return None;
+        }
+        // Least norm along what the rotations do not span (a joint that never turned).
+        let map = svd.solve(&b, 1e-9 * largest).ok()?;
+        Some(Self { map, moves })
+    }
+
+    /// The turn (degrees) from the image move `s` saw to the one the map gives for its
+    /// hand's rotation: what `s`, seen through a camera turned by it, would have seen.
+    /// `None` when either move is nil in the image plane.
+    fn turn_of(&self, s: &Sample) -> Option<f64> {
+        let rotation = DVector::from_iterator(
+            self.map.nrows(),
+            (0..self.map.nrows()).map(|i| at(&s.output, i)),
+        );
+        let p = self.map.transpose() * rotation;
+        let (&mx, &my) = (self.moves.first()?, self.moves.get(1)?);
+        let (ox, oy) = (at(&s.input, mx), at(&s.input, my));
+        let (px, py) = (p[0], p[1]);
+        let nil = |x: f64, y: f64| !(x.hypot(y) > 0.0);
+        if nil(ox, oy) || nil(px, py) {
+            return None;
+        }
+        Some((ox * py - oy * px).atan2(ox * px + oy * py).to_degrees())
+    }
+}
+
+/// Element `i` of `v`, 0 past its end.
+fn at(v: &[f64], i: usize) -> f64 {
+    v.get(i).copied().unwrap_or(0.0)
 }
 
 /// How much better a network trained on `samples`, those before `t.from` turned by `t.deg`,
@@ -492,37 +591,91 @@ mod tests {
     }
 
     #[test]
-    fn first_goals_are_found_turned_under_the_linear_map_at_its_age() {
-        // The camera turned 45° from goal 3 on: at the world's 25th goal the samples before
-        // the split at 3, turned
-        // back by 45°, fit the linear map of the goals after it; at no later split does the
-        // map fit its samples before better turned, and at other ages it is not asked.
+    fn first_goals_are_found_turned_under_the_image_map_at_its_age() {
+        // The camera turned 45° from goal 3 on: at the world's 25th goal each sample before
+        // the split at 3 moved the image 45° from what the map of the goals after it says;
+        // at no later split do most samples before it agree on a turn, and at other ages it
+        // is not asked.
         let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         samples.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = by_jacobian(&reach(), 0.4, 0, JACOBIAN_AGE, &all).unwrap();
-        assert_eq!((found.from, found.deg), (3, -45.0));
-        assert!(found.ratio < 0.01, "{found:?}");
-        assert_eq!(by_jacobian(&reach(), 0.4, 0, 30, &all), None);
+        let found = by_image_map(&reach(), 30.0, 0, MAP_AGE, &all).unwrap();
+        assert_eq!(found.from, 3);
+        assert!(
+            (found.deg + 45.0).abs() < 1e-6 && found.ratio == 0.0,
+            "{found:?}"
+        );
+        assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE + 5, &all), None);
         // Off at 0, and in a world a change began.
-        assert_eq!(by_jacobian(&reach(), 0.0, 0, JACOBIAN_AGE, &all), None);
+        assert_eq!(by_image_map(&reach(), 0.0, 0, MAP_AGE, &all), None);
         let later = shifted(&samples, 40);
         let later: Vec<&Sample> = later.iter().collect();
-        assert_eq!(by_jacobian(&reach(), 0.4, 40, JACOBIAN_AGE, &later), None);
-        // A world that did not turn fits best as seen.
+        assert_eq!(by_image_map(&reach(), 30.0, 40, MAP_AGE, &later), None);
+        // A world that did not turn moved the image as the map says.
         let same: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
         let same: Vec<&Sample> = same.iter().collect();
-        assert_eq!(by_jacobian(&reach(), 0.4, 0, JACOBIAN_AGE, &same), None);
-        // Nor is a turn of 15°, however well it fits.
+        assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE, &same), None);
+        // Nor is a turn below the least: 15°, however well all agree.
         let mut small: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 30.0)).collect();
         small.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let small: Vec<&Sample> = small.iter().collect();
-        let old: Vec<&Sample> = small.iter().copied().filter(|s| s.goal < 3).collect();
-        let new: Vec<&Sample> = small.iter().copied().filter(|s| s.goal >= 3).collect();
-        let (deg, ratio) = best_turn_by(&old, jacobian(&reach(), &new).unwrap()).unwrap();
-        assert!(deg == -15.0 && ratio < 0.01, "{deg} {ratio}");
-        assert_eq!(by_jacobian(&reach(), 0.4, 0, JACOBIAN_AGE, &small), None);
-        // Goals after the split that asked for no move tell no map.
+        assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE, &small), None);
+        let found = by_image_map(&reach(), 10.0, 0, MAP_AGE, &small).unwrap();
+        assert!(
+            found.from == 3 && (found.deg + 15.0).abs() < 1e-6,
+            "{found:?}"
+        );
+        // Samples that disagree tell no turn, however large their median: of four before
+        // the split, three tell a turn of -45°, one of 45° and two of -80°.
+        let after = |n: u32| (0..24 * 30).map(move |i| sample(1 + i / 30, n + i, 45.0));
+        let mut split: Vec<Sample> = [0.0, 0.0, 0.0, 90.0, -35.0, -35.0]
+            .iter()
+            .zip(0..)
+            .map(|(&w, i)| sample(0, i, w))
+            .collect();
+        split.extend(after(6));
+        let split: Vec<&Sample> = split.iter().collect();
+        assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE, &split), None);
+        // Nor do fewer than MAP_MIN_OLD, however well they agree.
+        let mut few: Vec<Sample> = (0..2).map(|i| sample(0, i, 0.0)).collect();
+        few.extend(after(2));
+        let few: Vec<&Sample> = few.iter().collect();
+        assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE, &few), None);
+        let mut three: Vec<Sample> = (0..3).map(|i| sample(0, i, 0.0)).collect();
+        three.extend(after(3));
+        let three: Vec<&Sample> = three.iter().collect();
+        assert_eq!(
+            by_image_map(&reach(), 30.0, 0, MAP_AGE, &three).map(|t| t.from),
+            Some(1)
+        );
+        // A turn later in the first world is weighed at each age, at splits from 5 to 8
+        // goals before it. Turned from goal 16: the latest split that passes is one whose
+        // samples before it are still mostly of the old world, and the goals between the
+        // turn and it, whose samples agree with the map, start the new world.
+        let mut later: Vec<Sample> = (0..16 * 10).map(|i| sample(i / 10, i, 0.0)).collect();
+        later.extend((0..14 * 30).map(|i| sample(16 + i / 30, i, 45.0)));
+        let upto = |age: u32| -> Vec<&Sample> { later.iter().filter(|s| s.goal < age).collect() };
+        let found = by_image_map(&reach(), 30.0, 0, MAP_AGE, &upto(25)).unwrap();
+        assert!(
+            found.from == 16 && (found.deg + 45.0).abs() < 1e-6,
+            "{found:?}"
+        );
+        // At age 24 it is not asked; at 30 the latest passing split is 19, and goals 16-18
+        // are of the new world.
+        assert_eq!(
+            by_image_map(&reach(), 30.0, 0, MAP_AGE - 1, &upto(24)),
+            None
+        );
+        let found = by_image_map(&reach(), 30.0, 0, 30, &upto(30)).unwrap();
+        assert!(found.from == 16 && found.ratio > 0.3, "{found:?}");
+        // Turned from goal 20: at age 25 the latest split weighed, 17, lies before the turn,
+        // and its goals 17-19, of the old world, move the image turned from the map too.
+        let mut before: Vec<Sample> = (0..20 * 10).map(|i| sample(i / 10, i, 0.0)).collect();
+        before.extend((0..5 * 40).map(|i| sample(20 + i / 40, i, 45.0)));
+        let before: Vec<&Sample> = before.iter().collect();
+        let found = by_image_map(&reach(), 30.0, 0, MAP_AGE, &before).unwrap();
+        assert!(found.from == 20 && found.deg < -30.0, "{found:?}");
+        // Goals after the split whose hands did not turn tell no map.
         let still: Vec<Sample> = (0..30)
             .map(|i| Sample {
                 input: vec![0.0, 0.0, 0.1, 0.0, 0.0, 0.0],
@@ -530,7 +683,7 @@ mod tests {
                 goal: 3 + i,
             })
             .collect();
-        assert!(jacobian(&reach(), &still.iter().collect::<Vec<_>>()).is_none());
+        assert!(ImageMap::fit(&reach(), &still.iter().collect::<Vec<_>>()).is_none());
     }
 
     #[test]
