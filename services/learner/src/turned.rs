@@ -246,7 +246,7 @@ pub fn by_image_map(
             .count();
         let share = agree as f64 / turns.len() as f64;
         (deg.abs() >= least_deg && agree >= MAP_MIN_OLD && share >= MAP_AGREE).then(|| Turned {
-            from: the_turn(&map, samples, from, deg),
+            from: the_turn(&map, samples, since, from, deg),
             deg,
             ratio: 1.0 - share,
         })
@@ -263,8 +263,9 @@ pub fn by_image_map(
 /// of the old world; before it, while most goals after it are of the new one. Each goal near
 /// the split tells which world it saw by its own samples' median turn, nearer 0 (the new) or
 /// `deg` (the old): walking on from `from` past goals of the old world, or else back past
-/// goals of the new (a goal without samples tells nothing).
-fn the_turn(map: &ImageMap, samples: &[&Sample], from: u32, deg: f64) -> u32 {
+/// goals of the new, never to the world's first, `since` (a goal without samples tells
+/// nothing).
+fn the_turn(map: &ImageMap, samples: &[&Sample], since: u32, from: u32, deg: f64) -> u32 {
     let last = samples.iter().map(|s| s.goal).max().unwrap_or(from);
     let of_old = |goal: u32| -> Option<bool> {
         let mut turns: Vec<f64> = samples
@@ -289,7 +290,7 @@ fn the_turn(map: &ImageMap, samples: &[&Sample], from: u32, deg: f64) -> u32 {
     if start > from {
         return start;
     }
-    for goal in (0..from).rev() {
+    for goal in (since + 1..from).rev() {
         match of_old(goal) {
             Some(false) => start = goal,
             Some(true) => break,
