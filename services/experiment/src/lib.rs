@@ -278,7 +278,18 @@ pub async fn run<T: Task>(
             },
             c = cmds.recv() => match c { Some(c) => { watch.on_command(&c); Vec::new() } None => break },
             s = states.recv() => match s { Some(s) => { refused = Some(s.refused); Vec::new() } None => break },
-            w = weights.recv() => match w { Some(w) => { exp.on_world(w.trained_through_goal, w.world); Vec::new() } None => break },
+            w = weights.recv() => match w {
+                Some(w) => {
+                    // A record mended by weights that came after its goal ended is saved again.
+                    if exp.on_world(w.trained_through_goal, w.world) {
+                        if let Some(k) = &opts.keep {
+                            STATE.save(&k.dir, &k.id, &exp.records())?;
+                        }
+                    }
+                    Vec::new()
+                }
+                None => break,
+            },
             a = alive.recv_keyed() => match a {
                 Some((key, up)) => {
                     watch.on_alive(key.rsplit('/').next().unwrap_or(""), up);

@@ -33,8 +33,8 @@ pub trait Task {
     /// The learner's weights trained through goal `through` (`None`: before any training)
     /// say what its change detection had found by then; the records of the goals after it
     /// note it (the goals the controller ran on those weights, or on later ones), whether
-    /// they ended before the weights came or end after.
-    fn on_world(&mut self, through: Option<u32>, w: World);
+    /// they ended before the weights came or end after. Whether a record was mended.
+    fn on_world(&mut self, through: Option<u32>, w: World) -> bool;
     /// What monitors see of a record, on the result key (header filled in by the caller).
     fn result(&self, rec: &Self::Record) -> GoalResult;
     fn records(&self) -> &[Self::Record];
@@ -159,8 +159,9 @@ impl<P: Part> Task for Experiment<P> {
         let rec = self.scoring.as_mut().and_then(|s| s.on_truth(t));
         self.after(rec)
     }
-    fn on_world(&mut self, through: Option<u32>, w: World) {
+    fn on_world(&mut self, through: Option<u32>, w: World) -> bool {
         let first = through.map_or(0, |g| g.saturating_add(1));
+        let mut mended = false;
         self.worlds.insert(first, w);
         // Records that ended before these weights came, noting older ones (the newest last).
         for (rec, noted) in self.records.iter_mut().zip(&mut self.noted).rev() {
@@ -168,6 +169,7 @@ impl<P: Part> Task for Experiment<P> {
                 break;
             }
             if *noted < first {
+                mended |= rec.world() != w;
                 rec.set_world(w);
                 *noted = first;
             }
@@ -178,6 +180,7 @@ impl<P: Part> Task for Experiment<P> {
         if let Some(&keep) = self.worlds.range(..=next).next_back().map(|(k, _)| k) {
             self.worlds = self.worlds.split_off(&keep);
         }
+        mended
     }
     fn result(&self, rec: &P::Record) -> GoalResult {
         self.part.result(rec)
@@ -285,10 +288,10 @@ mod tests {
         // Goal 2 ends before the weights trained through goal 1 come (over the bus, as it
         // may): its record notes them when they come, not the older ones it ended under.
         e.on_observation(settled(2, 0)).unwrap();
-        e.on_world(Some(1), again_found);
+        assert!(e.on_world(Some(1), again_found));
         // Weights trained through goal 3 come before goal 3 ends: its record notes the
         // world of goal 2's weights, not theirs.
-        e.on_world(Some(3), World::default());
+        assert!(!e.on_world(Some(3), World::default()));
         e.on_observation(settled(3, 0)).unwrap();
         let worlds: Vec<World> = e.records().iter().map(|r| r.world).collect();
         assert_eq!(worlds, [World::default(), found, again_found, again_found]);

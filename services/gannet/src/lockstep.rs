@@ -82,6 +82,7 @@ fn learn<T: Task>(
         weights.push(w);
     }
     for w in weights {
+        // Lockstep: the weights come before the goal after them ends; nothing to mend.
         task.on_world(w.trained_through_goal, w.world);
         cmds.extend(ctl.on_weights(w).map_err(|e| anyhow!("{e:?}"))?);
     }
