@@ -7,34 +7,51 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// A run stopped when dropped, so that a failed assertion leaves none behind.
+struct Stopped(std::process::Child);
+
+impl Drop for Stopped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Goals of the run the tools watch: more than a tool can take to connect.
+const RUN_GOALS: &str = "20000";
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// Runs the tool `args` (its Zenoh options appended) against a `gannet up` of `goals` goals
 /// that listens on a free port, retrying until the tool connects; returns the tool's stdout.
+/// The run is stopped once the tool is done: `goals` need only be enough that it outlasts a
+/// busy machine's tries to connect (400 goals, about 15 s, did not once).
 fn tool_against_up(goals: &str, args: &[&str]) -> String {
     let port = gannet_bus::free_port().unwrap();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let out = std::env::temp_dir().join(format!("gannet-tool-{}-{port}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let mut up = Command::new(env!("CARGO_BIN_EXE_gannet"))
-        .args([
-            "up",
-            "--goals",
-            goals,
-            "--set",
-            "reach.experiment.oracle_goals=0",
-            "--quiet",
-            "-l",
-            &endpoint,
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .current_dir(root())
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
+    let up = Stopped(
+        Command::new(env!("CARGO_BIN_EXE_gannet"))
+            .args([
+                "up",
+                "--goals",
+                goals,
+                "--set",
+                "reach.experiment.oracle_goals=0",
+                "--quiet",
+                "-l",
+                &endpoint,
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .current_dir(root())
+            .stdout(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     let t0 = Instant::now();
     // The tool's attempts to connect each wait for a timeout; start them once the router
     // listens, so they do not outlast the run.
@@ -67,15 +84,17 @@ fn tool_against_up(goals: &str, args: &[&str]) -> String {
         );
         std::thread::sleep(Duration::from_millis(50));
     };
-    let _ = up.kill();
-    let _ = up.wait();
+    drop(up);
     std::fs::remove_dir_all(&out).ok();
     text
 }
 
 #[test]
 fn echo_json_names_the_right_types() {
-    let text = tool_against_up("400", &["echo", "gannet/**", "--json", "--count", "200"]);
+    let text = tool_against_up(
+        RUN_GOALS,
+        &["echo", "gannet/**", "--json", "--count", "200"],
+    );
     let want = |key: &str| match key.rsplit('/').next().unwrap() {
         "goal" => "Goal",
         "state" => "JointState",
@@ -105,7 +124,7 @@ fn echo_json_names_the_right_types() {
 
 #[test]
 fn monitor_sees_the_services_and_their_rates() {
-    let text = tool_against_up("400", &["monitor", "--duration", "2"]);
+    let text = tool_against_up(RUN_GOALS, &["monitor", "--duration", "2"]);
     assert!(
         text.contains("alive: controller, experiment, learner, plant, vision"),
         "{text}"
