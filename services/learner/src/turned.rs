@@ -676,6 +676,13 @@ mod tests {
         let before: Vec<&Sample> = before.iter().collect();
         let found = by_image_map(&reach(), 30.0, 0, MAP_AGE, &before).unwrap();
         assert!(found.from == 20 && found.deg < -30.0, "{found:?}");
+        // The walk back past goals of the new world stops at the world's second goal: a
+        // change from its first would forget nothing.
+        let all_new: Vec<Sample> = (0..10 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
+        let all_new: Vec<&Sample> = all_new.iter().collect();
+        let map = ImageMap::fit(&reach(), &all_new).unwrap();
+        assert_eq!(the_turn(&map, &all_new, 0, 3, -45.0), 1);
+        assert_eq!(the_turn(&map, &all_new, 2, 5, -45.0), 3);
         // Goals after the split whose hands did not turn tell no map.
         let still: Vec<Sample> = (0..30)
             .map(|i| Sample {
