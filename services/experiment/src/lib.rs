@@ -217,7 +217,17 @@ pub async fn run<T: Task>(
         Some(records) => {
             records.iter().for_each(&mut progress);
             tracing::info!(goals = records.len(), "experiment resumed from its state");
-            exp.resume(records)?
+            let next = exp.resume(records)?;
+            // The weights that came while no experiment listened: their worlds, for the
+            // records of the goals from here on.
+            let mut cached = bus
+                .history::<Weights>(&keys.weights(), None, Reask::TIMEOUT)
+                .await?;
+            cached.sort_by_key(|w| (w.epoch, w.version));
+            for w in cached {
+                exp.on_world(w.trained_through_goal, w.world);
+            }
+            next
         }
         None => Some(exp.start()?),
     };
