@@ -86,7 +86,7 @@ pub fn step_angles(frames: &[&Observation]) -> Vec<f64> {
 }
 
 /// `deg` wrapped into [−180°, 180°).
-fn wrapped(deg: f64) -> f64 {
+pub(crate) fn wrapped(deg: f64) -> f64 {
     (deg + 180.0).rem_euclid(360.0) - 180.0
 }
 

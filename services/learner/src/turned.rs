@@ -38,6 +38,7 @@
 //! may not tell. Only the first world: it alone began with a network that knew nothing, and
 //! a world a change began starts where a test told it.
 
+use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
 use nalgebra::{DMatrix, DVector};
 
@@ -242,7 +243,7 @@ pub fn by_image_map(
         let deg = median_of(&mut turns);
         let agree = turns
             .iter()
-            .filter(|&&t| wrapped_deg(t - deg).abs() < MAP_AGREE_DEG)
+            .filter(|&&t| wrapped(t - deg).abs() < MAP_AGREE_DEG)
             .count();
         let share = agree as f64 / turns.len() as f64;
         (deg.abs() >= least_deg && agree >= MAP_MIN_OLD && share >= MAP_AGREE).then(|| Turned {
@@ -277,7 +278,7 @@ fn the_turn(map: &ImageMap, samples: &[&Sample], since: u32, from: u32, deg: f64
             return None;
         }
         let t = median_of(&mut turns);
-        Some(wrapped_deg(t - deg).abs() < wrapped_deg(t).abs())
+        Some(wrapped(t - deg).abs() < wrapped(t).abs())
     };
     let mut start = from;
     for goal in from..last {
@@ -298,11 +299,6 @@ fn the_turn(map: &ImageMap, samples: &[&Sample], since: u32, from: u32, deg: f64
         }
     }
     start
-}
-
-/// `deg` brought into [-180, 180).
-fn wrapped_deg(deg: f64) -> f64 {
-    (deg + 180.0).rem_euclid(360.0) - 180.0
 }
 
 /// The image map: the move of the object in the image (ξx, ξy, area) that a rotation of the
