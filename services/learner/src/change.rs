@@ -75,8 +75,8 @@ pub struct Thresholds {
     /// How much better (the ratio of median costs) a world's first goals must fit a turned
     /// camera to tell a change ([`crate::turned`]; 0: never).
     pub turned_ratio: f64,
-    /// The least turn (degrees) the goals of the run's first world before a split must agree
-    /// on against the image map of the goals after it, when no network tells them
+    /// The least turn (degrees) the goals of a world before a split must agree on against
+    /// the image map of the goals after it, when no network tells them
     /// ([`crate::turned::by_image_map`]; 0: never).
     pub turned_map_deg: f64,
     /// How much better (the ratio of median costs) the samples of two surprising goals in a

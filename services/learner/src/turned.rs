@@ -27,16 +27,19 @@
 //! turned.
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
-//! world went far out: where neither network test passes, the run's first world is weighed
-//! once more against the image map of the goals after each split ([`ImageMap`]): one linear
+//! world went far out: where neither network test passes, the world is weighed once more
+//! against the image map of the goals after each split ([`ImageMap`]): one linear
 //! map from the hand's rotation to the object's move in the image, which holds over the whole
 //! view. Each sample before the split tells a turn of its own, the angle from the move it saw
 //! to the move the map gives for its rotation; where most of them agree on one turn
 //! ([`MAP_AGREE`]) and it is large, the world changed there ([`by_image_map`]). It is cheap (a
 //! least-squares fit per split), so it weighs every split with [`MAP_MIN_NEW`] goals after
 //! it, at each age: a turn anywhere in the first 32 goals, which the young network's surprise
-//! may not tell. Only the first world: it alone began with a network that knew nothing, and
-//! a world a change began starts where a test told it.
+//! may not tell. The early splits only in the run's first world, which alone began with a
+//! network that knew nothing: the first goals of a world a change began were steered by a
+//! network of the world before, and a map of the goals after them misfits their moves. A
+//! later split there tells old samples a change kept, from an early split that was not the
+//! turn.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -214,14 +217,14 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
 }
 
-/// Weighs the splits of the run's first world (`since` 0) against the image map of the goals
+/// Weighs the splits of the world that started at `since` against the image map of the goals
 /// after each ([`ImageMap`]), at each age its first goals are weighed ([`due`]): a split
 /// passes where the samples before it moved the image turned from what the map says their
 /// hand's rotations make, by a median of `least_deg` degrees or more (0: never), with at least
 /// [`MAP_AGREE`] of them (and [`MAP_MIN_OLD`]) within [`MAP_AGREE_DEG`] of that median. The
 /// latest passing split from the first of [`SPLITS`] to [`MAP_MIN_NEW`] goals before `age`,
-/// or else, at [`MAP_AGE`], the latest passing early split. For where [`weigh`] found
-/// nothing. The [`Turned::ratio`] it gives is the share of those samples that disagree.
+/// or else, at [`MAP_AGE`] of the run's first world (`since` 0), the latest passing early
+/// split. For where [`weigh`] found nothing. The [`Turned::ratio`] it gives is the share of those samples that disagree.
 pub fn by_image_map(
     reach: &Reach,
     least_deg: f64,
@@ -229,7 +232,7 @@ pub fn by_image_map(
     age: u32,
     samples: &[&Sample],
 ) -> Option<Turned> {
-    if least_deg <= 0.0 || since != 0 || !due(age) {
+    if least_deg <= 0.0 || !due(age) {
         return None;
     }
     let weigh_split = |split: u32| {
@@ -255,7 +258,9 @@ pub fn by_image_map(
     (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW))
         .rev()
         .find_map(weigh_split)
-        .or_else(|| (age == MAP_AGE).then(|| EARLY_SPLITS.rev().find_map(weigh_split))?)
+        .or_else(|| {
+            (since == 0 && age == MAP_AGE).then(|| EARLY_SPLITS.rev().find_map(weigh_split))?
+        })
 }
 
 /// The first goal of the new world, for a split at `from` whose samples before it moved the
@@ -603,7 +608,7 @@ mod tests {
             "{found:?}"
         );
         assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE + 5, &all), None);
-        // Off at 0, and in a world a change began.
+        // Off at 0; and in a world a change began, the early splits are not weighed.
         assert_eq!(by_image_map(&reach(), 0.0, 0, MAP_AGE, &all), None);
         let later = shifted(&samples, 40);
         let later: Vec<&Sample> = later.iter().collect();
@@ -657,6 +662,13 @@ mod tests {
             found.from == 16 && (found.deg + 45.0).abs() < 1e-6,
             "{found:?}"
         );
+        // So it is in a world a change began (at goal 40), which kept the old samples of an
+        // early split that was not the turn.
+        let kept: Vec<Sample> = upto(25).into_iter().cloned().collect();
+        let kept = shifted(&kept, 40);
+        let kept: Vec<&Sample> = kept.iter().collect();
+        let found = by_image_map(&reach(), 30.0, 40, MAP_AGE, &kept).unwrap();
+        assert!(found.from == 56 && found.deg < -30.0, "{found:?}");
         // At age 24 it is not asked; at 30 the latest passing split is 19, and goals 16-18
         // are of the new world.
         assert_eq!(
