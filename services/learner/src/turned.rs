@@ -24,7 +24,10 @@
 //! trained on all the samples, those before the split turned, must fit them better than one
 //! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
 //! goal went fit either way; ones that contradict the later goals where both went fit only
-//! turned.
+//! turned. The second test is the stricter at the turn itself, where the goals after the split
+//! are all of the new world, and may pass only at the split before it: so the split that
+//! passes moves on past the goals after it that the image map says are of the old world
+//! ([`EARLY_WALK_ON`]).
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
 //! world went far out: where neither network test passes, the world is weighed once more
@@ -59,6 +62,10 @@ pub const EARLY_SPLITS: std::ops::RangeInclusive<u32> = 1..=4;
 /// The world ages at which the early splits are weighed: at [`AGES`] and, alone, a little
 /// later, when the network of the goals after them has learnt more of the new world.
 pub const EARLY_AGES: [u32; 4] = [25, 30, 35, 40];
+
+/// The most goals an early split that passed moves on, past goals whose samples moved the
+/// image as the samples before it did against the image map of the goals from it on.
+pub const EARLY_WALK_ON: u32 = 2;
 
 /// The ratio an early split must be below, whatever the threshold of later ones.
 pub const EARLY_RATIO: f64 = 0.25;
@@ -215,6 +222,35 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         .into_iter()
         .rev()
         .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
+        .map(|t| Turned {
+            from: walk_on(reach, samples, t.from),
+            ..t
+        })
+}
+
+/// The first goal of the new world, for an early split at `from` that passed: on past at most
+/// [`EARLY_WALK_ON`] goals whose samples the image map of the goals from `from` on says are of
+/// the old world, as the samples before `from` are by the median of their turns (at least
+/// [`MAP_MIN_OLD`] of them; else `from`).
+fn walk_on(reach: &Reach, samples: &[&Sample], from: u32) -> u32 {
+    let (old, new) = split_at(samples, from);
+    let Some(map) = ImageMap::fit(reach, &new) else {
+        return from;
+    };
+    let mut turns: Vec<f64> = old.iter().filter_map(|s| map.turn_of(s)).collect();
+    if turns.len() < MAP_MIN_OLD {
+        return from;
+    }
+    let deg = median_of(&mut turns);
+    let mut start = from;
+    for goal in from..from + EARLY_WALK_ON {
+        match map.of_old(samples, goal, deg) {
+            Some(true) => start = goal + 1,
+            Some(false) => break,
+            None => {}
+        }
+    }
+    start
 }
 
 /// Weighs the splits of the world that started at `since` against the image map of the goals
@@ -273,18 +309,7 @@ pub fn by_image_map(
 /// nothing).
 fn the_turn(map: &ImageMap, samples: &[&Sample], since: u32, from: u32, deg: f64) -> u32 {
     let last = samples.iter().map(|s| s.goal).max().unwrap_or(from);
-    let of_old = |goal: u32| -> Option<bool> {
-        let mut turns: Vec<f64> = samples
-            .iter()
-            .filter(|s| s.goal == goal)
-            .filter_map(|s| map.turn_of(s))
-            .collect();
-        if turns.is_empty() {
-            return None;
-        }
-        let t = median_of(&mut turns);
-        Some(wrapped(t - deg).abs() < wrapped(t).abs())
-    };
+    let of_old = |goal: u32| map.of_old(samples, goal, deg);
     let mut start = from;
     for goal in from..last {
         match of_old(goal) {
@@ -334,6 +359,21 @@ impl ImageMap {
         // Least norm along what the rotations do not span (a joint that never turned).
         let map = svd.solve(&b, 1e-9 * largest).ok()?;
         Some(Self { map, moves })
+    }
+
+    /// Whether goal `goal` of `samples` saw the old world: its samples' median turn lies
+    /// nearer `deg` (the old world's) than 0; `None` for a goal without samples.
+    fn of_old(&self, samples: &[&Sample], goal: u32, deg: f64) -> Option<bool> {
+        let mut turns: Vec<f64> = samples
+            .iter()
+            .filter(|s| s.goal == goal)
+            .filter_map(|s| self.turn_of(s))
+            .collect();
+        if turns.is_empty() {
+            return None;
+        }
+        let t = median_of(&mut turns);
+        Some(wrapped(t - deg).abs() < wrapped(t).abs())
     }
 
     /// The turn (degrees) from the image move `s` saw to the one the map gives for its
@@ -518,10 +558,11 @@ mod tests {
         let later: Vec<&Sample> = later.iter().collect();
         let found = weigh_by(&reach(), 0.5, 40, 25, &later, by_from(late40)).unwrap();
         assert_eq!(found.from, 47);
-        // The later splits are weighed at AGES only.
+        // The later splits are weighed at AGES only: at 35 an early split at most, perhaps
+        // moved on past goals of the old world, not the turn at 47.
         let at35 = weigh_by(&reach(), 0.5, 40, 35, &later, by_from(late40));
         assert!(
-            at35.is_none_or(|t| t.from < 40 + SPLITS.start()),
+            at35.is_none_or(|t| t.from <= 40 + EARLY_SPLITS.end() + EARLY_WALK_ON),
             "{at35:?}"
         );
         // A world that did not turn: no split's first goals fit a turn better.
@@ -556,6 +597,16 @@ mod tests {
         };
         assert_eq!(at(40).map(|t| t.from), Some(3));
         assert_eq!(at(45), None);
+        // An early split that passes one or two goals before the turn moves on to it, past
+        // goals whose samples the image map of the goals after it tells are of the old world;
+        // at most EARLY_WALK_ON goals, and not past a goal of the new world.
+        assert_eq!(walk_on(&reach(), &all, 2), 3);
+        assert_eq!(walk_on(&reach(), &all, 1), 3);
+        assert_eq!(walk_on(&reach(), &all, 3), 3);
+        let mut late: Vec<Sample> = (0..4 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        late.extend((0..21 * 30).map(|i| sample(4 + i / 30, i, 45.0)));
+        let late: Vec<&Sample> = late.iter().collect();
+        assert_eq!(walk_on(&reach(), &late, 1), 1 + EARLY_WALK_ON);
         // Seen as they were, a fit of them all is not better turned: nothing from the splits
         // after 4, and none at all.
         let as_seen: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
