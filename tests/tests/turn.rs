@@ -125,12 +125,14 @@ fn a_turn_at_goal_5_no_network_test_tells_is_found_by_the_image_map() {
 
 #[test]
 fn two_surprising_goals_no_turn_explains_are_new_ground_not_a_change() {
-    // Seed 40 turned from goal 4: found from goal 4 at an early split, at goal 27. Its network
-    // then fits the new world well, and goals 43 and 44 go into ground it has not seen: they
-    // surprise it as much as a turn would, but their samples fit no turned camera better.
+    // Seed 40 turned from goal 4: found at an early split at goal 27, which walks on to goal 5,
+    // one past the turn (goal 4's samples, against the image map, moved the image as the old
+    // world's did). Its network then fits the new world well, and goals 43 and 44 go into
+    // ground it has not seen: they surprise it as much as a turn would, but their samples fit
+    // no turned camera better.
     let records = turned_with(40, 3, 50, |_| {});
     let found = changes_found(&records);
-    assert_found_once(&found, 3..=4, 30);
+    assert_found_once(&found, 4..=5, 30);
     // The records say so: a surprise taken for new ground, seen once the pair's second goal
     // has ended.
     let new_ground = new_ground_at(&records);
