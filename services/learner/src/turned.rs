@@ -242,15 +242,7 @@ fn walk_on(reach: &Reach, samples: &[&Sample], from: u32) -> u32 {
         return from;
     }
     let deg = median_of(&mut turns);
-    let mut start = from;
-    for goal in from..from + EARLY_WALK_ON {
-        match map.of_old(samples, goal, deg) {
-            Some(true) => start = goal + 1,
-            Some(false) => break,
-            None => {}
-        }
-    }
-    start
+    map.walk_on(samples, from, from + EARLY_WALK_ON, deg)
 }
 
 /// Weighs the splits of the world that started at `since` against the image map of the goals
@@ -260,7 +252,8 @@ fn walk_on(reach: &Reach, samples: &[&Sample], from: u32) -> u32 {
 /// [`MAP_AGREE`] of them (and [`MAP_MIN_OLD`]) within [`MAP_AGREE_DEG`] of that median. The
 /// latest passing split from the first of [`SPLITS`] to [`MAP_MIN_NEW`] goals before `age`,
 /// or else, at [`MAP_AGE`] of the run's first world (`since` 0), the latest passing early
-/// split. For where [`weigh`] found nothing. The [`Turned::ratio`] it gives is the share of those samples that disagree.
+/// split. For where [`weigh`] found nothing. The [`Turned::ratio`] it gives is the share of
+/// those samples that disagree.
 pub fn by_image_map(
     reach: &Reach,
     least_deg: f64,
@@ -309,20 +302,12 @@ pub fn by_image_map(
 /// nothing).
 fn the_turn(map: &ImageMap, samples: &[&Sample], since: u32, from: u32, deg: f64) -> u32 {
     let last = samples.iter().map(|s| s.goal).max().unwrap_or(from);
-    let of_old = |goal: u32| map.of_old(samples, goal, deg);
-    let mut start = from;
-    for goal in from..last {
-        match of_old(goal) {
-            Some(true) => start = goal + 1,
-            Some(false) => break,
-            None => {}
-        }
-    }
+    let mut start = map.walk_on(samples, from, last, deg);
     if start > from {
         return start;
     }
     for goal in (since + 1..from).rev() {
-        match of_old(goal) {
+        match map.of_old(samples, goal, deg) {
             Some(false) => start = goal,
             Some(true) => break,
             None => {}
@@ -359,6 +344,21 @@ impl ImageMap {
         // Least norm along what the rotations do not span (a joint that never turned).
         let map = svd.solve(&b, 1e-9 * largest).ok()?;
         Some(Self { map, moves })
+    }
+
+    /// Where the new world starts, walking on from `from`: past each goal before `until`
+    /// whose samples saw the old world ([`ImageMap::of_old`]), up to the first that saw the
+    /// new; a goal without samples is passed over.
+    fn walk_on(&self, samples: &[&Sample], from: u32, until: u32, deg: f64) -> u32 {
+        let mut start = from;
+        for goal in from..until {
+            match self.of_old(samples, goal, deg) {
+                Some(true) => start = goal + 1,
+                Some(false) => break,
+                None => {}
+            }
+        }
+        start
     }
 
     /// Whether goal `goal` of `samples` saw the old world: its samples' median turn lies
