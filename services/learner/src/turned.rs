@@ -233,16 +233,28 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
 /// the old world, as the samples before `from` are by the median of their turns (at least
 /// [`MAP_MIN_OLD`] of them; else `from`).
 fn walk_on(reach: &Reach, samples: &[&Sample], from: u32) -> u32 {
+    match turns_before(reach, samples, from) {
+        Some((map, _, deg)) => map.walk_on(samples, from, from + EARLY_WALK_ON, deg),
+        None => from,
+    }
+}
+
+/// The image map of `samples` from goal `from` on, the turns it tells of the samples before
+/// `from` (sorted), and their median; `None` without a map or with fewer than [`MAP_MIN_OLD`]
+/// turns.
+fn turns_before(
+    reach: &Reach,
+    samples: &[&Sample],
+    from: u32,
+) -> Option<(ImageMap, Vec<f64>, f64)> {
     let (old, new) = split_at(samples, from);
-    let Some(map) = ImageMap::fit(reach, &new) else {
-        return from;
-    };
+    let map = ImageMap::fit(reach, &new)?;
     let mut turns: Vec<f64> = old.iter().filter_map(|s| map.turn_of(s)).collect();
     if turns.len() < MAP_MIN_OLD {
-        return from;
+        return None;
     }
     let deg = median_of(&mut turns);
-    map.walk_on(samples, from, from + EARLY_WALK_ON, deg)
+    Some((map, turns, deg))
 }
 
 /// Weighs the splits of the world that started at `since` against the image map of the goals
@@ -266,13 +278,7 @@ pub fn by_image_map(
     }
     let weigh_split = |split: u32| {
         let from = since + split;
-        let (old, new) = split_at(samples, from);
-        let map = ImageMap::fit(reach, &new)?;
-        let mut turns: Vec<f64> = old.iter().filter_map(|s| map.turn_of(s)).collect();
-        if turns.len() < MAP_MIN_OLD {
-            return None;
-        }
-        let deg = median_of(&mut turns);
+        let (map, turns, deg) = turns_before(reach, samples, from)?;
         let agree = turns
             .iter()
             .filter(|&&t| wrapped(t - deg).abs() < MAP_AGREE_DEG)
