@@ -38,11 +38,14 @@
 //! ([`MAP_AGREE`]) and it is large, the world changed there ([`by_image_map`]). It is cheap (a
 //! least-squares fit per split), so it weighs every split with [`MAP_MIN_NEW`] goals after
 //! it, at each age: a turn anywhere in the first 32 goals, which the young network's surprise
-//! may not tell. The early splits only in the run's first world, which alone began with a
-//! network that knew nothing: the first goals of a world a change began were steered by a
-//! network of the world before, and a map of the goals after them misfits their moves. A
-//! later split there tells old samples a change kept, from an early split that was not the
-//! turn.
+//! may not tell. The map misfits each of a young world's goals its own way, so a turned
+//! world's samples may scatter about the turn too widely to agree; the goals then vote, each by
+//! its samples' median ([`MAP_VOTE`]), where the goals after the split fit their own map
+//! ([`MAP_FIT`]). The early splits and the vote only in the run's first world, which alone
+//! began with a network that knew nothing: the first goals of a world a change began were
+//! steered by a network of the world before, and a map of the goals after them misfits their
+//! moves. A later split there tells old samples a change kept, from an early split that was
+//! not the turn.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -93,6 +96,18 @@ pub const MAP_AGREE: f64 = 0.6;
 
 /// How near (degrees) a sample's turn must lie to the median to agree with it.
 pub const MAP_AGREE_DEG: f64 = 20.0;
+
+/// Where no split's samples agree ([`MAP_AGREE`]), the least share of the goals before a
+/// split that vote for its median turn, each by its own samples' median ([`ImageMap::of_old`]):
+/// a map of later goals misfits each old goal's far moves its own way, so many samples of a
+/// turned world scatter about the turn, but goal by goal they still lie nearer it than 0.
+pub const MAP_VOTE: f64 = 0.75;
+
+/// A split passed by the goals' vote ([`MAP_VOTE`]) needs at least this share of the goals
+/// from it on to fit their own map, each with its samples' median turn within half the old
+/// samples' turn of 0: a map of goals of both worlds fits neither, and goals before a split
+/// that lies before the turn would vote for a turn against it too.
+pub const MAP_FIT: f64 = 0.6;
 
 /// The turns (degrees, about the image centre) the samples before a split are seen through.
 pub const ANGLES_DEG: [f64; 12] = [
@@ -264,8 +279,9 @@ fn turns_before(
 /// [`MAP_AGREE`] of them (and [`MAP_MIN_OLD`]) within [`MAP_AGREE_DEG`] of that median. The
 /// latest passing split from the first of [`SPLITS`] to [`MAP_MIN_NEW`] goals before `age`,
 /// or else, at [`MAP_AGE`] of the run's first world (`since` 0), the latest passing early
-/// split. For where [`weigh`] found nothing. The [`Turned::ratio`] it gives is the share of
-/// those samples that disagree.
+/// split; or else, in the run's first world, the latest later split whose median turn is as
+/// large and whose goals vote for it ([`MAP_VOTE`], [`MAP_FIT`]). For where [`weigh`] found
+/// nothing. The [`Turned::ratio`] it gives is the share of those samples that disagree.
 pub fn by_image_map(
     reach: &Reach,
     least_deg: f64,
@@ -276,7 +292,7 @@ pub fn by_image_map(
     if least_deg <= 0.0 || !due(age) {
         return None;
     }
-    let weigh_split = |split: u32| {
+    let weigh_split = |split: u32, by_goals: bool| {
         let from = since + split;
         let (map, turns, deg) = turns_before(reach, samples, from)?;
         let agree = turns
@@ -284,18 +300,30 @@ pub fn by_image_map(
             .filter(|&&t| wrapped(t - deg).abs() < MAP_AGREE_DEG)
             .count();
         let share = agree as f64 / turns.len() as f64;
-        (deg.abs() >= least_deg && agree >= MAP_MIN_OLD && share >= MAP_AGREE).then(|| Turned {
+        let passes = if by_goals {
+            map.votes_for(samples, from, deg)
+                .is_some_and(|votes| votes >= MAP_VOTE)
+                && map.fits_from(samples, from, deg) >= MAP_FIT
+        } else {
+            agree >= MAP_MIN_OLD && share >= MAP_AGREE
+        };
+        (deg.abs() >= least_deg && passes).then(|| Turned {
             from: the_turn(&map, samples, since, from, deg),
             deg,
             ratio: 1.0 - share,
         })
     };
-    (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW))
-        .rev()
-        .find_map(weigh_split)
+    let later = || (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW)).rev();
+    later()
+        .find_map(|split| weigh_split(split, false))
         .or_else(|| {
-            (since == 0 && age == MAP_AGE).then(|| EARLY_SPLITS.rev().find_map(weigh_split))?
+            (since == 0 && age == MAP_AGE).then(|| {
+                EARLY_SPLITS
+                    .rev()
+                    .find_map(|split| weigh_split(split, false))
+            })?
         })
+        .or_else(|| (since == 0).then(|| later().find_map(|split| weigh_split(split, true)))?)
 }
 
 /// The first goal of the new world, for a split at `from` whose samples before it moved the
@@ -367,19 +395,38 @@ impl ImageMap {
         start
     }
 
+    /// The share of the goals of `samples` before `from` that saw the old world
+    /// ([`ImageMap::of_old`]); `None` with fewer than [`MAP_MIN_OLD`] goals that tell.
+    fn votes_for(&self, samples: &[&Sample], from: u32, deg: f64) -> Option<f64> {
+        let (told, share) = goals_telling(samples, |g| g < from, |g| self.of_old(samples, g, deg));
+        (told >= MAP_MIN_OLD).then_some(share)
+    }
+
+    /// The share of the goals of `samples` from `from` on whose samples' median turn lies
+    /// within half of `deg` of 0 (0 without any).
+    fn fits_from(&self, samples: &[&Sample], from: u32, deg: f64) -> f64 {
+        let fits = |g| {
+            self.median_turn(samples, g)
+                .map(|t| t.abs() < deg.abs() / 2.0)
+        };
+        goals_telling(samples, |g| g >= from, fits).1
+    }
+
     /// Whether goal `goal` of `samples` saw the old world: its samples' median turn lies
     /// nearer `deg` (the old world's) than 0; `None` for a goal without samples.
     fn of_old(&self, samples: &[&Sample], goal: u32, deg: f64) -> Option<bool> {
+        let t = self.median_turn(samples, goal)?;
+        Some(wrapped(t - deg).abs() < wrapped(t).abs())
+    }
+
+    /// The median turn of goal `goal`'s samples; `None` for a goal without samples.
+    fn median_turn(&self, samples: &[&Sample], goal: u32) -> Option<f64> {
         let mut turns: Vec<f64> = samples
             .iter()
             .filter(|s| s.goal == goal)
             .filter_map(|s| self.turn_of(s))
             .collect();
-        if turns.is_empty() {
-            return None;
-        }
-        let t = median_of(&mut turns);
-        Some(wrapped(t - deg).abs() < wrapped(t).abs())
+        (!turns.is_empty()).then(|| median_of(&mut turns))
     }
 
     /// The turn (degrees) from the image move `s` saw to the one the map gives for its
@@ -400,6 +447,30 @@ impl ImageMap {
         }
         Some((ox * py - oy * px).atan2(ox * px + oy * py).to_degrees())
     }
+}
+
+/// Of the goals of `samples` that `which` picks, how many `tell` something of, and the share
+/// of those it tells true (0 of none).
+fn goals_telling(
+    samples: &[&Sample],
+    which: impl Fn(u32) -> bool,
+    tell: impl Fn(u32) -> Option<bool>,
+) -> (usize, f64) {
+    let mut goals: Vec<u32> = samples
+        .iter()
+        .map(|s| s.goal)
+        .filter(|&g| which(g))
+        .collect();
+    goals.sort_unstable();
+    goals.dedup();
+    let told: Vec<bool> = goals.into_iter().filter_map(tell).collect();
+    let yes = told.iter().filter(|&&t| t).count();
+    let share = if told.is_empty() {
+        0.0
+    } else {
+        yes as f64 / told.len() as f64
+    };
+    (told.len(), share)
 }
 
 /// Element `i` of `v`, 0 past its end.
@@ -757,6 +828,52 @@ mod tests {
             })
             .collect();
         assert!(ImageMap::fit(&reach(), &still.iter().collect::<Vec<_>>()).is_none());
+    }
+
+    #[test]
+    fn goals_whose_samples_scatter_about_a_turn_vote_for_it() {
+        // The camera turned 45° from goal 10 on. Before it, each goal's three samples scatter
+        // 30° either way about the turn, as a map of later goals misfits far moves; goals 2
+        // and 6 (also scattered) saw the new world's camera. Too few samples lie near the
+        // median turn for the samples to agree, but goal by goal 8 of 10 lie nearer it than 0.
+        let old = |unturned: &[u32]| -> Vec<Sample> {
+            let mut v: Vec<Sample> = (0..10 * 3)
+                .map(|i| {
+                    let goal = i / 3;
+                    let world = if unturned.contains(&goal) { 45.0 } else { 0.0 };
+                    sample(goal, i, world + [0.0, 30.0, -30.0][i as usize % 3])
+                })
+                .collect();
+            v.extend((0..20 * 30).map(|i| sample(10 + i / 30, i, 45.0)));
+            v
+        };
+        let two_samples = old(&[2, 6]);
+        let two: Vec<&Sample> = two_samples.iter().collect();
+        let (_, turns, deg) = turns_before(&reach(), &two, 10).unwrap();
+        let near = turns
+            .iter()
+            .filter(|&&t| wrapped(t - deg).abs() < MAP_AGREE_DEG);
+        assert!((near.count() as f64) < MAP_AGREE * turns.len() as f64);
+        let found = by_image_map(&reach(), 20.0, 0, 30, &two).unwrap();
+        assert!(
+            found.from == 10 && (found.deg + 45.0).abs() < 1e-6,
+            "{found:?}"
+        );
+        // The goals from a split on fit their own map, those of the old world do not: of
+        // the goals from 5 on, 4 of 25 (5, 7, 8 and 9) saw the old world.
+        let map = ImageMap::fit(&reach(), &two[10 * 3..]).unwrap();
+        assert_eq!(map.fits_from(&two, 10, found.deg), 1.0);
+        assert_eq!(map.fits_from(&two, 5, found.deg), 0.84);
+        assert_eq!(map.fits_from(&two, 30, found.deg), 0.0);
+        // In a world a change began, goals do not vote.
+        let later = shifted(&two_samples, 40);
+        let later: Vec<&Sample> = later.iter().collect();
+        assert_eq!(by_image_map(&reach(), 20.0, 40, 30, &later), None);
+        // With three such goals, 7 of 10 vote for it, and no fewer goals before a later
+        // split vote more: too few.
+        let three = old(&[1, 4, 7]);
+        let three: Vec<&Sample> = three.iter().collect();
+        assert_eq!(by_image_map(&reach(), 20.0, 0, 30, &three), None);
     }
 
     #[test]
