@@ -254,14 +254,14 @@ fn walk_on(reach: &Reach, samples: &[&Sample], from: u32) -> u32 {
     }
 }
 
+/// The image map of the goals from a split on, the turns it tells of the samples before the
+/// split (sorted), and their median.
+type TurnsBefore = (ImageMap, Vec<f64>, f64);
+
 /// The image map of `samples` from goal `from` on, the turns it tells of the samples before
 /// `from` (sorted), and their median; `None` without a map or with fewer than [`MAP_MIN_OLD`]
 /// turns.
-fn turns_before(
-    reach: &Reach,
-    samples: &[&Sample],
-    from: u32,
-) -> Option<(ImageMap, Vec<f64>, f64)> {
+fn turns_before(reach: &Reach, samples: &[&Sample], from: u32) -> Option<TurnsBefore> {
     let (old, new) = split_at(samples, from);
     let map = ImageMap::fit(reach, &new)?;
     let mut turns: Vec<f64> = old.iter().filter_map(|s| map.turn_of(s)).collect();
@@ -292,9 +292,13 @@ pub fn by_image_map(
     if least_deg <= 0.0 || !due(age) {
         return None;
     }
-    let weigh_split = |split: u32, by_goals: bool| {
+    // A split's map and the turns it tells, fitted once: the vote weighs the later splits
+    // that failed the samples' test.
+    let fitted = |split: u32| (split, turns_before(reach, samples, since + split));
+    let weigh_split = |(split, fit): &(u32, Option<TurnsBefore>), by_goals: bool| {
         let from = since + split;
-        let (map, turns, deg) = turns_before(reach, samples, from)?;
+        let (map, turns, deg) = fit.as_ref()?;
+        let deg = *deg;
         let agree = turns
             .iter()
             .filter(|&&t| wrapped(t - deg).abs() < MAP_AGREE_DEG)
@@ -308,22 +312,31 @@ pub fn by_image_map(
             agree >= MAP_MIN_OLD && share >= MAP_AGREE
         };
         (deg.abs() >= least_deg && passes).then(|| Turned {
-            from: the_turn(&map, samples, since, from, deg),
+            from: the_turn(map, samples, since, from, deg),
             deg,
             ratio: 1.0 - share,
         })
     };
-    let later = || (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW)).rev();
-    later()
-        .find_map(|split| weigh_split(split, false))
-        .or_else(|| {
-            (since == 0 && age == MAP_AGE).then(|| {
-                EARLY_SPLITS
-                    .rev()
-                    .find_map(|split| weigh_split(split, false))
-            })?
+    let mut later = Vec::new();
+    for split in (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW)).rev() {
+        let split = fitted(split);
+        if let Some(found) = weigh_split(&split, false) {
+            return Some(found);
+        }
+        later.push(split);
+    }
+    (since == 0 && age == MAP_AGE)
+        .then(|| {
+            EARLY_SPLITS
+                .rev()
+                .find_map(|split| weigh_split(&fitted(split), false))
         })
-        .or_else(|| (since == 0).then(|| later().find_map(|split| weigh_split(split, true)))?)
+        .flatten()
+        .or_else(|| {
+            (since == 0)
+                .then(|| later.iter().find_map(|split| weigh_split(split, true)))
+                .flatten()
+        })
 }
 
 /// The first goal of the new world, for a split at `from` whose samples before it moved the
