@@ -77,7 +77,8 @@ pub struct Thresholds {
     pub turned_ratio: f64,
     /// The least turn (degrees) the goals of a world before a split must agree on against
     /// the image map of the goals after it, when no network tells them
-    /// ([`crate::turned::by_image_map`]; 0: never).
+    /// ([`crate::turned::by_image_map`]; an early split and one of a world a change began
+    /// need [`crate::turned::STRICT_MAP_DEG`] too; 0: never).
     pub turned_map_deg: f64,
     /// How much better (the ratio of median costs) the samples of two surprising goals in a
     /// row must fit the network they surprised, seen through a turned camera, for the

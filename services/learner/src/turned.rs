@@ -45,7 +45,8 @@
 //! began with a network that knew nothing: the first goals of a world a change began were
 //! steered by a network of the world before, and a map of the goals after them misfits their
 //! moves. A later split there tells old samples a change kept, from an early split that was
-//! not the turn.
+//! not the turn, but needs a larger turn than the first world's ([`STRICT_MAP_DEG`]), as do
+//! the early splits.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -72,6 +73,14 @@ pub const EARLY_WALK_ON: u32 = 2;
 
 /// The ratio an early split must be below, whatever the threshold of later ones.
 pub const EARLY_RATIO: f64 = 0.25;
+
+/// The least median turn (degrees) an early split, or any split of a world a change began,
+/// must show against the image map ([`by_image_map`]), whatever the least of the run's first
+/// world's later splits: a map of the goals after an early split misfits the first goals of a
+/// network that knew nothing widely, and one of a changed world's later goals misfits its
+/// first goals, steered by a network of the world before; a smaller turn there is as often
+/// the misfit.
+pub const STRICT_MAP_DEG: f64 = 35.0;
 
 /// An early split's second test: a network trained on all the samples, those before the split
 /// turned, must fit those (their median cost) better than this fraction of how a network
@@ -275,13 +284,14 @@ fn turns_before(reach: &Reach, samples: &[&Sample], from: u32) -> Option<TurnsBe
 /// Weighs the splits of the world that started at `since` against the image map of the goals
 /// after each ([`ImageMap`]), at each age its first goals are weighed ([`due`]): a split
 /// passes where the samples before it moved the image turned from what the map says their
-/// hand's rotations make, by a median of `least_deg` degrees or more (0: never), with at least
-/// [`MAP_AGREE`] of them (and [`MAP_MIN_OLD`]) within [`MAP_AGREE_DEG`] of that median. The
-/// latest passing split from the first of [`SPLITS`] to [`MAP_MIN_NEW`] goals before `age`,
-/// or else, at [`MAP_AGE`] of the run's first world (`since` 0), the latest passing early
-/// split; or else, in the run's first world, the latest later split whose median turn is as
-/// large and whose goals vote for it ([`MAP_VOTE`], [`MAP_FIT`]). For where [`weigh`] found
-/// nothing. The [`Turned::ratio`] it gives is the share of those samples that disagree.
+/// hand's rotations make, by a median of `least_deg` degrees or more (an early split and one
+/// of a world a change began: [`STRICT_MAP_DEG`] too; 0: never), with at least [`MAP_AGREE`]
+/// of them (and [`MAP_MIN_OLD`]) within [`MAP_AGREE_DEG`] of that median. The latest passing
+/// split from the first of [`SPLITS`] to [`MAP_MIN_NEW`] goals before `age`, or else, at
+/// [`MAP_AGE`] of the run's first world (`since` 0), the latest passing early split; or else,
+/// in the run's first world, the latest later split whose median turn is as large and whose
+/// goals vote for it ([`MAP_VOTE`], [`MAP_FIT`]). For where [`weigh`] found nothing. The
+/// [`Turned::ratio`] it gives is the share of those samples that disagree.
 pub fn by_image_map(
     reach: &Reach,
     least_deg: f64,
@@ -297,6 +307,10 @@ pub fn by_image_map(
     let fitted = |split: u32| (split, turns_before(reach, samples, since + split));
     let weigh_split = |(split, fit): &(u32, Option<TurnsBefore>), by_goals: bool| {
         let from = since + split;
+        let least_deg = match since > 0 || EARLY_SPLITS.contains(split) {
+            true => least_deg.max(STRICT_MAP_DEG),
+            false => least_deg,
+        };
         let (map, turns, deg) = fit.as_ref()?;
         let deg = *deg;
         let agree = turns
@@ -763,10 +777,24 @@ mod tests {
         small.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let small: Vec<&Sample> = small.iter().collect();
         assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE, &small), None);
+        // An early split needs STRICT_MAP_DEG whatever the least of later ones; a later split
+        // of the run's first world needs the least it is given, and one of a world a change
+        // began STRICT_MAP_DEG again.
+        assert_eq!(by_image_map(&reach(), 10.0, 0, MAP_AGE, &small), None);
+        let mut small: Vec<Sample> = (0..16 * 10).map(|i| sample(i / 10, i, 30.0)).collect();
+        small.extend((0..9 * 30).map(|i| sample(16 + i / 30, i, 45.0)));
+        let small_later = shifted(&small, 40);
+        let small: Vec<&Sample> = small.iter().collect();
+        assert_eq!(by_image_map(&reach(), 30.0, 0, MAP_AGE, &small), None);
         let found = by_image_map(&reach(), 10.0, 0, MAP_AGE, &small).unwrap();
         assert!(
-            found.from == 3 && (found.deg + 15.0).abs() < 1e-6,
+            found.from == 16 && (found.deg + 15.0).abs() < 1e-6,
             "{found:?}"
+        );
+        let small_later: Vec<&Sample> = small_later.iter().collect();
+        assert_eq!(
+            by_image_map(&reach(), 10.0, 40, MAP_AGE, &small_later),
+            None
         );
         // Samples that disagree tell no turn, however large their median: of four before
         // the split, three tell a turn of -45°, one of 45° and two of -80°.
