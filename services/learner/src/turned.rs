@@ -307,9 +307,10 @@ pub fn by_image_map(
     let fitted = |split: u32| (split, turns_before(reach, samples, since + split));
     let weigh_split = |(split, fit): &(u32, Option<TurnsBefore>), by_goals: bool| {
         let from = since + split;
-        let least_deg = match since > 0 || EARLY_SPLITS.contains(split) {
-            true => least_deg.max(STRICT_MAP_DEG),
-            false => least_deg,
+        let least_deg = if since > 0 || EARLY_SPLITS.contains(split) {
+            least_deg.max(STRICT_MAP_DEG)
+        } else {
+            least_deg
         };
         let (map, turns, deg) = fit.as_ref()?;
         let deg = *deg;
