@@ -305,13 +305,11 @@ pub fn by_image_map(
     // A split's map and the turns it tells, fitted once: the vote weighs the later splits
     // that failed the samples' test.
     let fitted = |split: u32| (split, turns_before(reach, samples, since + split));
-    let weigh_split = |(split, fit): &(u32, Option<TurnsBefore>), by_goals: bool| {
+    // The least turn: the given one at the later splits of the run's first world only.
+    let strict = least_deg.max(STRICT_MAP_DEG);
+    let later_least = if since > 0 { strict } else { least_deg };
+    let weigh_split = |(split, fit): &(u32, Option<TurnsBefore>), least: f64, by_goals: bool| {
         let from = since + split;
-        let least_deg = if since > 0 || EARLY_SPLITS.contains(split) {
-            least_deg.max(STRICT_MAP_DEG)
-        } else {
-            least_deg
-        };
         let (map, turns, deg) = fit.as_ref()?;
         let deg = *deg;
         let agree = turns
@@ -326,7 +324,7 @@ pub fn by_image_map(
         } else {
             agree >= MAP_MIN_OLD && share >= MAP_AGREE
         };
-        (deg.abs() >= least_deg && passes).then(|| Turned {
+        (deg.abs() >= least && passes).then(|| Turned {
             from: the_turn(map, samples, since, from, deg),
             deg,
             ratio: 1.0 - share,
@@ -335,7 +333,7 @@ pub fn by_image_map(
     let mut later = Vec::new();
     for split in (*SPLITS.start()..=age.saturating_sub(MAP_MIN_NEW)).rev() {
         let split = fitted(split);
-        if let Some(found) = weigh_split(&split, false) {
+        if let Some(found) = weigh_split(&split, later_least, false) {
             return Some(found);
         }
         later.push(split);
@@ -344,12 +342,16 @@ pub fn by_image_map(
         .then(|| {
             EARLY_SPLITS
                 .rev()
-                .find_map(|split| weigh_split(&fitted(split), false))
+                .find_map(|split| weigh_split(&fitted(split), strict, false))
         })
         .flatten()
         .or_else(|| {
             (since == 0)
-                .then(|| later.iter().find_map(|split| weigh_split(split, true)))
+                .then(|| {
+                    later
+                        .iter()
+                        .find_map(|split| weigh_split(split, later_least, true))
+                })
                 .flatten()
         })
 }
