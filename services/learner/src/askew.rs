@@ -12,7 +12,9 @@
 //! their angles together is more than the threshold away from the usual and more than
 //! [`ASKEW_SPREAD`] times the usual spread, and each of them on its own lies more than
 //! [`ASKEW_EACH_DEG`] off the usual, to the same side. This catches a turn before the network
-//! works well enough to be surprised by it ([`crate::change`]).
+//! works well enough to be surprised by it ([`crate::change`]). The usual must itself lie
+//! within the threshold of straight: a young network whose goals all go far to one side has
+//! not settled, and its steps turning straight are it learning, not the world changing.
 //!
 //! A network that is still young when the camera turns may scatter as widely as the turn,
 //! and learn so fast from the new world's first goals that no three goals in a row stand out.
@@ -112,8 +114,8 @@ pub struct AskewHistory {
 
 impl AskewHistory {
     /// Goal `goal`'s step angles come in; when the last goals are askew of the usual by more
-    /// than `threshold_deg` (0: never), returns the first of them and how far askew they are
-    /// (degrees).
+    /// than `threshold_deg` (0: never), and the usual itself lies within `threshold_deg` of
+    /// straight, returns the first of them and how far askew they are (degrees).
     pub fn observe(
         &mut self,
         threshold_deg: f64,
@@ -145,7 +147,10 @@ impl AskewHistory {
             let off = wrapped(median(a) - base);
             off.abs() > ASKEW_EACH_DEG && off.signum() == shift.signum()
         });
-        (shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
+        // A usual itself askew by more than the threshold is a network that has not settled:
+        // its steps going straight are learning, not a turn.
+        let settled = base.abs() <= threshold_deg;
+        (settled && shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
             .then(|| (recent[0].0, shift))
     }
 
@@ -338,25 +343,48 @@ mod tests {
     }
 
     #[test]
-    fn angles_are_told_apart_the_short_way_round() {
-        let usually_170 = || {
+    fn steps_going_straight_after_a_usual_itself_askew_are_not_a_change() {
+        // A network that has not settled: its goals go 60° off, give or take 5°; then it
+        // learns to steer straight. The shift is as large as a turn's, but the usual was
+        // askew by more than the threshold.
+        let unsettled = || {
             let mut h = AskewHistory::default();
             for g in 1..=10 {
-                assert_eq!(h.observe(30.0, g, vec![170.0, 170.0]), None);
+                let a = 60.0 + 5.0 * (f64::from(g * 3 % 5) - 2.0) / 2.0;
+                assert_eq!(h.observe(30.0, g, vec![a, a]), None);
             }
             h
         };
-        // Usually 170°, now −170°: 20° further round, not 340° back.
-        let mut h = usually_170();
+        let mut h = unsettled();
         for g in 11..14 {
-            assert_eq!(h.observe(30.0, g, vec![-170.0, -170.0]), None);
+            assert_eq!(h.observe(30.0, g, vec![0.0, 2.0]), None);
         }
-        // −130°: 60° round, across ±180°, is askew.
-        let mut h = usually_170();
-        assert_eq!(h.observe(30.0, 11, vec![-130.0, -130.0]), None);
-        assert_eq!(h.observe(30.0, 12, vec![-130.0, -130.0]), None);
-        let (from, shift) = h.observe(30.0, 13, vec![-130.0, -130.0]).unwrap();
+        // Usually 25° off, within the threshold, and now 25° off to the other side: askew.
+        let mut h = AskewHistory::default();
+        for g in 1..=10 {
+            assert_eq!(h.observe(30.0, g, vec![25.0, 25.0]), None);
+        }
+        assert_eq!(h.observe(30.0, 11, vec![-25.0, -25.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![-25.0, -25.0]), None);
+        let (from, shift) = h.observe(30.0, 13, vec![-25.0, -25.0]).unwrap();
         assert_eq!(from, 11);
-        assert!((shift - 60.0).abs() < 1e-9, "{shift}");
+        assert!((shift + 50.0).abs() < 1e-9, "{shift}");
+    }
+
+    #[test]
+    fn angles_are_told_apart_the_short_way_round() {
+        // 170° and −170° are 20° apart, not 340°.
+        assert!((wrapped(-170.0 - 170.0) - 20.0).abs() < 1e-9);
+        assert!((wrapped(170.0 + 170.0) + 20.0).abs() < 1e-9);
+        // Usually −25°, now 160°: 175° the short way round, across ±180°, not 185° back.
+        let mut h = AskewHistory::default();
+        for g in 1..=10 {
+            assert_eq!(h.observe(30.0, g, vec![-25.0, -25.0]), None);
+        }
+        assert_eq!(h.observe(30.0, 11, vec![160.0, 160.0]), None);
+        assert_eq!(h.observe(30.0, 12, vec![160.0, 160.0]), None);
+        let (from, shift) = h.observe(30.0, 13, vec![160.0, 160.0]).unwrap();
+        assert_eq!(from, 11);
+        assert!((shift + 175.0).abs() < 1e-9, "{shift}");
     }
 }
