@@ -139,6 +139,10 @@ impl AskewHistory {
         }
         let medians: Vec<f64> = usual.iter().map(|(_, a)| median(a)).collect();
         let base = median(&medians);
+        if base.abs() > threshold_deg {
+            // A usual itself that far off straight is a network not yet settled (module doc).
+            return None;
+        }
         let offs: Vec<f64> = medians.iter().map(|m| wrapped(m - base).abs()).collect();
         let spread = median(&offs);
         let pooled: Vec<f64> = recent.iter().flat_map(|(_, a)| a.iter().copied()).collect();
@@ -147,10 +151,7 @@ impl AskewHistory {
             let off = wrapped(median(a) - base);
             off.abs() > ASKEW_EACH_DEG && off.signum() == shift.signum()
         });
-        // A usual itself askew by more than the threshold is a network that has not settled:
-        // its steps going straight are learning, not a turn.
-        let settled = base.abs() <= threshold_deg;
-        (settled && shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
+        (shift.abs() > threshold_deg && shift.abs() > ASKEW_SPREAD * spread && each_off)
             .then(|| (recent[0].0, shift))
     }
 
@@ -347,15 +348,11 @@ mod tests {
         // A network that has not settled: its goals go 60° off, give or take 5°; then it
         // learns to steer straight. The shift is as large as a turn's, but the usual was
         // askew by more than the threshold.
-        let unsettled = || {
-            let mut h = AskewHistory::default();
-            for g in 1..=10 {
-                let a = 60.0 + 5.0 * (f64::from(g * 3 % 5) - 2.0) / 2.0;
-                assert_eq!(h.observe(30.0, g, vec![a, a]), None);
-            }
-            h
-        };
-        let mut h = unsettled();
+        let mut h = AskewHistory::default();
+        for g in 1..=10 {
+            let a = 60.0 + 5.0 * (f64::from(g * 3 % 5) - 2.0) / 2.0;
+            assert_eq!(h.observe(30.0, g, vec![a, a]), None);
+        }
         for g in 11..14 {
             assert_eq!(h.observe(30.0, g, vec![0.0, 2.0]), None);
         }
