@@ -115,8 +115,10 @@ pub fn works_from(goals: &[GoalRecord], before: u32) -> Option<u32> {
 /// and, where the camera turned at goal T + 1 (`rotate_camera_at` = T), the error after step
 /// 2 over goals T + 11 … T + 100 (while it recovers) and T + 40 … T + 90 (once it should
 /// have); the goal the network works from before the turn ([`works_from`]), the changes the
-/// learner found before goal T + 1, and how many turned goals ended before one found after it
-/// showed (none: the turn was not found, or the run never turned); and the goals lost.
+/// learner found before goal T + 1, how many turned goals ended before one found after it
+/// showed and how many turned goals it forgot (none: the turn was not found, or the run never
+/// turned), and how many goals before the turn the learner still kept at goal T + 90 (none:
+/// the run is shorter); and the goals lost.
 pub fn reach_figures(r: &Report) -> RunFigures {
     let f = &r.figures;
     let mm = |v: Option<f64>| v.map(|v| v * 1e3);
@@ -134,10 +136,19 @@ pub fn reach_figures(r: &Report) -> RunFigures {
         .iter()
         .filter(|c| c.seen_at_goal <= turn + 1)
         .count();
-    let found = changes
+    // The first change shown after the turn, and how many turned goals the world it keeps
+    // forgot with the old (it starts after the first turned goal, 1-based T + 1).
+    let after = changes.iter().find(|c| c.seen_at_goal > turn + 1);
+    let found = after.map(|c| f64::from(c.seen_at_goal - turn - 1));
+    let new_forgotten = after.map(|c| f64::from(c.world_from_goal.saturating_sub(turn + 1)));
+    // The goals before the turn whose samples the learner still kept at goal T + 90 (all T
+    // of them if it found no change; none where the run is shorter).
+    let kept_at = turn + 90;
+    let old_kept = r
+        .goals
         .iter()
-        .find(|c| c.seen_at_goal > turn + 1)
-        .map(|c| f64::from(c.seen_at_goal - turn - 1));
+        .find(|g| g.index + 1 == kept_at)
+        .map(|g| f64::from(turn.saturating_sub(g.learner_world.from_goal)));
     let lost = r
         .goals
         .iter()
@@ -181,6 +192,16 @@ pub fn reach_figures(r: &Report) -> RunFigures {
             "turned goals until the turn is found".into(),
             "goals",
             found,
+        ),
+        (
+            format!("goals before the turn kept at goal {kept_at}"),
+            "goals",
+            old_kept,
+        ),
+        (
+            "turned goals the found world forgets".into(),
+            "goals",
+            new_forgotten,
         ),
         (
             "surprises taken for new ground".into(),
@@ -562,9 +583,10 @@ mod tests {
                         from_goal: 27,
                         new_ground: 0,
                     },
+                    // Kept from goal 59 (1-based): goals 59 and 60 are of the old world.
                     _ => World {
                         changes: 2,
-                        from_goal: 60,
+                        from_goal: 58,
                         new_ground: 1,
                     },
                 },
@@ -601,13 +623,38 @@ mod tests {
         assert_eq!(get("goals lost"), Some(Some(1.0)));
         assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
         assert_eq!(get("turned goals until the turn is found"), Some(Some(2.0)));
+        assert_eq!(
+            get("goals before the turn kept at goal 150"),
+            Some(Some(2.0))
+        );
+        assert_eq!(get("turned goals the found world forgets"), Some(Some(0.0)));
         assert_eq!(get("surprises taken for new ground"), Some(Some(1.0)));
+        // A world kept from goal 64 on forgets the first three turned goals (61-63).
+        let mut late = r.clone();
+        late.figures.changes_found[1].world_from_goal = 64;
+        for g in &mut late.goals[62..] {
+            g.learner_world.from_goal = 63;
+        }
+        let f = reach_figures(&late);
+        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        assert_eq!(
+            get("goals before the turn kept at goal 150"),
+            Some(Some(0.0))
+        );
+        assert_eq!(get("turned goals the found world forgets"), Some(Some(3.0)));
+        // A run too short to reach goal T + 90 has no such figure.
+        let mut short = r.clone();
+        short.goals.truncate(149);
+        let f = reach_figures(&short);
+        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        assert_eq!(get("goals before the turn kept at goal 150"), Some(None));
         // Without the change after the turn, the turn is not found.
         let mut r = r;
         r.figures.changes_found.pop();
         let f = reach_figures(&r);
         let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
         assert_eq!(get("turned goals until the turn is found"), Some(None));
+        assert_eq!(get("turned goals the found world forgets"), Some(None));
         assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
     }
 
