@@ -144,10 +144,8 @@ pub fn reach_figures(r: &Report) -> RunFigures {
     // The goals before the turn whose samples the learner still kept at goal T + 90 (all T
     // of them if it found no change; none where the run is shorter).
     let kept_at = turn + 90;
-    let old_kept = r
-        .goals
-        .iter()
-        .find(|g| g.index + 1 == kept_at)
+    let old_kept = range(&r.goals, kept_at, kept_at)
+        .first()
         .map(|g| f64::from(turn.saturating_sub(g.learner_world.from_goal)));
     let lost = r
         .goals
@@ -553,6 +551,11 @@ mod tests {
         assert_eq!(f[0].worst_seed, Some(9));
     }
 
+    /// The value of the figure `name` among `f` (`None`: no such figure).
+    fn figure(f: &RunFigures, name: &str) -> Option<Option<f64>> {
+        f.iter().find(|x| x.0 == name).map(|x| x.2)
+    }
+
     #[test]
     fn a_turn_at_goal_60_is_scored_over_the_goals_after_it() {
         use crate::report::{figures, Timing};
@@ -611,7 +614,7 @@ mod tests {
             },
         };
         let f = reach_figures(&r);
-        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        let get = |name: &str| figure(&f, name);
         assert_eq!(get("step 2, goals 701-800"), Some(None), "too few goals");
         let recovering = get("step 2, goals 71-160 (turned)").flatten().unwrap();
         assert!(
@@ -636,7 +639,7 @@ mod tests {
             g.learner_world.from_goal = 63;
         }
         let f = reach_figures(&late);
-        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        let get = |name: &str| figure(&f, name);
         assert_eq!(
             get("goals before the turn kept at goal 150"),
             Some(Some(0.0))
@@ -646,13 +649,13 @@ mod tests {
         let mut short = r.clone();
         short.goals.truncate(149);
         let f = reach_figures(&short);
-        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        let get = |name: &str| figure(&f, name);
         assert_eq!(get("goals before the turn kept at goal 150"), Some(None));
         // Without the change after the turn, the turn is not found.
         let mut r = r;
         r.figures.changes_found.pop();
         let f = reach_figures(&r);
-        let get = |name: &str| f.iter().find(|x| x.0 == name).map(|x| x.2);
+        let get = |name: &str| figure(&f, name);
         assert_eq!(get("turned goals until the turn is found"), Some(None));
         assert_eq!(get("turned goals the found world forgets"), Some(None));
         assert_eq!(get("changes found before the turn"), Some(Some(1.0)));
