@@ -245,6 +245,7 @@ impl Setup {
                 askew_deg: t.askew_deg.get(),
                 askew_lasting_deg: t.askew_lasting_deg.get(),
                 turned_ratio: t.turned_ratio.get(),
+                turned_ratio_loose: t.turned_ratio_loose.get(),
                 turned_map_deg: t.turned_map_deg.get(),
                 surprise_turned: t.surprise_turned.get(),
             },

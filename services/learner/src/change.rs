@@ -75,6 +75,9 @@ pub struct Thresholds {
     /// How much better (the ratio of median costs) a world's first goals must fit a turned
     /// camera to tell a change ([`crate::turned`]; 0: never).
     pub turned_ratio: f64,
+    /// Where no split passes [`Self::turned_ratio`], the looser ratio the latest split that
+    /// passes must be below ([`crate::turned::weigh`]; 0 or below `turned_ratio`: none).
+    pub turned_ratio_loose: f64,
     /// The least turn (degrees) the goals of a world before a split must agree on against
     /// the image map of the goals after it, when no network tells them
     /// ([`crate::turned::by_image_map`]; an early split and one of a world a change began
@@ -265,6 +268,7 @@ mod tests {
         askew_deg: 0.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
+        turned_ratio_loose: 0.0,
         turned_map_deg: 0.0,
         surprise_turned: 0.0,
     };
@@ -334,6 +338,7 @@ mod tests {
                         askew_deg: 0.0,
                         askew_lasting_deg: 0.0,
                         turned_ratio: 0.0,
+                        turned_ratio_loose: 0.0,
                         turned_map_deg: 0.0,
                         surprise_turned: 0.0,
                     },
@@ -355,6 +360,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
+            turned_ratio_loose: 0.0,
             turned_map_deg: 0.0,
             surprise_turned: 0.0,
         };
@@ -397,6 +403,7 @@ mod tests {
             askew_deg: 0.0,
             askew_lasting_deg: 0.0,
             turned_ratio: 0.0,
+            turned_ratio_loose: 0.0,
             turned_map_deg: 0.0,
             surprise_turned: 0.0,
         };
@@ -507,6 +514,7 @@ mod tests {
         askew_deg: 30.0,
         askew_lasting_deg: 0.0,
         turned_ratio: 0.0,
+        turned_ratio_loose: 0.0,
         turned_map_deg: 0.0,
         ..T
     };

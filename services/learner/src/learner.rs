@@ -357,6 +357,7 @@ mod tests {
                 askew_deg: 0.0,
                 askew_lasting_deg: 0.0,
                 turned_ratio: 0.0,
+                turned_ratio_loose: 0.0,
                 turned_map_deg: 0.0,
                 surprise_turned: 0.0,
             },

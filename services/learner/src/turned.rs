@@ -188,19 +188,23 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 /// Weighs the first goals of the world that started at `since`, now `age` goals old, whose
 /// kept samples are `samples`: `train` trains a network on some of them (`None`: none to train
 /// on). Returns the latest split whose samples before it fit a turn better than `threshold`
-/// times as seen (0: never; at [`AGES`]), or else the latest early split that passes both its
+/// times as seen (0: never; at [`AGES`]), or else the latest passing `loose` (above
+/// `threshold`; 0 or below it: none), or else the latest early split that passes both its
 /// tests (at [`EARLY_AGES`]). The latest: a split before the turn keeps old samples, which go
 /// on misleading the network, while one a little after it only forgets a few goals of the new
-/// world (and passes only while most samples before it are of the old).
+/// world (and passes only while most samples before it are of the old). The looser ratio only
+/// where no split passes the stricter: later splits than the turn pass it too, where the
+/// stricter one finds the turn itself.
 pub fn weigh(
     reach: &Reach,
     threshold: f64,
+    loose: f64,
     since: u32,
     age: u32,
     samples: &[&Sample],
     mut train: impl FnMut(&[&Sample]) -> Option<Mlp>,
 ) -> Option<Turned> {
-    weigh_by(reach, threshold, since, age, samples, |set| {
+    weigh_by(reach, threshold, loose, since, age, samples, |set| {
         let net = train(set)?;
         Some(move |s: &Sample, deg: f64| turned_cost(reach, &net, s, deg))
     })
@@ -211,6 +215,7 @@ pub fn weigh(
 fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     reach: &Reach,
     threshold: f64,
+    loose: f64,
     since: u32,
     age: u32,
     samples: &[&Sample],
@@ -229,9 +234,11 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         (ratio < below).then_some(Turned { from, deg, ratio })
     };
     if AGES.contains(&age) {
-        let found = SPLITS
-            .filter_map(|split| weigh_split(split, threshold))
-            .last();
+        let passed: Vec<Turned> = SPLITS
+            .filter_map(|split| weigh_split(split, threshold.max(loose)))
+            .collect();
+        let latest_below = |below: f64| passed.iter().rev().find(|t| t.ratio < below).copied();
+        let found = latest_below(threshold).or_else(|| latest_below(loose));
         if found.is_some() {
             return found;
         }
@@ -650,24 +657,24 @@ mod tests {
         samples.extend((0..18 * 30).map(|i| sample(7 + i / 30, i, 45.0)));
         let late = |from: u32| Some(exact(if from >= 7 { 45.0 } else { 20.0 }));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.5, 0, 25, &all, by_from(late)).unwrap();
+        let found = weigh_by(&reach(), 0.5, 0.0, 0, 25, &all, by_from(late)).unwrap();
         assert_eq!((found.from, found.deg), (7, -45.0));
         assert!(found.ratio < 0.01, "{found:?}");
         // Only splits before the turn can be weighed (none trains after it): the latest.
         let late = |from: u32| (from < 7).then(|| exact(20.0));
         assert_eq!(
-            weigh_by(&reach(), 0.5, 0, 25, &all, by_from(late)).map(|f| f.from),
+            weigh_by(&reach(), 0.5, 0.0, 0, 25, &all, by_from(late)).map(|f| f.from),
             Some(6)
         );
         // Counted from the world's start.
         let later = shifted(&samples, 40);
         let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
         let later: Vec<&Sample> = later.iter().collect();
-        let found = weigh_by(&reach(), 0.5, 40, 25, &later, by_from(late40)).unwrap();
+        let found = weigh_by(&reach(), 0.5, 0.0, 40, 25, &later, by_from(late40)).unwrap();
         assert_eq!(found.from, 47);
         // The later splits are weighed at AGES only: at 35 an early split at most, perhaps
         // moved on past goals of the old world, not the turn at 47.
-        let at35 = weigh_by(&reach(), 0.5, 40, 35, &later, by_from(late40));
+        let at35 = weigh_by(&reach(), 0.5, 0.0, 40, 35, &later, by_from(late40));
         assert!(
             at35.is_none_or(|t| t.from <= 40 + EARLY_SPLITS.end() + EARLY_WALK_ON),
             "{at35:?}"
@@ -675,10 +682,43 @@ mod tests {
         // A world that did not turn: no split's first goals fit a turn better.
         let same: Vec<Sample> = (0..100).map(|i| sample(i / 4, i, 45.0)).collect();
         let same: Vec<&Sample> = same.iter().collect();
-        let none = weigh_by(&reach(), 0.5, 0, 25, &same, |set| {
+        let none = weigh_by(&reach(), 0.5, 0.0, 0, 25, &same, |set| {
             Some(exact(rotation_of(set)))
         });
         assert_eq!(none, None);
+    }
+
+    #[test]
+    fn the_looser_ratio_is_asked_only_where_no_split_passes_the_stricter() {
+        // Each split's samples before it fit a -45° turn by its ratio of `by_split` (and no
+        // other turn better than as seen).
+        let samples: Vec<Sample> = (0..25 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        let all: Vec<&Sample> = samples.iter().collect();
+        let weigh = |loose: f64, by_split: fn(u32) -> f64| {
+            let fit = by_from(|from| {
+                let r = by_split(from);
+                Some(move |_: &Sample, deg: f64| if deg == -45.0 { r } else { 1.0 })
+            });
+            weigh_by(&reach(), 0.4, loose, 0, 25, &all, fit).map(|t| (t.from, t.ratio))
+        };
+        let near = |split| match split {
+            7 => 0.45,
+            9 => 0.48,
+            _ => 1.0,
+        };
+        // No split passes 0.4: the latest below the looser one, or none without it.
+        assert_eq!(weigh(0.5, near), Some((9, 0.48)));
+        assert_eq!(weigh(0.46, near), Some((7, 0.45)));
+        assert_eq!(weigh(0.0, near), None);
+        // One below 0.4 is taken, though a later split passes the looser one.
+        let strict = |split| match split {
+            6 => 0.3,
+            9 => 0.45,
+            _ => 1.0,
+        };
+        assert_eq!(weigh(0.5, strict), Some((6, 0.3)));
+        // A looser ratio below the stricter one changes nothing.
+        assert_eq!(weigh(0.2, near), None);
     }
 
     #[test]
@@ -690,7 +730,7 @@ mod tests {
         let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         samples.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.4, 0, 25, &all, |set| {
+        let found = weigh_by(&reach(), 0.4, 0.0, 0, 25, &all, |set| {
             Some(exact(rotation_of(set)))
         })
         .unwrap();
@@ -698,7 +738,7 @@ mod tests {
         assert!(found.ratio < EARLY_RATIO, "{found:?}");
         // The early splits are weighed a little later too, and then no more.
         let at = |age| {
-            weigh_by(&reach(), 0.4, 0, age, &all, |set| {
+            weigh_by(&reach(), 0.4, 0.0, 0, age, &all, |set| {
                 Some(exact(rotation_of(set)))
             })
         };
@@ -719,7 +759,7 @@ mod tests {
         let as_seen: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
         let as_seen: Vec<&Sample> = as_seen.iter().collect();
         assert_eq!(
-            weigh_by(&reach(), 0.4, 0, 25, &as_seen, |set| Some(exact(
+            weigh_by(&reach(), 0.4, 0.0, 0, 25, &as_seen, |set| Some(exact(
                 rotation_of(set)
             ))),
             None
@@ -747,7 +787,7 @@ mod tests {
         let (deg, ratio) = best_turn_by(&old, exact(45.0)).unwrap();
         assert_eq!(deg, -45.0);
         assert!(ratio < EARLY_RATIO, "{ratio}");
-        assert_eq!(weigh_by(&reach(), 0.4, 0, 25, &all, fit), None);
+        assert_eq!(weigh_by(&reach(), 0.4, 0.0, 0, 25, &all, fit), None);
     }
 
     #[test]
@@ -927,7 +967,7 @@ mod tests {
         let samples: Vec<Sample> = (0..40).map(|i| sample(i / 4, i, 0.0)).collect();
         let mut trained = 0;
         let samples: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.0, 0, 25, &samples, |_| {
+        let found = weigh_by(&reach(), 0.0, 0.0, 0, 25, &samples, |_| {
             trained += 1;
             Some(exact(45.0))
         });
