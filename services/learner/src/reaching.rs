@@ -271,7 +271,7 @@ impl ReachLearner {
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x7e1d);
         let samples: Vec<&Sample> = kept.bins.samples().collect();
         let reach = &self.cfg.reach;
-        let found = turned::weigh(
+        let weighed = turned::weigh(
             reach,
             t.turned_ratio,
             t.turned_ratio_loose,
@@ -282,8 +282,11 @@ impl ReachLearner {
                 self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)
                     .map(|f| f.net)
             },
-        )
-        .or_else(|| turned::by_image_map(reach, t.turned_map_deg, c.since_goal, age, &samples))?;
+        );
+        let found = weighed
+            .turned
+            .or_else(|| turned::by_image_map(reach, t.turned_map_deg, c.since_goal, age, &samples))
+            .or(weighed.looser)?;
         tracing::info!(
             goal,
             from = found.from,

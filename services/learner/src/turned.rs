@@ -47,6 +47,11 @@
 //! moves. A later split there tells old samples a change kept, from an early split that was
 //! not the turn, but needs a larger turn than the first world's ([`STRICT_MAP_DEG`]), as do
 //! the early splits.
+//!
+//! Where none of these finds a split, a looser ratio than the threshold is the last resort
+//! ([`Weighed::looser`]): a young world's samples before the turn may fit a turn better by
+//! less, but a looser ratio asked first would pass splits after the turn that the stricter
+//! tests find at the turn itself.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -137,6 +142,16 @@ pub struct Turned {
     pub ratio: f64,
 }
 
+/// What [`weigh`] found in a world's first goals.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Weighed {
+    /// The split that passed the network tests, if any.
+    pub turned: Option<Turned>,
+    /// Where none passed, the latest split whose ratio is below the looser one: the last
+    /// resort, after the image map ([`by_image_map`]) too finds nothing.
+    pub looser: Option<Turned>,
+}
+
 /// Whether a world `age` goals old has its first goals weighed.
 pub fn due(age: u32) -> bool {
     AGES.contains(&age) || EARLY_AGES.contains(&age)
@@ -187,14 +202,14 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 
 /// Weighs the first goals of the world that started at `since`, now `age` goals old, whose
 /// kept samples are `samples`: `train` trains a network on some of them (`None`: none to train
-/// on). Returns the latest split whose samples before it fit a turn better than `threshold`
-/// times as seen (0: never; at [`AGES`]), or else the latest passing `loose` (above
-/// `threshold`; 0 or below it: none), or else the latest early split that passes both its
-/// tests (at [`EARLY_AGES`]). The latest: a split before the turn keeps old samples, which go
-/// on misleading the network, while one a little after it only forgets a few goals of the new
-/// world (and passes only while most samples before it are of the old). The looser ratio only
-/// where no split passes the stricter: later splits than the turn pass it too, where the
-/// stricter one finds the turn itself.
+/// on). Finds the latest split whose samples before it fit a turn better than `threshold`
+/// times as seen (0: never; at [`AGES`]), or else the latest early split that passes both its
+/// tests (at [`EARLY_AGES`]); where neither passes, the latest split below `loose` (above
+/// `threshold`; 0 or below it: none; at [`AGES`]) as the last resort. The latest: a split
+/// before the turn keeps old samples, which go on misleading the network, while one a little
+/// after it only forgets a few goals of the new world (and passes only while most samples
+/// before it are of the old). The looser ratio last: splits after the turn pass it too, where
+/// the stricter tests find the turn itself.
 pub fn weigh(
     reach: &Reach,
     threshold: f64,
@@ -203,7 +218,7 @@ pub fn weigh(
     age: u32,
     samples: &[&Sample],
     mut train: impl FnMut(&[&Sample]) -> Option<Mlp>,
-) -> Option<Turned> {
+) -> Weighed {
     weigh_by(reach, threshold, loose, since, age, samples, |set| {
         let net = train(set)?;
         Some(move |s: &Sample, deg: f64| turned_cost(reach, &net, s, deg))
@@ -220,9 +235,9 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     age: u32,
     samples: &[&Sample],
     mut fit: impl FnMut(&[&Sample]) -> Option<C>,
-) -> Option<Turned> {
+) -> Weighed {
     if threshold <= 0.0 {
-        return None;
+        return Weighed::default();
     }
     let mut weigh_split = |split: u32, below: f64| -> Option<Turned> {
         let from = since + split;
@@ -233,30 +248,37 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
         let (deg, ratio) = best_turn_by(&old, fit(&new)?)?;
         (ratio < below).then_some(Turned { from, deg, ratio })
     };
-    if AGES.contains(&age) {
-        let passed: Vec<Turned> = SPLITS
+    let passed: Vec<Turned> = match AGES.contains(&age) {
+        true => SPLITS
             .filter_map(|split| weigh_split(split, threshold.max(loose)))
-            .collect();
-        let latest_below = |below: f64| passed.iter().rev().find(|t| t.ratio < below).copied();
-        let found = latest_below(threshold).or_else(|| latest_below(loose));
-        if found.is_some() {
-            return found;
-        }
+            .collect(),
+        false => Vec::new(),
+    };
+    let latest_below = |below: f64| passed.iter().rev().find(|t| t.ratio < below).copied();
+    if let Some(found) = latest_below(threshold) {
+        return Weighed {
+            turned: Some(found),
+            looser: None,
+        };
     }
-    if !EARLY_AGES.contains(&age) {
-        return None;
-    }
-    let early: Vec<Turned> = EARLY_SPLITS
-        .filter_map(|split| weigh_split(split, EARLY_RATIO))
-        .collect();
-    early
+    let early = match EARLY_AGES.contains(&age) {
+        true => EARLY_SPLITS
+            .filter_map(|split| weigh_split(split, EARLY_RATIO))
+            .collect(),
+        false => Vec::new(),
+    };
+    let turned = early
         .into_iter()
         .rev()
         .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
         .map(|t| Turned {
             from: walk_on(reach, samples, t.from),
             ..t
-        })
+        });
+    Weighed {
+        turned,
+        looser: turned.map_or_else(|| latest_below(loose), |_| None),
+    }
 }
 
 /// The first goal of the new world, for an early split at `from` that passed: on past at most
@@ -601,6 +623,20 @@ mod tests {
         }
     }
 
+    /// [`weigh_by`] without a looser ratio: what the network tests found.
+    fn weigh_strict<C: Fn(&Sample, f64) -> f64>(
+        reach: &Reach,
+        threshold: f64,
+        since: u32,
+        age: u32,
+        samples: &[&Sample],
+        fit: impl FnMut(&[&Sample]) -> Option<C>,
+    ) -> Option<Turned> {
+        let w = weigh_by(reach, threshold, 0.0, since, age, samples, fit);
+        assert_eq!(w.looser, None, "no looser ratio, no split by it");
+        w.turned
+    }
+
     /// A fit that knows only the first goal of the set it is given (from it, `model`).
     fn by_from<C>(model: impl Fn(u32) -> Option<C>) -> impl FnMut(&[&Sample]) -> Option<C> {
         move |set| model(set.iter().map(|s| s.goal).min()?)
@@ -657,24 +693,24 @@ mod tests {
         samples.extend((0..18 * 30).map(|i| sample(7 + i / 30, i, 45.0)));
         let late = |from: u32| Some(exact(if from >= 7 { 45.0 } else { 20.0 }));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.5, 0.0, 0, 25, &all, by_from(late)).unwrap();
+        let found = weigh_strict(&reach(), 0.5, 0, 25, &all, by_from(late)).unwrap();
         assert_eq!((found.from, found.deg), (7, -45.0));
         assert!(found.ratio < 0.01, "{found:?}");
         // Only splits before the turn can be weighed (none trains after it): the latest.
         let late = |from: u32| (from < 7).then(|| exact(20.0));
         assert_eq!(
-            weigh_by(&reach(), 0.5, 0.0, 0, 25, &all, by_from(late)).map(|f| f.from),
+            weigh_strict(&reach(), 0.5, 0, 25, &all, by_from(late)).map(|f| f.from),
             Some(6)
         );
         // Counted from the world's start.
         let later = shifted(&samples, 40);
         let late40 = |from: u32| Some(exact(if from >= 47 { 45.0 } else { 20.0 }));
         let later: Vec<&Sample> = later.iter().collect();
-        let found = weigh_by(&reach(), 0.5, 0.0, 40, 25, &later, by_from(late40)).unwrap();
+        let found = weigh_strict(&reach(), 0.5, 40, 25, &later, by_from(late40)).unwrap();
         assert_eq!(found.from, 47);
         // The later splits are weighed at AGES only: at 35 an early split at most, perhaps
         // moved on past goals of the old world, not the turn at 47.
-        let at35 = weigh_by(&reach(), 0.5, 0.0, 40, 35, &later, by_from(late40));
+        let at35 = weigh_strict(&reach(), 0.5, 40, 35, &later, by_from(late40));
         assert!(
             at35.is_none_or(|t| t.from <= 40 + EARLY_SPLITS.end() + EARLY_WALK_ON),
             "{at35:?}"
@@ -682,24 +718,45 @@ mod tests {
         // A world that did not turn: no split's first goals fit a turn better.
         let same: Vec<Sample> = (0..100).map(|i| sample(i / 4, i, 45.0)).collect();
         let same: Vec<&Sample> = same.iter().collect();
-        let none = weigh_by(&reach(), 0.5, 0.0, 0, 25, &same, |set| {
+        let none = weigh_strict(&reach(), 0.5, 0, 25, &same, |set| {
             Some(exact(rotation_of(set)))
         });
         assert_eq!(none, None);
     }
 
+    /// A cost of a sample turned by some degrees.
+    type Cost = Box<dyn Fn(&Sample, f64) -> f64>;
+
+    /// A fit whose networks of the goals from each of [`SPLITS`] on fit the samples before it
+    /// by `by_split`'s ratio at a -45° turn (1 at every other), and of the goals from an
+    /// earlier split on, the world that fits them best.
+    fn by_ratio(by_split: fn(u32) -> f64) -> impl FnMut(&[&Sample]) -> Option<Cost> {
+        move |set| {
+            let from = set.iter().map(|s| s.goal).min()?;
+            if from < *SPLITS.start() {
+                return Some(Box::new(exact(rotation_of(set))));
+            }
+            let r = by_split(from);
+            Some(Box::new(move |_, deg| if deg == -45.0 { r } else { 1.0 }))
+        }
+    }
+
     #[test]
-    fn the_looser_ratio_is_asked_only_where_no_split_passes_the_stricter() {
-        // Each split's samples before it fit a -45° turn by its ratio of `by_split` (and no
-        // other turn better than as seen).
+    fn the_looser_ratio_is_the_last_resort() {
+        let found = |w: Weighed| (w.turned.map(|t| t.from), w.looser.map(|t| t.from));
+        // A world seen as it was: no early split passes.
         let samples: Vec<Sample> = (0..25 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         let all: Vec<&Sample> = samples.iter().collect();
-        let weigh = |loose: f64, by_split: fn(u32) -> f64| {
-            let fit = by_from(|from| {
-                let r = by_split(from);
-                Some(move |_: &Sample, deg: f64| if deg == -45.0 { r } else { 1.0 })
-            });
-            weigh_by(&reach(), 0.4, loose, 0, 25, &all, fit).map(|t| (t.from, t.ratio))
+        let weigh = |loose, by_split| {
+            found(weigh_by(
+                &reach(),
+                0.4,
+                loose,
+                0,
+                25,
+                &all,
+                by_ratio(by_split),
+            ))
         };
         let near = |split| match split {
             7 => 0.45,
@@ -707,18 +764,30 @@ mod tests {
             _ => 1.0,
         };
         // No split passes 0.4: the latest below the looser one, or none without it.
-        assert_eq!(weigh(0.5, near), Some((9, 0.48)));
-        assert_eq!(weigh(0.46, near), Some((7, 0.45)));
-        assert_eq!(weigh(0.0, near), None);
-        // One below 0.4 is taken, though a later split passes the looser one.
+        assert_eq!(weigh(0.5, near), (None, Some(9)));
+        assert_eq!(weigh(0.46, near), (None, Some(7)));
+        assert_eq!(weigh(0.0, near), (None, None));
+        // A looser ratio below the stricter one changes nothing.
+        assert_eq!(weigh(0.2, near), (None, None));
+        // A split below 0.4 is the one, though a later split passes the looser ratio.
         let strict = |split| match split {
             6 => 0.3,
             9 => 0.45,
             _ => 1.0,
         };
-        assert_eq!(weigh(0.5, strict), Some((6, 0.3)));
-        // A looser ratio below the stricter one changes nothing.
-        assert_eq!(weigh(0.2, near), None);
+        assert_eq!(weigh(0.5, strict), (Some(6), None));
+        // And so is an early split that passes its tests: the camera turned 45° from goal 3
+        // on, as in the test below.
+        let mut turned: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
+        turned.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
+        let turned: Vec<&Sample> = turned.iter().collect();
+        let w = weigh_by(&reach(), 0.4, 0.5, 0, 25, &turned, by_ratio(near));
+        assert_eq!(found(w), (Some(3), None));
+        // Not at an age the later splits are not weighed at.
+        assert_eq!(
+            found(weigh_by(&reach(), 0.4, 0.5, 0, 35, &all, by_ratio(near))),
+            (None, None)
+        );
     }
 
     #[test]
@@ -730,7 +799,7 @@ mod tests {
         let mut samples: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         samples.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let all: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.4, 0.0, 0, 25, &all, |set| {
+        let found = weigh_strict(&reach(), 0.4, 0, 25, &all, |set| {
             Some(exact(rotation_of(set)))
         })
         .unwrap();
@@ -738,7 +807,7 @@ mod tests {
         assert!(found.ratio < EARLY_RATIO, "{found:?}");
         // The early splits are weighed a little later too, and then no more.
         let at = |age| {
-            weigh_by(&reach(), 0.4, 0.0, 0, age, &all, |set| {
+            weigh_strict(&reach(), 0.4, 0, age, &all, |set| {
                 Some(exact(rotation_of(set)))
             })
         };
@@ -759,7 +828,7 @@ mod tests {
         let as_seen: Vec<Sample> = (0..25 * 30).map(|i| sample(i / 30, i, 45.0)).collect();
         let as_seen: Vec<&Sample> = as_seen.iter().collect();
         assert_eq!(
-            weigh_by(&reach(), 0.4, 0.0, 0, 25, &as_seen, |set| Some(exact(
+            weigh_strict(&reach(), 0.4, 0, 25, &as_seen, |set| Some(exact(
                 rotation_of(set)
             ))),
             None
@@ -787,7 +856,7 @@ mod tests {
         let (deg, ratio) = best_turn_by(&old, exact(45.0)).unwrap();
         assert_eq!(deg, -45.0);
         assert!(ratio < EARLY_RATIO, "{ratio}");
-        assert_eq!(weigh_by(&reach(), 0.4, 0.0, 0, 25, &all, fit), None);
+        assert_eq!(weigh_strict(&reach(), 0.4, 0, 25, &all, fit), None);
     }
 
     #[test]
@@ -967,7 +1036,7 @@ mod tests {
         let samples: Vec<Sample> = (0..40).map(|i| sample(i / 4, i, 0.0)).collect();
         let mut trained = 0;
         let samples: Vec<&Sample> = samples.iter().collect();
-        let found = weigh_by(&reach(), 0.0, 0.0, 0, 25, &samples, |_| {
+        let found = weigh_strict(&reach(), 0.0, 0, 25, &samples, |_| {
             trained += 1;
             Some(exact(45.0))
         });
