@@ -345,7 +345,7 @@ impl Default for ReachLearner {
             askew_deg: nn(30.0),
             askew_lasting_deg: nn(15.0),
             turned_ratio: Ratio::new(0.4).unwrap_or_else(|_| unreachable!()),
-            turned_ratio_loose: Ratio::new(0.0).unwrap_or_else(|_| unreachable!()),
+            turned_ratio_loose: Ratio::new(0.5).unwrap_or_else(|_| unreachable!()),
             turned_map_deg: nn(30.0),
             after_change_goals: 0,
             after_change_iters: count(25),
