@@ -24,10 +24,12 @@
 //! trained on all the samples, those before the split turned, must fit them better than one
 //! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
 //! goal went fit either way; ones that contradict the later goals where both went fit only
-//! turned. The second test is the stricter at the turn itself, where the goals after the split
-//! are all of the new world, and may pass only at the split before it: so the split that
-//! passes moves on past the goals after it that the image map says are of the old world
-//! ([`EARLY_WALK_ON`]).
+//! turned. A young network steers a few far moves, so its first goals give few samples, and
+//! by the world's 25th goal newer ones have taken over most of their bins: the early splits
+//! weigh every sample of the world's first goals as it came ([`WorldSamples::first`]). The
+//! second test is the stricter at the turn itself, where the goals after the split are all of
+//! the new world, and may pass only at the split before it: so the split that passes moves on
+//! past the goals after it that the image map says are of the old world ([`EARLY_WALK_ON`]).
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
 //! world went far out: where neither network test passes, the world is weighed once more
