@@ -98,7 +98,6 @@ pub struct ReachMemory {
     /// from the first surprise.
     pub held: Vec<(Vec<f64>, Sample)>,
     /// Every sample of the world's first goals as it came ([`turned::WorldSamples::first`]).
-    #[serde(default)]
     pub first_goals: Vec<Sample>,
 }
 
