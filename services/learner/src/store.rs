@@ -13,7 +13,7 @@ use crate::learner::LearnerState;
 const FILE: StateFile = StateFile {
     file: "learner-state.postcard",
     what: "learner",
-    format: 10,
+    format: 9,
     sync: true,
 };
 

@@ -24,12 +24,10 @@
 //! trained on all the samples, those before the split turned, must fit them better than one
 //! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
 //! goal went fit either way; ones that contradict the later goals where both went fit only
-//! turned. A young network steers a few far moves, so its first goals give few samples, and
-//! by the world's 25th goal newer ones have taken over most of their bins: the early splits
-//! weigh every sample of the world's first goals as it came ([`WorldSamples::first`]). The
-//! second test is the stricter at the turn itself, where the goals after the split are all of
-//! the new world, and may pass only at the split before it: so the split that passes moves on
-//! past the goals after it that the image map says are of the old world ([`EARLY_WALK_ON`]).
+//! turned. The second test is the stricter at the turn itself, where the goals after the split
+//! are all of the new world, and may pass only at the split before it: so the split that
+//! passes moves on past the goals after it that the image map says are of the old world
+//! ([`EARLY_WALK_ON`]).
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
 //! world went far out: where neither network test passes, the world is weighed once more
@@ -133,37 +131,6 @@ pub const ANGLES_DEG: [f64; 12] = [
 /// Samples before a split that it needs at least; fewer tell nothing.
 pub const MIN_OLD_SAMPLES: usize = 10;
 
-/// A world's first goals whose every sample is kept as it came, for the early splits
-/// ([`WorldSamples::first`]): as many as the early splits reach.
-pub const FIRST_GOALS: u32 = *EARLY_SPLITS.end();
-
-/// A world's samples, as the network tests weigh them.
-#[derive(Debug, Clone, Copy)]
-pub struct WorldSamples<'a> {
-    /// The samples the bins keep.
-    pub binned: &'a [&'a Sample],
-    /// Every sample of the world's first [`FIRST_GOALS`] goals as it came: a young network
-    /// steers a few far moves, which give a few samples, and by the world's 25th goal newer
-    /// samples have taken over most of their bins.
-    pub first: &'a [&'a Sample],
-}
-
-impl WorldSamples<'_> {
-    /// The samples before `from` that an early split weighs: those of the first goals as
-    /// they came, and the binned ones of the other goals.
-    fn before_early(&self, from: u32) -> Vec<&Sample> {
-        let held = |goal: u32| self.first.iter().any(|s| s.goal == goal);
-        let binned = self
-            .binned
-            .iter()
-            .filter(|s| s.goal < from && !held(s.goal));
-        binned
-            .chain(self.first.iter().filter(|s| s.goal < from))
-            .copied()
-            .collect()
-    }
-}
-
 /// A world found to have turned at a split.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Turned {
@@ -234,8 +201,7 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 }
 
 /// Weighs the first goals of the world that started at `since`, now `age` goals old, whose
-/// samples are `samples` (the early splits weigh its first goals' samples as they came):
-/// `train` trains a network on some of them (`None`: none to train
+/// kept samples are `samples`: `train` trains a network on some of them (`None`: none to train
 /// on). Finds the latest split whose samples before it fit a turn better than `threshold`
 /// times as seen (0: never; at [`AGES`]), or else the latest early split that passes both its
 /// tests (at [`EARLY_AGES`]); where neither passes, the latest split below `loose` (above
@@ -250,7 +216,7 @@ pub fn weigh(
     loose: f64,
     since: u32,
     age: u32,
-    samples: WorldSamples<'_>,
+    samples: &[&Sample],
     mut train: impl FnMut(&[&Sample]) -> Option<Mlp>,
 ) -> Weighed {
     weigh_by(reach, threshold, loose, since, age, samples, |set| {
@@ -267,20 +233,15 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     loose: f64,
     since: u32,
     age: u32,
-    world: WorldSamples<'_>,
+    samples: &[&Sample],
     mut fit: impl FnMut(&[&Sample]) -> Option<C>,
 ) -> Weighed {
     if threshold <= 0.0 {
         return Weighed::default();
     }
-    let samples = world.binned;
     let mut weigh_split = |split: u32, below: f64| -> Option<Turned> {
         let from = since + split;
         let (old, new) = split_at(samples, from);
-        let old = match EARLY_SPLITS.contains(&split) {
-            true => world.before_early(from),
-            false => old,
-        };
         if old.len() < MIN_OLD_SAMPLES {
             return None;
         }
@@ -601,14 +562,14 @@ fn refit_ratio<C: Fn(&Sample, f64) -> f64>(
     let seen = fit(samples)?;
     let refs: Vec<&Sample> = turned.iter().collect();
     let as_turned = fit(&refs)?;
-    // The old samples the bins keep: none (the first goals' samples as they came told the
-    // split) tells nothing.
     let median_by = |c: &C, set: &[&Sample]| {
-        let mut costs: Vec<f64> = set.iter().filter(|s| old(s)).map(|s| c(s, 0.0)).collect();
-        match costs.is_empty() {
-            true => f64::NAN,
-            false => median_of(&mut costs),
-        }
+        median_of(
+            &mut set
+                .iter()
+                .filter(|s| old(s))
+                .map(|s| c(s, 0.0))
+                .collect::<Vec<_>>(),
+        )
     };
     let seen = median_by(&seen, samples);
     (seen > 0.0).then(|| median_by(&as_turned, &refs) / seen)
@@ -662,14 +623,6 @@ mod tests {
         }
     }
 
-    /// Samples the bins keep, and none of the first goals' kept as they came.
-    fn binned<'a>(samples: &'a [&'a Sample]) -> WorldSamples<'a> {
-        WorldSamples {
-            binned: samples,
-            first: &[],
-        }
-    }
-
     /// [`weigh_by`] without a looser ratio: what the network tests found.
     fn weigh_strict<C: Fn(&Sample, f64) -> f64>(
         reach: &Reach,
@@ -679,7 +632,7 @@ mod tests {
         samples: &[&Sample],
         fit: impl FnMut(&[&Sample]) -> Option<C>,
     ) -> Option<Turned> {
-        let w = weigh_by(reach, threshold, 0.0, since, age, binned(samples), fit);
+        let w = weigh_by(reach, threshold, 0.0, since, age, samples, fit);
         assert_eq!(w.looser, None, "no looser ratio, no split by it");
         w.turned
     }
@@ -801,7 +754,7 @@ mod tests {
                 loose,
                 0,
                 25,
-                binned(&all),
+                &all,
                 by_ratio(by_split),
             ))
         };
@@ -828,19 +781,11 @@ mod tests {
         let mut turned: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         turned.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let turned: Vec<&Sample> = turned.iter().collect();
-        let w = weigh_by(&reach(), 0.4, 0.5, 0, 25, binned(&turned), by_ratio(near));
+        let w = weigh_by(&reach(), 0.4, 0.5, 0, 25, &turned, by_ratio(near));
         assert_eq!(found(w), (Some(3), None));
         // Not at an age the later splits are not weighed at.
         assert_eq!(
-            found(weigh_by(
-                &reach(),
-                0.4,
-                0.5,
-                0,
-                35,
-                binned(&all),
-                by_ratio(near)
-            )),
+            found(weigh_by(&reach(), 0.4, 0.5, 0, 35, &all, by_ratio(near))),
             (None, None)
         );
     }
@@ -888,44 +833,6 @@ mod tests {
             ))),
             None
         );
-    }
-
-    #[test]
-    fn an_early_split_weighs_the_first_goals_samples_as_they_came() {
-        // The camera turned 45° from goal 2 on. The bins keep 2 samples of each of goals 0
-        // and 1, too few to weigh; the first goals' samples as they came hold 8 of each.
-        let old = |per_goal: u32, at: u32| -> Vec<Sample> {
-            (0..2 * per_goal)
-                .map(|i| sample(i / per_goal, at + i, 0.0))
-                .collect()
-        };
-        let new = |goals: u32| -> Vec<Sample> {
-            (0..goals * 30)
-                .map(|i| sample(2 + i / 30, i, 45.0))
-                .collect()
-        };
-        let binned: Vec<Sample> = old(2, 0).into_iter().chain(new(23)).collect();
-        let first: Vec<Sample> = old(8, 100).into_iter().chain(new(2)).collect();
-        let (binned, first): (Vec<&Sample>, Vec<&Sample>) =
-            (binned.iter().collect(), first.iter().collect());
-        let fit = |set: &[&Sample]| Some(exact(rotation_of(set)));
-        assert_eq!(weigh_strict(&reach(), 0.4, 0, 25, &binned, fit), None);
-        let world = WorldSamples {
-            binned: &binned,
-            first: &first,
-        };
-        let found = weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit)
-            .turned
-            .unwrap();
-        assert_eq!((found.from, found.deg), (2, -45.0));
-        assert!(found.ratio < EARLY_RATIO, "{found:?}");
-        // With none of the old goals in the bins the refit has nothing to weigh: no split.
-        let young: Vec<&Sample> = binned.iter().copied().filter(|s| s.goal >= 2).collect();
-        let world = WorldSamples {
-            binned: &young,
-            first: &first,
-        };
-        assert_eq!(weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit).turned, None);
     }
 
     #[test]
