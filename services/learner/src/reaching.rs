@@ -97,6 +97,8 @@ pub struct ReachMemory {
     /// join the others): so the next goal is judged by a network that has not yet learnt
     /// from the first surprise.
     pub held: Vec<(Vec<f64>, Sample)>,
+    /// Every sample of the world's first goals as it came ([`turned::WorldSamples::first`]).
+    pub first_goals: Vec<Sample>,
 }
 
 #[derive(Debug)]
@@ -134,6 +136,7 @@ impl ReachLearner {
                 last_fit: f64::NAN,
                 change: ChangeDetector::default(),
                 held: Vec::new(),
+                first_goals: Vec::new(),
             },
             end_bins,
         }
@@ -270,6 +273,11 @@ impl ReachLearner {
         }
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ (u64::from(goal) << 24) ^ 0x7e1d);
         let samples: Vec<&Sample> = kept.bins.samples().collect();
+        let first: Vec<&Sample> = self.memory.first_goals.iter().collect();
+        let world = turned::WorldSamples {
+            binned: &samples,
+            first: &first,
+        };
         let reach = &self.cfg.reach;
         let weighed = turned::weigh(
             reach,
@@ -277,7 +285,7 @@ impl ReachLearner {
             t.turned_ratio_loose,
             c.since_goal,
             age,
-            &samples,
+            world,
             |set| {
                 self.fit_on(set.to_vec(), set.len(), kept.net.as_ref(), goal, &mut rng)
                     .map(|f| f.net)
@@ -286,7 +294,8 @@ impl ReachLearner {
         let found = weighed
             .turned
             .or_else(|| turned::by_image_map(reach, t.turned_map_deg, c.since_goal, age, &samples))
-            .or(weighed.looser)?;
+            .or(weighed.looser)
+            .or(weighed.first_goals)?;
         tracing::info!(
             goal,
             from = found.from,
@@ -382,6 +391,11 @@ impl Retrainer for ReachLearner {
                 "learner: the world changed; forgetting the samples of goals before {from}"
             );
             kept.bins.retain_goals_from(from);
+            self.memory.first_goals.retain(|s| s.goal >= from);
+        }
+        if goal < self.memory.change.since_goal + turned::FIRST_GOALS {
+            let first = fresh.iter().map(|(_, s)| s.clone());
+            self.memory.first_goals.extend(first);
         }
         let pairs = fresh.len();
         // This goal surprised the network and the next decides: it waits. Samples that

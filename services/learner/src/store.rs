@@ -13,7 +13,7 @@ use crate::learner::LearnerState;
 const FILE: StateFile = StateFile {
     file: "learner-state.postcard",
     what: "learner",
-    format: 9,
+    format: 10,
     sync: true,
 };
 

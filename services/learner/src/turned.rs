@@ -24,10 +24,9 @@
 //! trained on all the samples, those before the split turned, must fit them better than one
 //! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
 //! goal went fit either way; ones that contradict the later goals where both went fit only
-//! turned. The second test is the stricter at the turn itself, where the goals after the split
-//! are all of the new world, and may pass only at the split before it: so the split that
-//! passes moves on past the goals after it that the image map says are of the old world
-//! ([`EARLY_WALK_ON`]).
+//! turned. The second test is the stricter at the turn itself, where the goals after the split are all of
+//! the new world, and may pass only at the split before it: so the split that passes moves on
+//! past the goals after it that the image map says are of the old world ([`EARLY_WALK_ON`]).
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
 //! world went far out: where neither network test passes, the world is weighed once more
@@ -48,10 +47,15 @@
 //! not the turn, but needs a larger turn than the first world's ([`STRICT_MAP_DEG`]), as do
 //! the early splits.
 //!
-//! Where none of these finds a split, a looser ratio than the threshold is the last resort
+//! Where none of these finds a split, a looser ratio than the threshold is asked
 //! ([`Weighed::looser`]): a young world's samples before the turn may fit a turn better by
 //! less, but a looser ratio asked first would pass splits after the turn that the stricter
-//! tests find at the turn itself.
+//! tests find at the turn itself. The last resort is the early splits once more, weighing
+//! every sample of the world's first goals as it came ([`Weighed::first_goals`]): a young
+//! network steers a few far moves, so its first goals give few samples, and by the world's
+//! 25th goal newer ones have taken over most of their bins. Asked before the others, those
+//! samples pass an early split in the old world where the turn came a few goals later (goal
+//! 1's samples fit a network of mostly new goals turned), or fail one the binned ones pass.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -131,6 +135,37 @@ pub const ANGLES_DEG: [f64; 12] = [
 /// Samples before a split that it needs at least; fewer tell nothing.
 pub const MIN_OLD_SAMPLES: usize = 10;
 
+/// A world's first goals whose every sample is kept as it came, for the early splits
+/// ([`WorldSamples::first`]): as many as the early splits reach.
+pub const FIRST_GOALS: u32 = *EARLY_SPLITS.end();
+
+/// A world's samples, as the network tests weigh them.
+#[derive(Debug, Clone, Copy)]
+pub struct WorldSamples<'a> {
+    /// The samples the bins keep.
+    pub binned: &'a [&'a Sample],
+    /// Every sample of the world's first [`FIRST_GOALS`] goals as it came: a young network
+    /// steers a few far moves, which give a few samples, and by the world's 25th goal newer
+    /// samples have taken over most of their bins.
+    pub first: &'a [&'a Sample],
+}
+
+impl WorldSamples<'_> {
+    /// The samples before `from` that an early split weighs: those of the first goals as
+    /// they came, and the binned ones of the other goals.
+    fn before_early(&self, from: u32) -> Vec<&Sample> {
+        let held = |goal: u32| self.first.iter().any(|s| s.goal == goal);
+        let binned = self
+            .binned
+            .iter()
+            .filter(|s| s.goal < from && !held(s.goal));
+        binned
+            .chain(self.first.iter().filter(|s| s.goal < from))
+            .copied()
+            .collect()
+    }
+}
+
 /// A world found to have turned at a split.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Turned {
@@ -147,9 +182,13 @@ pub struct Turned {
 pub struct Weighed {
     /// The split that passed the network tests, if any.
     pub turned: Option<Turned>,
-    /// Where none passed, the latest split whose ratio is below the looser one: the last
-    /// resort, after the image map ([`by_image_map`]) too finds nothing.
+    /// Where none passed, the latest split whose ratio is below the looser one: for where the
+    /// image map ([`by_image_map`]) too finds nothing.
     pub looser: Option<Turned>,
+    /// Where none passed, the latest early split that passes both its tests weighing every
+    /// sample of the world's first goals as it came ([`WorldSamples::first`]): the last
+    /// resort, after the looser ratio too finds nothing.
+    pub first_goals: Option<Turned>,
 }
 
 /// Whether a world `age` goals old has its first goals weighed.
@@ -201,11 +240,13 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 }
 
 /// Weighs the first goals of the world that started at `since`, now `age` goals old, whose
-/// kept samples are `samples`: `train` trains a network on some of them (`None`: none to train
-/// on). Finds the latest split whose samples before it fit a turn better than `threshold`
-/// times as seen (0: never; at [`AGES`]), or else the latest early split that passes both its
-/// tests (at [`EARLY_AGES`]); where neither passes, the latest split below `loose` (above
-/// `threshold`; 0 or below it: none; at [`AGES`]) as the last resort. The latest: a split
+/// samples are `samples`: `train` trains a network on some of the binned ones (`None`: none
+/// to train on). Finds the latest split whose samples before it fit a turn better than
+/// `threshold` times as seen (0: never; at [`AGES`]), or else the latest early split that
+/// passes both its tests (at [`EARLY_AGES`]); where neither passes, the latest split below
+/// `loose` (above `threshold`; 0 or below it: none; at [`AGES`]), and the latest early split
+/// that passes both on the first goals' samples as they came, for the caller to ask last
+/// ([`Weighed`]). The latest: a split
 /// before the turn keeps old samples, which go on misleading the network, while one a little
 /// after it only forgets a few goals of the new world (and passes only while most samples
 /// before it are of the old). The looser ratio last: splits after the turn pass it too, where
@@ -216,7 +257,7 @@ pub fn weigh(
     loose: f64,
     since: u32,
     age: u32,
-    samples: &[&Sample],
+    samples: WorldSamples<'_>,
     mut train: impl FnMut(&[&Sample]) -> Option<Mlp>,
 ) -> Weighed {
     weigh_by(reach, threshold, loose, since, age, samples, |set| {
@@ -233,12 +274,14 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     loose: f64,
     since: u32,
     age: u32,
-    samples: &[&Sample],
+    world: WorldSamples<'_>,
     mut fit: impl FnMut(&[&Sample]) -> Option<C>,
 ) -> Weighed {
     if threshold <= 0.0 {
         return Weighed::default();
     }
+    let samples = world.binned;
+    // A split's old samples, its new ones' network, and the best turn of the old ones by it.
     let mut weigh_split = |split: u32, below: f64| -> Option<Turned> {
         let from = since + split;
         let (old, new) = split_at(samples, from);
@@ -258,27 +301,84 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     if let Some(found) = latest_below(threshold) {
         return Weighed {
             turned: Some(found),
-            looser: None,
+            ..Weighed::default()
         };
     }
-    let early = match EARLY_AGES.contains(&age) {
-        true => EARLY_SPLITS
-            .filter_map(|split| weigh_split(split, EARLY_RATIO))
-            .collect(),
-        false => Vec::new(),
+    // Each early split's network, trained once: the first goals' samples as they came are
+    // weighed by the same network as the binned ones. The splits the binned samples can weigh
+    // are trained first, in their order, so that what they find does not hang on the others.
+    let enough = |split: &u32| split_at(samples, since + split).0.len() >= MIN_OLD_SAMPLES;
+    let early_splits = || EARLY_SPLITS.filter(|_| EARLY_AGES.contains(&age));
+    let mut nets: Vec<(u32, C)> = Vec::new();
+    for split in early_splits().filter(enough) {
+        nets.extend(fit(&split_at(samples, since + split).1).map(|c| (split, c)));
+    }
+    let binned = early_passed(since, &nets, |from| split_at(samples, from).0);
+    let turned = refit_passed(reach, samples, binned, &mut fit);
+    if turned.is_some() {
+        return Weighed {
+            turned,
+            ..Weighed::default()
+        };
+    }
+    let first_goals = match world.first.is_empty() {
+        true => None,
+        false => {
+            for split in early_splits().filter(|s| !enough(s)) {
+                nets.extend(fit(&split_at(samples, since + split).1).map(|c| (split, c)));
+            }
+            let first = early_passed(since, &nets, |from| world.before_early(from));
+            refit_passed(reach, samples, first, &mut fit)
+        }
     };
-    let turned = early
+    Weighed {
+        turned: None,
+        looser: latest_below(loose),
+        first_goals,
+    }
+}
+
+/// The early splits of the world that started at `since` whose samples before them
+/// (`old_of` the split's first goal) fit the network of the goals after them turned at least
+/// [`EARLY_RATIO`] times better than as seen, earliest first; `nets` holds each split's
+/// network.
+fn early_passed<'a, C: Fn(&Sample, f64) -> f64>(
+    since: u32,
+    nets: &[(u32, C)],
+    old_of: impl Fn(u32) -> Vec<&'a Sample>,
+) -> Vec<Turned> {
+    let mut passed: Vec<Turned> = nets
+        .iter()
+        .filter_map(|(split, c)| {
+            let from = since + split;
+            let old = old_of(from);
+            if old.len() < MIN_OLD_SAMPLES {
+                return None;
+            }
+            let (deg, ratio) = best_turn_by(&old, c)?;
+            (ratio < EARLY_RATIO).then_some(Turned { from, deg, ratio })
+        })
+        .collect();
+    passed.sort_by_key(|t| t.from);
+    passed
+}
+
+/// The latest of the early splits `passed` that the refit passes too ([`REFIT_RATIO`]), moved
+/// on past the goals after it that are of the old world ([`walk_on`]).
+fn refit_passed<C: Fn(&Sample, f64) -> f64>(
+    reach: &Reach,
+    samples: &[&Sample],
+    passed: Vec<Turned>,
+    fit: &mut impl FnMut(&[&Sample]) -> Option<C>,
+) -> Option<Turned> {
+    passed
         .into_iter()
         .rev()
-        .find(|t| refit_ratio(reach, samples, t, &mut fit).is_some_and(|r| r < REFIT_RATIO))
+        .find(|t| refit_ratio(reach, samples, t, fit).is_some_and(|r| r < REFIT_RATIO))
         .map(|t| Turned {
             from: walk_on(reach, samples, t.from),
             ..t
-        });
-    Weighed {
-        turned,
-        looser: turned.map_or_else(|| latest_below(loose), |_| None),
-    }
+        })
 }
 
 /// The first goal of the new world, for an early split at `from` that passed: on past at most
@@ -562,14 +662,14 @@ fn refit_ratio<C: Fn(&Sample, f64) -> f64>(
     let seen = fit(samples)?;
     let refs: Vec<&Sample> = turned.iter().collect();
     let as_turned = fit(&refs)?;
+    // The old samples the bins keep: none (the first goals' samples as they came told the
+    // split) tells nothing.
     let median_by = |c: &C, set: &[&Sample]| {
-        median_of(
-            &mut set
-                .iter()
-                .filter(|s| old(s))
-                .map(|s| c(s, 0.0))
-                .collect::<Vec<_>>(),
-        )
+        let mut costs: Vec<f64> = set.iter().filter(|s| old(s)).map(|s| c(s, 0.0)).collect();
+        match costs.is_empty() {
+            true => f64::NAN,
+            false => median_of(&mut costs),
+        }
     };
     let seen = median_by(&seen, samples);
     (seen > 0.0).then(|| median_by(&as_turned, &refs) / seen)
@@ -623,6 +723,14 @@ mod tests {
         }
     }
 
+    /// Samples the bins keep, and none of the first goals' kept as they came.
+    fn binned<'a>(samples: &'a [&'a Sample]) -> WorldSamples<'a> {
+        WorldSamples {
+            binned: samples,
+            first: &[],
+        }
+    }
+
     /// [`weigh_by`] without a looser ratio: what the network tests found.
     fn weigh_strict<C: Fn(&Sample, f64) -> f64>(
         reach: &Reach,
@@ -632,7 +740,7 @@ mod tests {
         samples: &[&Sample],
         fit: impl FnMut(&[&Sample]) -> Option<C>,
     ) -> Option<Turned> {
-        let w = weigh_by(reach, threshold, 0.0, since, age, samples, fit);
+        let w = weigh_by(reach, threshold, 0.0, since, age, binned(samples), fit);
         assert_eq!(w.looser, None, "no looser ratio, no split by it");
         w.turned
     }
@@ -754,7 +862,7 @@ mod tests {
                 loose,
                 0,
                 25,
-                &all,
+                binned(&all),
                 by_ratio(by_split),
             ))
         };
@@ -781,11 +889,19 @@ mod tests {
         let mut turned: Vec<Sample> = (0..3 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
         turned.extend((0..22 * 30).map(|i| sample(3 + i / 30, i, 45.0)));
         let turned: Vec<&Sample> = turned.iter().collect();
-        let w = weigh_by(&reach(), 0.4, 0.5, 0, 25, &turned, by_ratio(near));
+        let w = weigh_by(&reach(), 0.4, 0.5, 0, 25, binned(&turned), by_ratio(near));
         assert_eq!(found(w), (Some(3), None));
         // Not at an age the later splits are not weighed at.
         assert_eq!(
-            found(weigh_by(&reach(), 0.4, 0.5, 0, 35, &all, by_ratio(near))),
+            found(weigh_by(
+                &reach(),
+                0.4,
+                0.5,
+                0,
+                35,
+                binned(&all),
+                by_ratio(near)
+            )),
             (None, None)
         );
     }
@@ -832,6 +948,57 @@ mod tests {
                 rotation_of(set)
             ))),
             None
+        );
+    }
+
+    #[test]
+    fn the_early_splits_weigh_the_first_goals_samples_as_they_came_last() {
+        // The camera turned 45° from goal 2 on. The bins keep 2 samples of each of goals 0
+        // and 1, too few to weigh; the first goals' samples as they came hold 8 of each.
+        let old = |per_goal: u32, at: u32| -> Vec<Sample> {
+            (0..2 * per_goal)
+                .map(|i| sample(i / per_goal, at + i, 0.0))
+                .collect()
+        };
+        let new = |goals: u32| -> Vec<Sample> {
+            (0..goals * 30)
+                .map(|i| sample(2 + i / 30, i, 45.0))
+                .collect()
+        };
+        let binned: Vec<Sample> = old(2, 0).into_iter().chain(new(23)).collect();
+        let first: Vec<Sample> = old(8, 100).into_iter().chain(new(2)).collect();
+        let (binned, first): (Vec<&Sample>, Vec<&Sample>) =
+            (binned.iter().collect(), first.iter().collect());
+        let fit = |set: &[&Sample]| Some(exact(rotation_of(set)));
+        assert_eq!(weigh_strict(&reach(), 0.4, 0, 25, &binned, fit), None);
+        let world = WorldSamples {
+            binned: &binned,
+            first: &first,
+        };
+        let w = weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit);
+        assert_eq!(w.turned, None, "the binned samples alone found nothing");
+        let found = w.first_goals.unwrap();
+        assert_eq!((found.from, found.deg), (2, -45.0));
+        assert!(found.ratio < EARLY_RATIO, "{found:?}");
+        // Where the binned samples tell the split, it is theirs, and the first goals' are not
+        // asked.
+        let kept: Vec<Sample> = old(8, 0).into_iter().chain(new(23)).collect();
+        let kept: Vec<&Sample> = kept.iter().collect();
+        let world = WorldSamples {
+            binned: &kept,
+            first: &first,
+        };
+        let w = weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit);
+        assert_eq!((w.turned.map(|t| t.from), w.first_goals), (Some(2), None));
+        // With none of the old goals in the bins the refit has nothing to weigh: no split.
+        let young: Vec<&Sample> = binned.iter().copied().filter(|s| s.goal >= 2).collect();
+        let world = WorldSamples {
+            binned: &young,
+            first: &first,
+        };
+        assert_eq!(
+            weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit),
+            Weighed::default()
         );
     }
 
