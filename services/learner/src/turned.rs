@@ -850,7 +850,7 @@ mod tests {
     }
 
     #[test]
-    fn the_looser_ratio_is_the_last_resort() {
+    fn the_looser_ratio_is_asked_only_where_the_network_tests_find_nothing() {
         let found = |w: Weighed| (w.turned.map(|t| t.from), w.looser.map(|t| t.from));
         // A world seen as it was: no early split passes.
         let samples: Vec<Sample> = (0..25 * 4).map(|i| sample(i / 4, i, 0.0)).collect();
