@@ -24,9 +24,10 @@
 //! trained on all the samples, those before the split turned, must fit them better than one
 //! trained on them as seen ([`REFIT_RATIO`]). Turned samples that only went where no later
 //! goal went fit either way; ones that contradict the later goals where both went fit only
-//! turned. The second test is the stricter at the turn itself, where the goals after the split are all of
-//! the new world, and may pass only at the split before it: so the split that passes moves on
-//! past the goals after it that the image map says are of the old world ([`EARLY_WALK_ON`]).
+//! turned. The second test is the stricter at the turn itself, where the goals after the split
+//! are all of the new world, and may pass only at the split before it: so the split that
+//! passes moves on past the goals after it that the image map says are of the old world
+//! ([`EARLY_WALK_ON`]).
 //!
 //! A network asked about where no later goal went guesses, and the first goals of a young
 //! world went far out: where neither network test passes, the world is weighed once more
@@ -154,11 +155,14 @@ impl WorldSamples<'_> {
     /// The samples before `from` that an early split weighs: those of the first goals as
     /// they came, and the binned ones of the other goals.
     fn before_early(&self, from: u32) -> Vec<&Sample> {
-        let held = |goal: u32| self.first.iter().any(|s| s.goal == goal);
+        // The goals held as they came, once: the bins hold thousands of samples.
+        let mut held: Vec<u32> = self.first.iter().map(|s| s.goal).collect();
+        held.sort_unstable();
+        held.dedup();
         let binned = self
             .binned
             .iter()
-            .filter(|s| s.goal < from && !held(s.goal));
+            .filter(|s| s.goal < from && held.binary_search(&s.goal).is_err());
         binned
             .chain(self.first.iter().filter(|s| s.goal < from))
             .copied()
