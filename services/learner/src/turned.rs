@@ -51,12 +51,14 @@
 //! Where none of these finds a split, a looser ratio than the threshold is asked
 //! ([`Weighed::looser`]): a young world's samples before the turn may fit a turn better by
 //! less, but a looser ratio asked first would pass splits after the turn that the stricter
-//! tests find at the turn itself. The last resort is the early splits once more, weighing
-//! every sample of the world's first goals as it came ([`Weighed::first_goals`]): a young
-//! network steers a few far moves, so its first goals give few samples, and by the world's
-//! 25th goal newer ones have taken over most of their bins. Asked before the others, those
-//! samples pass an early split in the old world where the turn came a few goals later (goal
-//! 1's samples fit a network of mostly new goals turned), or fail one the binned ones pass.
+//! tests find at the turn itself. The last resort is the early splits once more, both their
+//! tests weighing every sample of the world's first goals as it came
+//! ([`Weighed::first_goals`]): a young network steers a few far moves, so its first goals
+//! give few samples, and by the world's 25th goal newer ones have taken over most of their
+//! bins (a refit weighing the one or two left, often of a hand at rest, tells nothing).
+//! Asked before the others, those samples pass an early split in the old world where the
+//! turn came a few goals later (goal 1's samples fit a network of mostly new goals turned),
+//! or fail one the binned ones pass.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -152,9 +154,9 @@ pub struct WorldSamples<'a> {
 }
 
 impl WorldSamples<'_> {
-    /// The samples before `from` that an early split weighs: those of the first goals as
-    /// they came, and the binned ones of the other goals.
-    fn before_early(&self, from: u32) -> Vec<&Sample> {
+    /// The world's samples as the last resort weighs them: every sample of the first goals as
+    /// it came, and the binned ones of the other goals.
+    fn as_came(&self) -> Vec<&Sample> {
         // The goals held as they came, once: the bins hold thousands of samples.
         let mut held: Vec<u32> = self.first.iter().map(|s| s.goal).collect();
         held.sort_unstable();
@@ -162,11 +164,8 @@ impl WorldSamples<'_> {
         let binned = self
             .binned
             .iter()
-            .filter(|s| s.goal < from && held.binary_search(&s.goal).is_err());
-        binned
-            .chain(self.first.iter().filter(|s| s.goal < from))
-            .copied()
-            .collect()
+            .filter(|s| held.binary_search(&s.goal).is_err());
+        binned.chain(self.first).copied().collect()
     }
 }
 
@@ -331,8 +330,9 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
             for split in early_splits().filter(|s| !enough(s)) {
                 nets.extend(fit(&split_at(samples, since + split).1).map(|c| (split, c)));
             }
-            let first = early_passed(since, &nets, |from| world.before_early(from));
-            refit_passed(reach, samples, first, &mut fit)
+            let as_came = world.as_came();
+            let first = early_passed(since, &nets, |from| split_at(&as_came, from).0);
+            refit_passed(reach, &as_came, first, &mut fit)
         }
     };
     Weighed {
@@ -666,8 +666,7 @@ fn refit_ratio<C: Fn(&Sample, f64) -> f64>(
     let seen = fit(samples)?;
     let refs: Vec<&Sample> = turned.iter().collect();
     let as_turned = fit(&refs)?;
-    // The old samples the bins keep: none (the first goals' samples as they came told the
-    // split) tells nothing.
+    // No old sample tells nothing.
     let median_by = |c: &C, set: &[&Sample]| {
         let mut costs: Vec<f64> = set.iter().filter(|s| old(s)).map(|s| c(s, 0.0)).collect();
         match costs.is_empty() {
@@ -994,16 +993,15 @@ mod tests {
         };
         let w = weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit);
         assert_eq!((w.turned.map(|t| t.from), w.first_goals), (Some(2), None));
-        // With none of the old goals in the bins the refit has nothing to weigh: no split.
+        // With none of the old goals in the bins, the refit weighs the first goals' samples as
+        // they came too: the split at 2 still.
         let young: Vec<&Sample> = binned.iter().copied().filter(|s| s.goal >= 2).collect();
         let world = WorldSamples {
             binned: &young,
             first: &first,
         };
-        assert_eq!(
-            weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit),
-            Weighed::default()
-        );
+        let w = weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit);
+        assert_eq!(w.first_goals.map(|t| (t.from, t.deg)), Some((2, -45.0)));
     }
 
     #[test]
@@ -1028,6 +1026,17 @@ mod tests {
         assert_eq!(deg, -45.0);
         assert!(ratio < EARLY_RATIO, "{ratio}");
         assert_eq!(weigh_strict(&reach(), 0.4, 0, 25, &all, fit), None);
+        // Nor as the last resort, with the bins keeping none of the first goals' samples and
+        // those kept as they came: the refit weighs them as they came, and fails as well.
+        let young: Vec<&Sample> = all.iter().copied().filter(|s| s.goal >= 3).collect();
+        let world = WorldSamples {
+            binned: &young,
+            first: &old,
+        };
+        assert_eq!(
+            weigh_by(&reach(), 0.4, 0.0, 0, 25, world, fit),
+            Weighed::default()
+        );
     }
 
     #[test]
