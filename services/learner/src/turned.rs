@@ -58,7 +58,9 @@
 //! bins (a refit weighing the one or two left, often of a hand at rest, tells nothing).
 //! Asked before the others, those samples pass an early split in the old world where the
 //! turn came a few goals later (goal 1's samples fit a network of mostly new goals turned),
-//! or fail one the binned ones pass.
+//! or fail one the binned ones pass. Its two tests pass together ([`FIRST_GOALS_RATIO`]):
+//! the many samples of one far-out goal may tell the turn strongly in one and weakly in the
+//! other.
 
 use crate::askew::wrapped;
 use gannet_neural::{Mlp, Reach, Sample};
@@ -98,6 +100,18 @@ pub const STRICT_MAP_DEG: f64 = 35.0;
 /// turned, must fit those (their median cost) better than this fraction of how a network
 /// trained on them all as seen fits them.
 pub const REFIT_RATIO: f64 = 0.3;
+
+/// The last resort's first test ([`Weighed::first_goals`]): the ratio an early split must be
+/// below, weighing the first goals' samples as they came. Its two tests then pass together,
+/// the product of their ratios below [`EARLY_RATIO`] × [`REFIT_RATIO`]: the many samples of
+/// a young network's far-out first goal may fit the later goals' network only a little better
+/// turned and a refit of them with the later goals far better, or the other way round.
+pub const FIRST_GOALS_RATIO: f64 = 0.5;
+
+/// The last resort's refit ratio must be below this, whatever the first test's: samples that
+/// went only where no later goal went fit a refit as well as seen as turned, and the first
+/// test alone, however strong, passes them ([`REFIT_RATIO`]).
+pub const FIRST_GOALS_REFIT: f64 = 0.75;
 
 /// The age of the run's first world at which its early splits are weighed a third way, when
 /// neither network test passes: by the image map of the goals after each ([`ImageMap`]).
@@ -188,9 +202,9 @@ pub struct Weighed {
     /// Where none passed, the latest split whose ratio is below the looser one: for where the
     /// image map ([`by_image_map`]) too finds nothing.
     pub looser: Option<Turned>,
-    /// Where none passed, the latest early split that passes both its tests weighing every
-    /// sample of the world's first goals as it came ([`WorldSamples::first`]): the last
-    /// resort, after the looser ratio too finds nothing.
+    /// Where none passed, the latest early split that passes its two tests together
+    /// ([`FIRST_GOALS_RATIO`]) weighing every sample of the world's first goals as it came
+    /// ([`WorldSamples::first`]): the last resort, after the looser ratio too finds nothing.
     pub first_goals: Option<Turned>,
 }
 
@@ -248,12 +262,11 @@ fn best_turn_by(old: &[&Sample], cost: impl Fn(&Sample, f64) -> f64) -> Option<(
 /// `threshold` times as seen (0: never; at [`AGES`]), or else the latest early split that
 /// passes both its tests (at [`EARLY_AGES`]); where neither passes, the latest split below
 /// `loose` (above `threshold`; 0 or below it: none; at [`AGES`]), and the latest early split
-/// that passes both on the first goals' samples as they came, for the caller to ask last
-/// ([`Weighed`]). The latest: a split
-/// before the turn keeps old samples, which go on misleading the network, while one a little
-/// after it only forgets a few goals of the new world (and passes only while most samples
-/// before it are of the old). The looser ratio last: splits after the turn pass it too, where
-/// the stricter tests find the turn itself.
+/// that passes both together on the first goals' samples as they came, for the caller to ask
+/// last ([`Weighed`]). The latest: a split before the turn keeps old samples, which go on
+/// misleading the network, while one a little after it only forgets a few goals of the new
+/// world (and passes only while most samples before it are of the old). The looser ratio
+/// last: splits after the turn pass it too, where the stricter tests find the turn itself.
 pub fn weigh(
     reach: &Reach,
     threshold: f64,
@@ -316,8 +329,8 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     for split in early_splits().filter(enough) {
         nets.extend(fit(&split_at(samples, since + split).1).map(|c| (split, c)));
     }
-    let binned = early_passed(since, &nets, |from| split_at(samples, from).0);
-    let turned = refit_passed(reach, samples, binned, &mut fit);
+    let binned = early_passed(since, &nets, Bounds::Each, |from| split_at(samples, from).0);
+    let turned = refit_passed(reach, samples, binned, Bounds::Each, &mut fit);
     if turned.is_some() {
         return Weighed {
             turned,
@@ -331,8 +344,9 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
                 nets.extend(fit(&split_at(samples, since + split).1).map(|c| (split, c)));
             }
             let as_came = world.as_came();
-            let first = early_passed(since, &nets, |from| split_at(&as_came, from).0);
-            refit_passed(reach, &as_came, first, &mut fit)
+            let old_of = |from| split_at(&as_came, from).0;
+            let first = early_passed(since, &nets, Bounds::Together, old_of);
+            refit_passed(reach, &as_came, first, Bounds::Together, &mut fit)
         }
     };
     Weighed {
@@ -342,13 +356,47 @@ fn weigh_by<C: Fn(&Sample, f64) -> f64>(
     }
 }
 
+/// How an early split's two tests are passed: each by itself, or in the last resort together
+/// ([`FIRST_GOALS_RATIO`]).
+#[derive(Debug, Clone, Copy)]
+enum Bounds {
+    /// The first ratio below [`EARLY_RATIO`] and the refit's below [`REFIT_RATIO`].
+    Each,
+    /// The first ratio below [`FIRST_GOALS_RATIO`], the refit's below [`FIRST_GOALS_REFIT`],
+    /// and the two ratios' product below [`EARLY_RATIO`] × [`REFIT_RATIO`].
+    Together,
+}
+
+impl Bounds {
+    /// The bound of the first test.
+    fn first(self) -> f64 {
+        match self {
+            Bounds::Each => EARLY_RATIO,
+            Bounds::Together => FIRST_GOALS_RATIO,
+        }
+    }
+
+    /// Whether a split whose first test gave `first` passes with the refit's ratio `refit`.
+    fn passes(self, first: f64, refit: f64) -> bool {
+        match self {
+            Bounds::Each => first < EARLY_RATIO && refit < REFIT_RATIO,
+            Bounds::Together => {
+                first < FIRST_GOALS_RATIO
+                    && refit < FIRST_GOALS_REFIT
+                    && first * refit < EARLY_RATIO * REFIT_RATIO
+            }
+        }
+    }
+}
+
 /// The early splits of the world that started at `since` whose samples before them
-/// (`old_of` the split's first goal) fit the network of the goals after them turned at least
-/// [`EARLY_RATIO`] times better than as seen, earliest first; `nets` holds each split's
+/// (`old_of` the split's first goal) fit the network of the goals after them turned better
+/// than as seen, below the first bound of `bounds`, earliest first; `nets` holds each split's
 /// network.
 fn early_passed<'a, C: Fn(&Sample, f64) -> f64>(
     since: u32,
     nets: &[(u32, C)],
+    bounds: Bounds,
     old_of: impl Fn(u32) -> Vec<&'a Sample>,
 ) -> Vec<Turned> {
     let mut passed: Vec<Turned> = nets
@@ -360,25 +408,26 @@ fn early_passed<'a, C: Fn(&Sample, f64) -> f64>(
                 return None;
             }
             let (deg, ratio) = best_turn_by(&old, c)?;
-            (ratio < EARLY_RATIO).then_some(Turned { from, deg, ratio })
+            (ratio < bounds.first()).then_some(Turned { from, deg, ratio })
         })
         .collect();
     passed.sort_by_key(|t| t.from);
     passed
 }
 
-/// The latest of the early splits `passed` that the refit passes too ([`REFIT_RATIO`]), moved
-/// on past the goals after it that are of the old world ([`walk_on`]).
+/// The latest of the early splits `passed` that passes the refit too, by `bounds`, moved on
+/// past the goals after it that are of the old world ([`walk_on`]).
 fn refit_passed<C: Fn(&Sample, f64) -> f64>(
     reach: &Reach,
     samples: &[&Sample],
     passed: Vec<Turned>,
+    bounds: Bounds,
     fit: &mut impl FnMut(&[&Sample]) -> Option<C>,
 ) -> Option<Turned> {
     passed
         .into_iter()
         .rev()
-        .find(|t| refit_ratio(reach, samples, t, fit).is_some_and(|r| r < REFIT_RATIO))
+        .find(|t| refit_ratio(reach, samples, t, fit).is_some_and(|r| bounds.passes(t.ratio, r)))
         .map(|t| Turned {
             from: walk_on(reach, samples, t.from),
             ..t
@@ -1207,6 +1256,24 @@ mod tests {
         let three = old(&[1, 4, 7]);
         let three: Vec<&Sample> = three.iter().collect();
         assert_eq!(by_image_map(&reach(), 20.0, 0, 30, &three), None);
+    }
+
+    #[test]
+    fn the_last_resorts_two_tests_pass_together_and_the_others_each() {
+        // A first ratio a little above the early bound, with a refit far better turned.
+        assert!(!Bounds::Each.passes(0.3, 0.1));
+        assert!(Bounds::Together.passes(0.3, 0.1));
+        // One far below it, with a refit a little better turned.
+        assert!(!Bounds::Each.passes(0.04, 0.6));
+        assert!(Bounds::Together.passes(0.04, 0.6));
+        // Both only a little better turned: neither.
+        assert!(!Bounds::Together.passes(0.3, 0.3));
+        // Past the last resort's first bound, however good the refit, or its refit's bound,
+        // however good the first.
+        assert!(!Bounds::Together.passes(0.55, 0.01));
+        assert!(!Bounds::Together.passes(1e-6, 0.8));
+        assert!(Bounds::Each.passes(0.2, 0.25));
+        assert_eq!(Bounds::Together.first(), FIRST_GOALS_RATIO);
     }
 
     #[test]
