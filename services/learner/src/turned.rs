@@ -376,16 +376,22 @@ impl Bounds {
         }
     }
 
-    /// Whether a split whose first test gave `first` passes with the refit's ratio `refit`.
-    fn passes(self, first: f64, refit: f64) -> bool {
+    /// The bound of the refit's ratio.
+    fn refit(self) -> f64 {
         match self {
-            Bounds::Each => first < EARLY_RATIO && refit < REFIT_RATIO,
-            Bounds::Together => {
-                first < FIRST_GOALS_RATIO
-                    && refit < FIRST_GOALS_REFIT
-                    && first * refit < EARLY_RATIO * REFIT_RATIO
-            }
+            Bounds::Each => REFIT_RATIO,
+            Bounds::Together => FIRST_GOALS_REFIT,
         }
+    }
+
+    /// Whether a split whose first test gave `first` passes with the refit's ratio `refit`:
+    /// each below its bound, and together, their product below the early bounds' product.
+    fn passes(self, first: f64, refit: f64) -> bool {
+        let together = match self {
+            Bounds::Each => true,
+            Bounds::Together => first * refit < EARLY_RATIO * REFIT_RATIO,
+        };
+        first < self.first() && refit < self.refit() && together
     }
 }
 
