@@ -16,6 +16,15 @@ pub fn setup(robot: &str, seed: u64) -> Setup {
     setup_of(SetupArg::Reach, robot, seed)
 }
 
+/// Setup I in lockstep with the learned controller: `goals` goals of the built-in arm with
+/// `seed`, the camera never turned.
+pub fn learned_reach(seed: u64, goals: u32) -> Vec<gannet_experiment::GoalRecord> {
+    let s = setup("oscar6", seed);
+    let services = s.services(gannet::setup::ControllerArg::Learned);
+    gannet::lockstep::run(&s, services, s.experiment(goals, u32::MAX, 45.0), |_| {})
+        .expect("the run ends")
+}
+
 /// A Setup II run of the built-in arm with `seed`, every other setting at its default.
 pub fn land_setup(seed: u64) -> Setup {
     setup_of(SetupArg::Land, "oscar6", seed)

@@ -4,23 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use gannet::config::{RunFile, SetupArg};
-use gannet::lockstep;
-use gannet::setup::{ControllerArg, Setup};
+use gannet_tests::learned_reach;
 
 #[test]
 fn after_a_first_goal_of_one_sample_the_arm_still_moves_and_learns() {
     // Seed 39's first goal gives one sample; its network collapsed, and from then on every
     // step was zero: the hand never moved again.
-    let mut run = RunFile {
-        setup: SetupArg::Reach,
-        seed: 39,
-        ..RunFile::default()
-    };
-    run.reach.experiment.oracle_goals = 0;
-    let s = Setup::load(&run).unwrap();
-    let services = s.services(ControllerArg::Learned);
-    let records = lockstep::run(&s, services, s.experiment(40, 5000, 45.0), |_| {}).unwrap();
+    let records = learned_reach(39, 40);
     let moved = records[2..]
         .iter()
         .filter(|r| (r.error_after(1) - r.start_error_m).abs() > 1e-6)

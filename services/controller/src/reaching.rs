@@ -1,6 +1,6 @@
 //! Setup I's policy: on each settled frame of a reaching goal, the network's rotation toward
 //! an intermediate visual setpoint no farther than the weights' setpoint limit, scaled to
-//! their step limit; before any network, the paper's step 1, a small random move.
+//! their step limit; while the weights carry no network, the paper's step 1, a small random move.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,7 +12,7 @@ use gannet_schema::{CommandKind, Goal, Header, JointCommand, Observation};
 #[derive(Debug, Clone)]
 pub struct ReachPolicy {
     pub reach: Reach,
-    /// Size of the random moves made before any weights exist (radians per joint).
+    /// Size of the random moves made while the weights carry no network (radians per joint).
     pub explore_rad: f64,
     /// The largest step per joint this controller takes, whatever step limit the weights
     /// carry (a foreign network's own limit cannot drive the arm from limit to limit).

@@ -307,7 +307,11 @@ impl Learner {
             trained_through_goal: s.trained_through_goal,
             trained_through_frame: None,
             samples: s.kept.bins.len() as u32,
-            net: s.kept.net.clone(),
+            net: if self.retrainer.withholds(&s.kept) {
+                None
+            } else {
+                s.kept.net.clone()
+            },
             step_limit_rad: limits.step_limit_rad,
             setpoint_limit: limits.setpoint_limit,
             cost: if s.kept.last_cost.is_finite() {
@@ -368,6 +372,7 @@ mod tests {
             after_change_goals: 0,
             after_change_iters: 5,
             fine_after_change_goals: 0,
+            min_spread: 0.0,
             late_decay: crate::reaching::LateDecay {
                 weight_decay: 0.0,
                 decay_samples: 0.0,

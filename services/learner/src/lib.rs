@@ -19,13 +19,15 @@
 //! - [`learner`]: the shell, pure — goals, replays, gaps, versions, the state — over a
 //!   [`Retrainer`] per setup ([`retrain`]): Setup I's [`reaching`] (samples by
 //!   [`interpolation`], [`change`] detection, by surprise, by steps gone [`askew`] and by
-//!   first goals that fit a [`turned`] camera better) and
+//!   first goals that fit a [`turned`] camera better; no network while the samples' moves
+//!   span too few joints, [`excitation`]) and
 //!   Setup II's [`landing`].
 //! - [`store`]: the state directory; [`run`]: the service.
 
 pub mod askew;
 pub mod change;
 pub use change::{Surprise, Thresholds};
+pub mod excitation;
 pub mod interpolation;
 pub mod landing;
 pub mod learner;

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::askew::step_angles;
 use crate::change::{ChangeDetector, Surprise, Thresholds};
+use crate::excitation::too_narrow;
 use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use crate::turned::{self, Turned};
@@ -75,6 +76,9 @@ pub struct ReachLearnerConfig {
     /// of the world before, refill faster, and the finer samples stay until newer ones or the
     /// oldest-first limit take their bins.
     pub fine_after_change_goals: u32,
+    /// In the run's first world, the weights carry no network while the kept samples' moves
+    /// spread over the hand's joints less than this ([`crate::excitation`]; 0: never).
+    pub min_spread: f64,
     /// The decay once the bins hold more samples than one retrain fits: where its λ, reckoned
     /// on the samples kept, is below the training's (reckoned on the samples fitted), a
     /// retrain takes it.
@@ -416,6 +420,13 @@ impl Retrainer for ReachLearner {
         }
         let (samples, cost, iterations) = self.retrain(kept, goal, &mut rng);
         kept.last_cost = cost;
+        if self.withholds(kept) {
+            tracing::info!(
+                goal,
+                spread = crate::excitation::spread(kept.bins.samples()),
+                "learner: the samples' moves span too few joints; the controller explores"
+            );
+        }
         Retrain {
             goal,
             surprise,
@@ -426,6 +437,11 @@ impl Retrainer for ReachLearner {
             cost,
             iterations,
         }
+    }
+
+    /// In the run's first world, while the kept samples' moves span too few joints.
+    fn withholds(&self, kept: &Kept) -> bool {
+        self.memory.change.changes == 0 && too_narrow(kept.bins.samples(), self.cfg.min_spread)
     }
 
     fn world(&self) -> World {

@@ -75,6 +75,11 @@ pub trait Retrainer: Send + std::fmt::Debug {
     }
     /// The limits the weights carry now.
     fn limits(&self, kept: &Kept) -> Limits;
+    /// Whether the weights carry no network for now, so that the controller explores (the
+    /// network is kept and trained on). Never, by default.
+    fn withholds(&self, _kept: &Kept) -> bool {
+        false
+    }
     /// What change detection has found (nothing, by default: a setup that looks for no
     /// change).
     fn world(&self) -> World {

@@ -116,7 +116,7 @@ impl Bins {
         self.inserted
     }
     /// The kept samples, in bin order (deterministic).
-    pub fn samples(&self) -> impl Iterator<Item = &Sample> {
+    pub fn samples(&self) -> impl Iterator<Item = &Sample> + Clone {
         self.cells.values().map(|(_, s)| s)
     }
 }
