@@ -522,6 +522,52 @@ mod tests {
     }
 
     #[test]
+    fn weights_carry_no_network_while_two_goals_samples_move_the_hand_along_one_line() {
+        // `obs` moves every hand joint in proportion to the frame: all moves on one line. Each
+        // goal starts elsewhere in the image, so that its samples take bins of their own.
+        let line = |g| {
+            (0..20)
+                .map(|f| {
+                    let mut o = obs(g, f);
+                    o.xi.x_px += 20.0 * f64::from(g);
+                    o
+                })
+                .collect::<Vec<_>>()
+        };
+        // A goal whose hand turns along a curve: its moves span all three joints.
+        let curve = |g| {
+            (0..20)
+                .map(|f| {
+                    let t = f64::from(f);
+                    let mut o = line(g)[f as usize].clone();
+                    o.joints_rad[..3].copy_from_slice(&[0.01 * t, 0.002 * t * t, 0.05 * t.sin()]);
+                    o
+                })
+                .collect::<Vec<_>>()
+        };
+        let sent = |min_spread, second: &[Observation]| {
+            let mut cfg = reach_cfg();
+            cfg.min_spread = min_spread;
+            let mut l = Learner::new(LearnerConfig::Reach(cfg), None).unwrap();
+            let (first, _) = l.learn(0, &line(0));
+            let (w, _) = l.learn(1, second);
+            assert!(
+                l.state.kept.net.is_some(),
+                "the network is kept and trained on"
+            );
+            (
+                first.net.is_some(),
+                w.net.is_some(),
+                l.weights().net.is_some(),
+            )
+        };
+        // One goal's samples are not judged; two goals on one line are.
+        assert_eq!(sent(0.01, &line(1)), (true, false, false));
+        assert_eq!(sent(0.01, &curve(1)), (true, true, true));
+        assert_eq!(sent(0.0, &line(1)), (true, true, true), "0: never");
+    }
+
+    #[test]
     fn a_landing_learner_keeps_its_samples_in_its_state_and_resumes_them() {
         let mut l = Learner::new(land_cfg(), None).unwrap();
         let (w, r) = l.learn(0, &land_frames(0));
