@@ -4,7 +4,7 @@
 //! goals losing the object along one line. Until the moves span, the learner publishes no
 //! network and the controller explores with small random moves, as before any.
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
 use gannet_neural::Sample;
 
@@ -20,11 +20,8 @@ pub fn spread<'a>(samples: impl IntoIterator<Item = &'a Sample>) -> Option<f64> 
         if g.nrows() != n {
             return None;
         }
-        for (i, a) in s.output.iter().enumerate() {
-            for (j, b) in s.output.iter().enumerate() {
-                g[(i, j)] += a * b;
-            }
-        }
+        let o = DVector::from_column_slice(&s.output);
+        *g += &o * o.transpose();
     }
     let Some(g) = gram else {
         return Some(0.0);
@@ -34,22 +31,23 @@ pub fn spread<'a>(samples: impl IntoIterator<Item = &'a Sample>) -> Option<f64> 
     Some(if hi > 0.0 { (lo / hi).sqrt() } else { 0.0 })
 }
 
-/// Whether a young network's samples span too few directions to trust it: they come from at
-/// least two goals (the goal flown before any network gives its bins one or two samples, which
-/// say little; the goal its first network flew tells whether that network moves the arm along
-/// every joint) and their [`spread`] is below `min_spread` (0: never).
-pub fn too_narrow<'a>(samples: impl IntoIterator<Item = &'a Sample> + Clone, min: f64) -> bool {
+/// The [`spread`] of a young network's samples when it is too narrow to trust the network:
+/// below `min` (0: never), over samples of at least two goals (the goal flown before any
+/// network gives its bins one or two samples, which say little; the goal its first network
+/// flew tells whether that network moves the arm along every joint). `None`: not too narrow.
+pub fn too_narrow<'a>(
+    samples: impl IntoIterator<Item = &'a Sample> + Clone,
+    min: f64,
+) -> Option<f64> {
     if !(min > 0.0) {
-        return false;
+        return None;
     }
     let mut goals = samples.clone().into_iter().map(|s| s.goal);
-    let Some(first) = goals.next() else {
-        return false;
-    };
+    let first = goals.next()?;
     if goals.all(|g| g == first) {
-        return false;
+        return None;
     }
-    spread(samples).is_some_and(|s| s < min)
+    spread(samples).filter(|&s| s < min)
 }
 
 #[cfg(test)]
@@ -93,19 +91,19 @@ mod tests {
     #[test]
     fn only_samples_of_two_goals_or_more_are_judged_too_narrow() {
         let one_goal = [sample(0, &[0.04, -0.03, 0.09]), sample(0, &[0.0; 3])];
-        assert!(!too_narrow(&one_goal, 0.01));
+        assert_eq!(too_narrow(&one_goal, 0.01), None);
         let two_goals = [
             sample(0, &[0.04, -0.03, 0.09]),
             sample(1, &[0.08, -0.06, 0.18]),
         ];
-        assert!(too_narrow(&two_goals, 0.01));
-        assert!(!too_narrow(&two_goals, 0.0), "0 is never");
+        assert!(too_narrow(&two_goals, 0.01).is_some_and(|s| s < 1e-6));
+        assert_eq!(too_narrow(&two_goals, 0.0), None, "0 is never");
         let spread_out = [
             sample(0, &[0.05, 0.0, 0.0]),
             sample(1, &[0.0, 0.05, 0.01]),
             sample(1, &[0.0, 0.0, 0.05]),
         ];
-        assert!(!too_narrow(&spread_out, 0.01));
-        assert!(!too_narrow(&[], 0.01));
+        assert_eq!(too_narrow(&spread_out, 0.01), None);
+        assert_eq!(too_narrow(&[], 0.01), None);
     }
 }

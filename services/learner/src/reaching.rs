@@ -266,6 +266,15 @@ impl ReachLearner {
         (f.samples, f.cost, f.iterations)
     }
 
+    /// In the run's first world, the spread of the kept samples' moves when it is too narrow
+    /// to send the network ([`crate::excitation::too_narrow`]).
+    fn too_narrow(&self, kept: &Kept) -> Option<f64> {
+        if self.memory.change.changes > 0 {
+            return None;
+        }
+        too_narrow(kept.bins.samples(), self.cfg.min_spread)
+    }
+
     /// At the ages it is due, whether the world's first goals fit a turned camera better
     /// ([`crate::turned`]): each network it weighs them by is trained from the current weights,
     /// as a retrain is.
@@ -420,10 +429,10 @@ impl Retrainer for ReachLearner {
         }
         let (samples, cost, iterations) = self.retrain(kept, goal, &mut rng);
         kept.last_cost = cost;
-        if self.withholds(kept) {
+        if let Some(spread) = self.too_narrow(kept) {
             tracing::info!(
                 goal,
-                spread = crate::excitation::spread(kept.bins.samples()),
+                spread,
                 "learner: the samples' moves span too few joints; the controller explores"
             );
         }
@@ -441,7 +450,7 @@ impl Retrainer for ReachLearner {
 
     /// In the run's first world, while the kept samples' moves span too few joints.
     fn withholds(&self, kept: &Kept) -> bool {
-        self.memory.change.changes == 0 && too_narrow(kept.bins.samples(), self.cfg.min_spread)
+        self.too_narrow(kept).is_some()
     }
 
     fn world(&self) -> World {
