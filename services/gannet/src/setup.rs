@@ -254,7 +254,6 @@ impl Setup {
             after_change_iters: u64::from(t.after_change_iters.get()),
             fine_after_change_goals: t.fine_after_change_goals,
             min_spread: t.min_spread.get(),
-            reverse_pairs: t.reverse_pairs,
             late_decay: LateDecay {
                 weight_decay: t.late_decay.get(),
                 decay_samples: t.late_decay_samples.get(),

@@ -5,7 +5,6 @@
 
 use rand::seq::index::sample;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 use gannet_neural::{BinAxis, Bins, Reach, Sample};
 use gannet_schema::Observation;
@@ -54,41 +53,6 @@ pub fn fine_axis(input: usize) -> BinAxis {
         parts,
         log: false,
     }
-}
-
-/// Which pairs of frames are also samples reversed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Reversed {
-    /// None (the paper).
-    #[default]
-    Never,
-    /// Those whose end frame sees the object farther from the image centre than their start.
-    Away,
-    /// Every pair.
-    Always,
-}
-
-/// `pairs` of `frames` and, as `which` says, each reversed, (k, j) for (j, k), the reversed
-/// first: the view is a function of the joints alone, so the rotation back from frame k's
-/// joints to frame j's brings back frame j's view, and a move that took the image away from
-/// where a goal was headed is also a sample of the way back. A bin that a pair and a reversed
-/// one share keeps the pair.
-pub fn both_ways(
-    pairs: &[(usize, usize)],
-    frames: &[&Observation],
-    which: Reversed,
-) -> Vec<(usize, usize)> {
-    let off = |i: usize| frames[i].xi.x_px.hypot(frames[i].xi.y_px);
-    let reversed = pairs.iter().filter(|&&(j, k)| match which {
-        Reversed::Never => false,
-        Reversed::Away => off(k) > off(j),
-        Reversed::Always => true,
-    });
-    reversed
-        .map(|&(j, k)| (k, j))
-        .chain(pairs.iter().copied())
-        .collect()
 }
 
 /// The sample of the pair (a, b) of goal `goal`, with its bin key: the start view and
@@ -151,45 +115,6 @@ pub(crate) mod tests {
         // Few enough frames: every pair.
         assert_eq!(pairs(4, 600, &mut rng).len(), 6);
         assert!(pairs(0, 600, &mut rng).is_empty());
-    }
-
-    #[test]
-    fn both_ways_gives_each_pair_reversed_before_it() {
-        let p = [(0, 2), (1, 2)];
-        // Frame 2 lies farther out than 0 and nearer than 1.
-        let f = [
-            view(5.0, 0.0, 900.0),
-            view(0.0, 40.0, 900.0),
-            view(0.0, -20.0, 900.0),
-        ];
-        let f: Vec<&Observation> = f.iter().collect();
-        let all = both_ways(&p, &f, Reversed::Always);
-        assert_eq!(all, vec![(2, 0), (2, 1), (0, 2), (1, 2)]);
-        assert_eq!(
-            both_ways(&p, &f, Reversed::Away),
-            vec![(2, 0), (0, 2), (1, 2)]
-        );
-        assert_eq!(both_ways(&p, &f, Reversed::Never), p.to_vec());
-        assert!(both_ways(&[], &f, Reversed::Always).is_empty());
-    }
-
-    #[test]
-    fn a_reversed_pair_is_the_way_back() {
-        let reach = Reach {
-            area: gannet_neural::AreaFeature::InvSqrt,
-            hand: vec![0, 1, 2],
-            context: vec![1, 2],
-        };
-        let a = view(-40.0, 5.0, 1000.0);
-        let mut b = view(10.0, -20.0, 1500.0);
-        b.joints_rad = vec![0.15, 0.1, 0.35];
-        let (_, there) = sample_of(&reach, None, false, 3, &a, &b);
-        let (_, back) = sample_of(&reach, None, false, 3, &b, &a);
-        for (t, b) in there.output.iter().zip(&back.output) {
-            assert!((t + b).abs() < 1e-12, "{t} against {b}");
-        }
-        assert!(there.output.iter().any(|v| v.abs() > 0.01));
-        assert_eq!(back.input, reach.input(&b.xi, &a.xi, &b.joints_rad));
     }
 
     /// A settled, usable view of the object at (`x_px`, `y_px`) with `area_px`.

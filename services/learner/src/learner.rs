@@ -373,7 +373,6 @@ mod tests {
             after_change_iters: 5,
             fine_after_change_goals: 0,
             min_spread: 0.0,
-            reverse_pairs: crate::interpolation::Reversed::Never,
             late_decay: crate::reaching::LateDecay {
                 weight_decay: 0.0,
                 decay_samples: 0.0,

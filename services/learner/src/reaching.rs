@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::askew::step_angles;
 use crate::change::{ChangeDetector, Surprise, Thresholds};
 use crate::excitation::too_narrow;
-use crate::interpolation::{both_ways, fine_axis, pairs, sample_of, usable, Reversed};
+use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use crate::turned::{self, Turned};
 use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
@@ -79,8 +79,6 @@ pub struct ReachLearnerConfig {
     /// In the run's first world, the weights carry no network while the kept samples' moves
     /// spread over the hand's joints less than this ([`crate::excitation`]; 0: never).
     pub min_spread: f64,
-    /// Every pair of frames is a sample both ways ([`crate::interpolation::both_ways`]).
-    pub reverse_pairs: Reversed,
     /// The decay once the bins hold more samples than one retrain fits: where its λ, reckoned
     /// on the samples kept, is below the training's (reckoned on the samples fitted), a
     /// retrain takes it.
@@ -373,9 +371,7 @@ impl Retrainer for ReachLearner {
         // As the detector stood before this goal: the two goals that tell a change are
         // binned coarsely.
         let fine = c.changes > 0 && goal < c.since_goal + self.cfg.fine_after_change_goals;
-        let chosen = pairs(usable.len(), self.cfg.pairs_per_goal, &mut rng);
-        let chosen = both_ways(&chosen, &usable, self.cfg.reverse_pairs);
-        let fresh: Vec<(Vec<f64>, Sample)> = chosen
+        let fresh: Vec<(Vec<f64>, Sample)> = pairs(usable.len(), self.cfg.pairs_per_goal, &mut rng)
             .iter()
             .map(|&(j, k)| {
                 let ends = self.end_bins.as_ref();
