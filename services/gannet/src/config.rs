@@ -321,6 +321,7 @@ pub struct ReachLearner {
     pub decay_samples: NonNegative,
     pub late_decay: NonNegative,
     pub late_decay_samples: NonNegative,
+    pub small_move: NonNegative,
 }
 
 impl Default for ReachLearner {
@@ -356,6 +357,7 @@ impl Default for ReachLearner {
             decay_samples: nn(1000.0),
             late_decay: nn(3e-5),
             late_decay_samples: nn(8000.0),
+            small_move: nn(0.03),
         }
     }
 }
