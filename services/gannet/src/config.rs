@@ -321,7 +321,6 @@ pub struct ReachLearner {
     pub decay_samples: NonNegative,
     pub late_decay: NonNegative,
     pub late_decay_samples: NonNegative,
-    pub small_move: NonNegative,
 }
 
 impl Default for ReachLearner {
@@ -357,7 +356,6 @@ impl Default for ReachLearner {
             decay_samples: nn(1000.0),
             late_decay: nn(3e-5),
             late_decay_samples: nn(8000.0),
-            small_move: nn(0.03),
         }
     }
 }

@@ -258,7 +258,6 @@ impl Setup {
                 weight_decay: t.late_decay.get(),
                 decay_samples: t.late_decay_samples.get(),
             },
-            small_move: t.small_move.get(),
             step_limit: StepLimit {
                 min_rad: t.step_min_rad.get(),
                 growth: t.step_growth.get(),

@@ -377,7 +377,6 @@ mod tests {
                 weight_decay: 0.0,
                 decay_samples: 0.0,
             },
-            small_move: 0.0,
             step_limit: StepLimit {
                 min_rad: 0.01,
                 growth: 1.5,

@@ -16,9 +16,7 @@ use crate::excitation::too_narrow;
 use crate::interpolation::{fine_axis, pairs, sample_of, usable};
 use crate::retrain::{Kept, Limits, Retrain, Retrainer};
 use crate::turned::{self, Turned};
-use gannet_neural::{
-    small_move_weights, train_weighted, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig,
-};
+use gannet_neural::{train, BinAxis, Bins, Mlp, Reach, Sample, TrainConfig};
 use gannet_schema::{NetParams, Observation, World};
 
 /// How far the controller may step: `growth` times the largest rotation the samples hold
@@ -85,9 +83,6 @@ pub struct ReachLearnerConfig {
     /// on the samples kept, is below the training's (reckoned on the samples fitted), a
     /// retrain takes it.
     pub late_decay: LateDecay,
-    /// A retrain weighs a sample whose move is smaller than this fraction of the root mean
-    /// square move of those it fits less, by [`small_move_weights`] (0: all the same).
-    pub small_move: f64,
     pub step_limit: StepLimit,
     pub setpoint_limit: SetpointLimit,
     pub seed: u64,
@@ -249,8 +244,7 @@ impl ReachLearner {
         if c.changes > 0 && goal < c.since_goal + self.cfg.after_change_goals {
             cfg.max_iters = self.cfg.after_change_iters;
         }
-        let weights = small_move_weights(&t, self.cfg.small_move);
-        let r = train_weighted(&mut net, &x, &t, weights.as_deref(), &cfg);
+        let r = train(&mut net, &x, &t, &cfg);
         let data_cost = net.cost_and_gradient(&net.params, &x, &t).0;
         Some(Fit {
             net,

@@ -41,9 +41,6 @@ pub struct Batch {
     t: Vec<Lane>,
     /// 1 for the real samples of the last chunk, 0 for its padding.
     last_mask: Lane,
-    /// The square roots of the samples' weights, chunk by chunk (0 for the padding); `None`:
-    /// every sample weighs 1.
-    root_w: Option<Vec<Lane>>,
 }
 
 impl Batch {
@@ -76,24 +73,7 @@ impl Batch {
             x: bx,
             t: bt,
             last_mask,
-            root_w: None,
         }
-    }
-
-    /// The same samples, sample s weighing `w[s]` (negative: 0): the cost becomes
-    /// ½·mean w‖y − t‖², as if each sample were there w times.
-    ///
-    /// # Panics
-    /// When `w` does not hold one weight per sample.
-    pub fn with_weights(mut self, w: &[f64]) -> Self {
-        assert_eq!(w.len(), self.samples, "a weight per sample");
-        let chunks = self.chunks();
-        let mut r = vec![ZERO; chunks];
-        for (s, w) in w.iter().enumerate() {
-            r[s / LANES][s % LANES] = w.max(0.0).sqrt();
-        }
-        self.root_w = Some(r);
-        self
     }
 
     pub fn samples(&self) -> usize {
@@ -223,8 +203,7 @@ impl Isa {
     }
 }
 
-/// Cost ½·mean w‖y − t‖² of `net` with weights `params` over `batch` (w: each sample's
-/// weight, 1 unless [`Batch::with_weights`]); writes the gradient into
+/// Cost ½·mean‖y − t‖² of `net` with weights `params` over `batch`; writes the gradient into
 /// `grad`. Uses the widest instruction set the CPU has, on this thread.
 ///
 /// # Panics
@@ -445,11 +424,7 @@ fn run(net: &Mlp, params: &[f64], b: &Batch, ws: &mut Workspace, lo: usize, hi: 
     let inv_n = 1.0 / b.samples.max(1) as f64;
     let all = [1.0; LANES];
     let chunks = b.chunks();
-    let mask = |c: usize| match &b.root_w {
-        Some(r) => r[c],
-        None if c + 1 == chunks => b.last_mask,
-        None => all,
-    };
+    let mask = |c: usize| if c + 1 == chunks { b.last_mask } else { all };
     let mut first = lo;
     while first < hi {
         let count = (hi - first).min(BLOCK);
@@ -597,11 +572,7 @@ fn pass<const N: usize>(
         for ((d, y), t) in delta.iter_mut().zip(&ws.acts[top][here]).zip(t) {
             let e = mul(sub(*y, *t), *mask);
             ws.cost = madd(ws.cost, e, e);
-            *d = if b.root_w.is_some() {
-                scale(inv_n, mul(e, *mask))
-            } else {
-                scale(inv_n, e)
-            };
+            *d = scale(inv_n, e);
         }
     }
 
@@ -992,80 +963,6 @@ mod tests {
             let c = f64::from_bits(alone[0].0);
             assert!((c - plain_cost(&net, &x, &t)).abs() < 1e-12 * c.max(1.0));
         }
-    }
-
-    #[test]
-    fn a_weight_counts_a_sample_that_many_times() {
-        for (sizes, diff) in [(&[8, 12, 3][..], &[3, 4, 5][..]), (&[4, 6, 5, 3], &[])] {
-            // 37 samples weighing 0, 1, 2 or 3 in turn (mean 1.5), and the same samples each
-            // there as many times: over 37 · 1.5 of them, the mean is the same.
-            let (net, x, t) = case(sizes, diff, 37);
-            let w: Vec<f64> = (0..37).map(|s| (s % 4) as f64).collect();
-            let copies: Vec<usize> = (0..37).flat_map(|s| vec![s; s % 4]).collect();
-            let pick = |m: &DMatrix<f64>| m.select_columns(copies.iter());
-            let mean = w.iter().sum::<f64>() / 37.0;
-            let weighted = Batch::new(&x, &t).with_weights(&w);
-            let repeated = Batch::new(&pick(&x), &pick(&t));
-            let mut ws = Workspace::default();
-            let mut gw = vec![0.0; net.params.len()];
-            let mut gr = vec![0.0; net.params.len()];
-            let cw = cost_and_gradient(&net, &net.params, &weighted, &mut ws, &mut gw);
-            let cr = cost_and_gradient(&net, &net.params, &repeated, &mut ws, &mut gr);
-            assert!(
-                (cw - mean * cr).abs() < 1e-12 * cr,
-                "{sizes:?}: {cw} vs {}",
-                mean * cr
-            );
-            for (k, (a, b)) in gw.iter().zip(&gr).enumerate() {
-                assert!(
-                    (a - mean * b).abs() < 1e-12 * (1.0 + b.abs()),
-                    "{sizes:?} param {k}"
-                );
-            }
-            // The gradient is the weighted cost's, by finite differences.
-            let h = 1e-6;
-            let mut scratch = vec![0.0; gw.len()];
-            for k in 0..net.params.len() {
-                let mut p = net.params.clone();
-                p[k] += h;
-                let cp = cost_and_gradient(&net, &p, &weighted, &mut ws, &mut scratch);
-                p[k] -= 2.0 * h;
-                let cm = cost_and_gradient(&net, &p, &weighted, &mut ws, &mut scratch);
-                let fd = (cp - cm) / (2.0 * h);
-                assert!(
-                    (fd - gw[k]).abs() < 1e-7 * (1.0 + fd.abs()),
-                    "{sizes:?} param {k}"
-                );
-            }
-        }
-    }
-
-    #[test]
-    fn weights_of_one_change_no_bit_and_a_helper_thread_keeps_the_weights() {
-        let (net, x, t) = case(&[8, 40, 3], &[3, 4, 5], 2001);
-        let bits = |b: &Batch, helped: bool| {
-            let mut g = vec![0.0; net.params.len()];
-            let mut ws = Workspace::default();
-            let c = if helped {
-                with_helper(Isa::best(), &net, b, |h| {
-                    let p = &net.params;
-                    cost_and_gradient_with(Isa::best(), &net, p, b, &mut ws, &mut g, Some(h))
-                })
-            } else {
-                cost_and_gradient(&net, &net.params, b, &mut ws, &mut g)
-            };
-            (
-                c.to_bits(),
-                g.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-            )
-        };
-        let plain = Batch::new(&x, &t);
-        let ones = Batch::new(&x, &t).with_weights(&[1.0; 2001]);
-        assert_eq!(bits(&ones, false), bits(&plain, false));
-        let w: Vec<f64> = (0..2001).map(|s| 0.25 + (s % 7) as f64 / 3.0).collect();
-        let weighted = Batch::new(&x, &t).with_weights(&w);
-        assert_ne!(bits(&weighted, false), bits(&plain, false));
-        assert_eq!(bits(&weighted, true), bits(&weighted, false));
     }
 
     #[test]

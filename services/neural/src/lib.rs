@@ -30,4 +30,4 @@ pub use bins::{BinAxis, Bins, Sample};
 pub use land::Land;
 pub use mlp::{Mlp, NetError};
 pub use reach::{AreaFeature, Reach};
-pub use train::{small_move_weights, train, train_weighted, Method, TrainConfig, TrainReport};
+pub use train::{train, Method, TrainConfig, TrainReport};

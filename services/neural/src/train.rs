@@ -69,26 +69,6 @@ impl Default for TrainConfig {
     }
 }
 
-/// A weight for each sample of normalised targets `t` (one column per sample) that makes the
-/// small moves count less: with m the size of a sample's target and s `scale` times the root
-/// mean square of the sizes, (m/s)² / (1 + (m/s)²), the weights then scaled to a mean of 1.
-/// `None` when `scale` is 0 (or not positive), or there are no samples.
-pub fn small_move_weights(t: &DMatrix<f64>, scale: f64) -> Option<Vec<f64>> {
-    let n = t.ncols();
-    if !(scale > 0.0) || n == 0 {
-        return None;
-    }
-    let sizes: Vec<f64> = t.column_iter().map(|c| c.norm_squared()).collect();
-    let s2 = scale * scale * (sizes.iter().sum::<f64>() / n as f64).max(1e-30);
-    let mut w: Vec<f64> = sizes.iter().map(|q| q / (q + s2)).collect();
-    let mean = w.iter().sum::<f64>() / n as f64;
-    if !(mean > 0.0) {
-        return None;
-    }
-    w.iter_mut().for_each(|v| *v /= mean);
-    Some(w)
-}
-
 impl TrainConfig {
     /// The decay's λ for a retrain that fits `fitted` samples.
     pub fn decay(&self, fitted: usize) -> f64 {
@@ -167,23 +147,8 @@ impl Gradient for Problem<'_> {
 /// current weights. A failed line search ends training early, with the weights of the last run
 /// of the optimiser that ended without one (argmin gives no state for a failed run).
 pub fn train(net: &mut Mlp, x: &DMatrix<f64>, t: &DMatrix<f64>, cfg: &TrainConfig) -> TrainReport {
-    train_weighted(net, x, t, None, cfg)
-}
-
-/// [`train`] with a weight per sample (`None`: each weighs 1), as [`Batch::with_weights`].
-pub fn train_weighted(
-    net: &mut Mlp,
-    x: &DMatrix<f64>,
-    t: &DMatrix<f64>,
-    w: Option<&[f64]>,
-    cfg: &TrainConfig,
-) -> TrainReport {
     let shape = net.clone();
     let batch = Batch::new(x, t);
-    let batch = match w {
-        Some(w) => batch.with_weights(w),
-        None => batch,
-    };
     let on = |helper: Option<&mut Helper>| {
         let problem = Problem {
             net: &shape,
@@ -282,31 +247,6 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-
-    #[test]
-    fn small_moves_weigh_less_and_the_weights_average_one() {
-        // Moves of sizes 0, 0.1, 1 and 10 along two outputs (root mean square of the sizes
-        // squared: (0.01 + 1 + 100) / 4).
-        let t = DMatrix::from_column_slice(2, 4, &[0.0, 0.0, 0.06, 0.08, 0.6, 0.8, 6.0, 8.0]);
-        assert_eq!(small_move_weights(&t, 0.0), None);
-        assert_eq!(small_move_weights(&DMatrix::zeros(2, 0), 0.1), None);
-        assert_eq!(small_move_weights(&DMatrix::zeros(2, 3), 0.1), None);
-        let s2: f64 = 0.1f64.powi(2) * (0.01 + 1.0 + 100.0) / 4.0;
-        let raw = [0.0, 0.01, 1.0, 100.0].map(|q: f64| q / (q + s2));
-        let mean = raw.iter().sum::<f64>() / 4.0;
-        let w = small_move_weights(&t, 0.1).unwrap();
-        for (w, r) in w.iter().zip(raw) {
-            assert!((w - r / mean).abs() < 1e-12, "{w} vs {}", r / mean);
-        }
-        assert_eq!(w[0], 0.0);
-        assert!(w[1] < w[2] && w[2] < w[3]);
-        assert!((w.iter().sum::<f64>() - 4.0).abs() < 1e-12);
-        // A move of s itself weighs half of what a very large one does.
-        let at_s = DMatrix::from_column_slice(1, 2, &[1.0, 1e6]);
-        let s = 1.0 / ((1.0 + 1e12) / 2.0f64).sqrt();
-        let w = small_move_weights(&at_s, s).unwrap();
-        assert!((w[0] / w[1] - 0.5).abs() < 1e-9, "{}", w[0] / w[1]);
-    }
 
     /// y = sin(x0) + x1² on [-1, 1]², trained by `cfg` into a 2-12-1 network; the report and
     /// the network's value at (0.5, -0.5) less the true one.
