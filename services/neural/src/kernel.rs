@@ -22,6 +22,27 @@ use nalgebra::DMatrix;
 
 use crate::mlp::{param_count, tanh, Mlp};
 
+impl Mlp {
+    /// Cost ½·mean‖y − t‖² over normalised samples, and its gradient in `params`. Training
+    /// keeps its [`Batch`] and [`Workspace`] and calls [`cost_and_gradient`] instead.
+    pub fn cost_and_gradient(
+        &self,
+        params: &[f64],
+        x: &DMatrix<f64>,
+        t: &DMatrix<f64>,
+    ) -> (f64, Vec<f64>) {
+        let mut grad = vec![0.0; params.len()];
+        let cost = cost_and_gradient(
+            self,
+            params,
+            &Batch::new(x, t),
+            &mut Workspace::default(),
+            &mut grad,
+        );
+        (cost, grad)
+    }
+}
+
 /// Samples per chunk.
 pub const LANES: usize = 8;
 /// Chunks whose share of the gradient is summed in registers before it joins the

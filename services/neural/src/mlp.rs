@@ -8,8 +8,6 @@ use thiserror::Error;
 
 use gannet_schema::NetParams;
 
-use crate::kernel::{self, Batch, Workspace};
-
 #[derive(Debug, Error, PartialEq)]
 pub enum NetError {
     #[error("network needs at least an input and an output layer, got {0:?}")]
@@ -24,6 +22,8 @@ pub enum NetError {
     NonFinite { what: &'static str },
 }
 
+/// The network. Its cost and gradient over a batch (`Mlp::cost_and_gradient`) are the
+/// training kernel's, in `kernel.rs`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mlp {
     pub sizes: Vec<usize>,
@@ -248,25 +248,6 @@ impl Mlp {
         DMatrix::from_fn(n, rows.len(), |r, c| {
             (rows[c][r] - self.output_mean[r]) / self.output_scale[r]
         })
-    }
-
-    /// Cost ½·mean‖y − t‖² over normalised samples, and its gradient in `params`. Training
-    /// keeps its [`Batch`] and [`Workspace`] and calls [`kernel::cost_and_gradient`] instead.
-    pub fn cost_and_gradient(
-        &self,
-        params: &[f64],
-        x: &DMatrix<f64>,
-        t: &DMatrix<f64>,
-    ) -> (f64, Vec<f64>) {
-        let mut grad = vec![0.0; params.len()];
-        let cost = kernel::cost_and_gradient(
-            self,
-            params,
-            &Batch::new(x, t),
-            &mut Workspace::default(),
-            &mut grad,
-        );
-        (cost, grad)
     }
 
     /// One raw sample's part of the training cost: ½‖y − t‖² over the normalised outputs (the
