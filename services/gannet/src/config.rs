@@ -355,7 +355,7 @@ impl Default for ReachLearner {
             weight_decay: nn(1e-4),
             decay_samples: nn(1000.0),
             late_decay: nn(3e-5),
-            late_decay_samples: nn(8000.0),
+            late_decay_samples: nn(4000.0),
         }
     }
 }
